@@ -1,0 +1,1 @@
+"""Programs, preprocessing, λ-segments and the training dataset."""

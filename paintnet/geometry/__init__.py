@@ -1,0 +1,1 @@
+"""Pose maths and the reversible normalisation."""

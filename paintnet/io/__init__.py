@@ -1,0 +1,1 @@
+"""File formats: PaintNet trajectories, meshes and point clouds, dataset layout, safe writes."""
