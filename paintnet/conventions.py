@@ -75,3 +75,15 @@ PAPER_SCALE_FACTORS_MM: dict[str, float] = {
 }
 """Per-dataset normalisation factors of the real PaintNet categories (reference §1.3), in mm:
 the mean over the train split of each mesh's max vertex distance from its vertex mean."""
+
+# Spray gun defaults shared by the simulator, the synthetic expert and the raster planner, so that
+# pass spacing and footprint agree everywhere (ANCHORS.md §2: HVLP 10–15 cm standoff, footprint
+# radius 5–15 cm, ~50 % pass overlap, 0.3–0.5 m/s).
+FOOTPRINT_RADIUS_MM: float = 100.0
+"""Radius of the spray footprint on the plane at standoff distance."""
+
+GUN_SPEED_MM_S: float = 400.0
+"""Default gun travel speed along a stroke."""
+
+PASS_SPACING_MM: float = 100.0
+"""Default distance between neighbouring raster passes (footprint radius: ~50 % overlap)."""
