@@ -34,7 +34,9 @@ def collect_info() -> dict[str, Any]:
         import torch
 
         info["cuda"] = torch.cuda.is_available()
-        info["cuda_devices"] = [torch.cuda.get_device_name(i) for i in range(torch.cuda.device_count())]
+        info["cuda_devices"] = [
+            torch.cuda.get_device_name(i) for i in range(torch.cuda.device_count())
+        ]
         info["cpu_bf16"] = bool(getattr(torch.backends, "mkldnn", None)) and _cpu_has_amx()
         info["torch_threads"] = torch.get_num_threads()
     except Exception:

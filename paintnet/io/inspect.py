@@ -120,7 +120,10 @@ def inspect_path(path: str | Path, max_samples: int | None = None) -> dict[str, 
         raise InputError("not a mesh, point cloud or trajectory file", p)
     if (p / "trajectory.txt").is_file() or (p / f"{p.name}.obj").is_file():
         return inspect_sample(p)
-    if split_file(p.parent, p.name, "train").is_file() or split_file(p.parent, p.name, "test").is_file():
+    if (
+        split_file(p.parent, p.name, "train").is_file()
+        or split_file(p.parent, p.name, "test").is_file()
+    ):
         return inspect_category(p, max_samples)
     cats = sorted(c.name for c in p.iterdir() if c.is_dir() and (c / "train_split.json").is_file())
     if cats:
@@ -129,9 +132,7 @@ def inspect_path(path: str | Path, max_samples: int | None = None) -> dict[str, 
             "path": str(p),
             "categories": [inspect_category(p / c, max_samples) for c in cats],
         }
-    raise InputError(
-        "not a mesh, trajectory, sample folder, category folder or dataset root", p
-    )
+    raise InputError("not a mesh, trajectory, sample folder, category folder or dataset root", p)
 
 
 def format_report(rep: dict[str, Any], indent: int = 0) -> str:

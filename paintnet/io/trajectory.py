@@ -47,7 +47,9 @@ def _scan_for_error(lines: list[str], path: Path, first: int) -> None:
             try:
                 float(f)
             except ValueError:
-                raise InputError(f"column {j + 1} is not a number: {f.strip()!r}", path, k) from None
+                raise InputError(
+                    f"column {j + 1} is not a number: {f.strip()!r}", path, k
+                ) from None
     raise InputError("could not parse the file as ';'-separated numbers", path)
 
 

@@ -1,0 +1,285 @@
+"""The training dataset: parts + expert programs -> normalised clouds, poses and λ-segments.
+
+Items are dicts of numpy arrays (float32) so that they pickle cheaply into workers; batching
+pads them and adds explicit lengths (see :mod:`paintnet.conventions`). Preprocessed samples are
+cached on disk *outside* the dataset folder (``$PAINTNET_CACHE`` or ``~/.cache/paintnet``), keyed
+by every preprocessing parameter, the normalisation, the seed and the input files' contents.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import os
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from paintnet.conventions import (
+    LAMBDA_POINTS,
+    OVERLAP,
+    PAPER_SCALE_FACTORS_MM,
+    PC_POINTS,
+    WEIGHT_ORIENT,
+)
+from paintnet.data.preprocess import (
+    resample_equal_spaced,
+    resample_time_uniform,
+    sample_part_points,
+)
+from paintnet.data.program import Program
+from paintnet.data.segments import make_segments
+from paintnet.errors import InputError
+from paintnet.geometry.normalize import (
+    NORMALIZATION_MODES,
+    Normalization,
+    make_normalization,
+    max_vertex_distance_mm,
+)
+from paintnet.io.atomic import atomic_open
+from paintnet.io.layout import SamplePaths, list_samples
+from paintnet.io.mesh import load_mesh
+from paintnet.io.trajectory import read_trajectory
+
+log = logging.getLogger(__name__)
+
+CACHE_VERSION = 1
+TRAJ_SAMPLINGS = ("time-uniform", "equal-spaced")
+
+
+@dataclass(frozen=True)
+class PreprocessConfig:
+    """Every parameter that turns a part and its program into a training sample."""
+
+    pc_points: int = PC_POINTS
+    """Points in the encoder's input cloud."""
+    n_dense: int = 10000
+    """Dense Poisson-disk points the cloud is subsampled from."""
+    traj_points: int = 2000
+    """Poses kept by time-uniform resampling (the paper's L)."""
+    traj_sampling: str = "time-uniform"
+    """``time-uniform`` (PaintNet) or ``equal-spaced`` (MaskPlanner)."""
+    equal_spacing: float = 0.05
+    """Distance between kept poses for ``equal-spaced``, normalised 6-D units."""
+    lambda_points: int = LAMBDA_POINTS
+    overlap: int = OVERLAP
+    normalization: str = "per-dataset"
+    """``per-dataset`` (paper), ``per-mesh`` or ``none``."""
+    weight_orient: float = WEIGHT_ORIENT
+    seed: int = 0
+    """Seeds the point sampling of every sample (combined with the sample's name)."""
+
+    def __post_init__(self) -> None:
+        if self.traj_sampling not in TRAJ_SAMPLINGS:
+            raise ValueError(f"traj_sampling must be one of {TRAJ_SAMPLINGS}")
+        if self.normalization not in NORMALIZATION_MODES:
+            raise ValueError(f"normalization must be one of {NORMALIZATION_MODES}")
+        if self.pc_points < 1 or self.traj_points < 1:
+            raise ValueError("pc_points and traj_points must be positive")
+        if not 0 <= self.overlap < self.lambda_points:
+            raise ValueError("overlap must be in [0, lambda_points)")
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> PreprocessConfig:
+        names = {f.name for f in fields(cls)}
+        return cls(**{k: v for k, v in d.items() if k in names})
+
+
+def sample_seed(seed: int, name: str) -> np.random.SeedSequence:
+    """A per-sample seed from the run seed and the sample's name (order-independent)."""
+    digest = hashlib.sha256(name.encode()).digest()
+    return np.random.SeedSequence([seed, int.from_bytes(digest[:8], "little")])
+
+
+def preprocess_sample(
+    mesh,  # noqa: ANN001  trimesh.Trimesh, mm
+    program: Program,
+    cfg: PreprocessConfig,
+    dataset_scale_mm: float | None,
+    seed: np.random.SeedSequence | int,
+) -> dict[str, Any]:
+    """One training sample from a part and its expert program (all arrays float32/int64)."""
+    norm = make_normalization(mesh.vertices, cfg.normalization, dataset_scale_mm, cfg.weight_orient)
+    pts = sample_part_points(mesh, cfg.pc_points, cfg.n_dense, np.random.default_rng(seed))
+    if cfg.traj_sampling == "time-uniform":
+        poses_mm, sidx = resample_time_uniform(program.poses, program.stroke_index, cfg.traj_points)
+        poses = norm.poses_to_model(poses_mm)
+    else:
+        poses, sidx = resample_equal_spaced(
+            norm.poses_to_model(program.poses), program.stroke_index, cfg.equal_spacing
+        )
+    seg = make_segments(poses, sidx, cfg.lambda_points, cfg.overlap)
+    return {
+        "points": norm.points_to_model(pts).astype(np.float32),
+        "poses": poses.astype(np.float32),
+        "pose_stroke": sidx.astype(np.int64),
+        "segments": seg.segments.astype(np.float32),
+        "segment_stroke": seg.stroke_index.astype(np.int64),
+        "dropped_strokes": np.asarray(seg.dropped_strokes, dtype=np.int64),
+        "normalization": norm.to_dict(),
+    }
+
+
+def dataset_scale_mm(
+    root: str | Path, categories: list[str], use_paper_constants: bool = True
+) -> float:
+    """The per-dataset factor of ``categories``: mean over their *train* meshes of the max vertex
+    distance from the vertex mean. For the real PaintNet keys (e.g. ``cuboids-v1``) the paper's
+    constants are used so that runs match the authors' normalisation exactly."""
+    key = "-".join(categories)
+    if use_paper_constants and key in PAPER_SCALE_FACTORS_MM:
+        return PAPER_SCALE_FACTORS_MM[key]
+    dists = [
+        max_vertex_distance_mm(load_mesh(sp.mesh, check_scale=False).vertices)
+        for sp in list_samples(root, categories, "train")
+    ]
+    if not dists:
+        raise InputError(f"train split of {key} is empty; cannot compute the scale", root)
+    return float(np.mean(dists))
+
+
+def default_cache_dir() -> Path:
+    env = os.environ.get("PAINTNET_CACHE")
+    return Path(env) if env else Path.home() / ".cache" / "paintnet"
+
+
+def _file_digest(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+class PaintNetDataset:
+    """A torch-style map dataset over one split of one or several categories.
+
+    ``dataset_scale_mm`` is required for ``per-dataset`` normalisation and must come from the
+    *train* split (:func:`dataset_scale_mm`); runs store it so that evaluation and inference use
+    the same value. ``names`` restricts the samples (e.g. a validation subset of train).
+    """
+
+    def __init__(
+        self,
+        root: str | Path,
+        categories: list[str] | str,
+        split: str,
+        cfg: PreprocessConfig,
+        dataset_scale_mm: float | None = None,
+        names: list[str] | None = None,
+        cache_dir: str | Path | None = None,
+        use_cache: bool = True,
+    ) -> None:
+        self.root = Path(root)
+        self.categories = [categories] if isinstance(categories, str) else list(categories)
+        self.split = split
+        self.cfg = cfg
+        if cfg.normalization == "per-dataset" and dataset_scale_mm is None:
+            raise ValueError(
+                "per-dataset normalisation needs dataset_scale_mm from the train split"
+            )
+        self.scale_mm = dataset_scale_mm
+        samples = list_samples(self.root, self.categories, split)
+        if names is not None:
+            wanted = set(names)
+            samples = [s for s in samples if s.name in wanted]
+        self.samples: list[SamplePaths] = samples
+        self.cache_dir = Path(cache_dir) if cache_dir is not None else default_cache_dir()
+        self.use_cache = use_cache
+        self._memory: dict[int, dict[str, Any]] = {}
+        root_resolved = self.root.resolve()
+        cache_resolved = self.cache_dir.resolve()
+        if use_cache and (
+            cache_resolved == root_resolved or root_resolved in cache_resolved.parents
+        ):
+            raise InputError("the cache must live outside the dataset folder", self.cache_dir)
+
+    def __len__(self) -> int:
+        return len(self.samples)
+
+    def _cache_key(self, sp: SamplePaths) -> str:
+        payload = {
+            "v": CACHE_VERSION,
+            "cfg": self.cfg.to_dict(),
+            "scale_mm": self.scale_mm,
+            "mesh": _file_digest(sp.mesh),
+            "trajectory": _file_digest(sp.trajectory),
+            "name": sp.name,
+        }
+        return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:32]
+
+    def _load(self, sp: SamplePaths) -> dict[str, Any]:
+        mesh = load_mesh(sp.mesh, check_scale=False)
+        program = read_trajectory(sp.trajectory)
+        return preprocess_sample(
+            mesh, program, self.cfg, self.scale_mm, sample_seed(self.cfg.seed, sp.name)
+        )
+
+    def __getitem__(self, i: int) -> dict[str, Any]:
+        if i in self._memory:
+            return self._memory[i]
+        sp = self.samples[i]
+        item: dict[str, Any] | None = None
+        path = None
+        if self.use_cache:
+            path = self.cache_dir / f"{self._cache_key(sp)}.npz"
+            if path.is_file():
+                try:
+                    with np.load(path, allow_pickle=False) as z:
+                        item = {k: z[k] for k in z.files if k != "normalization_json"}
+                        item["normalization"] = json.loads(str(z["normalization_json"]))
+                except (OSError, ValueError, KeyError):
+                    log.warning("ignoring unreadable cache file %s", path)
+                    item = None
+        if item is None:
+            item = self._load(sp)
+            if path is not None:
+                arrays = {k: v for k, v in item.items() if k != "normalization"}
+                with atomic_open(path, "wb") as f:
+                    np.savez(f, normalization_json=json.dumps(item["normalization"]), **arrays)
+        item = {**item, "name": sp.name, "category": sp.category, "index": i}
+        self._memory[i] = item
+        return item
+
+    def normalization(self, i: int) -> Normalization:
+        return Normalization.from_dict(self[i]["normalization"])
+
+
+def collate_samples(items: list[dict[str, Any]]) -> dict[str, Any]:
+    """Pad a list of items into a batch of torch tensors plus explicit lengths."""
+    import torch
+
+    b = len(items)
+    lam = items[0]["segments"].shape[1] if items[0]["segments"].ndim == 3 else 1
+    s_max = max(1, max(len(it["segments"]) for it in items))
+    m_max = max(1, max(len(it["poses"]) for it in items))
+    segs = np.zeros((b, s_max, lam, 6), np.float32)
+    seg_stroke = np.zeros((b, s_max), np.int64)
+    poses = np.zeros((b, m_max, 6), np.float32)
+    pose_stroke = np.zeros((b, m_max), np.int64)
+    for k, it in enumerate(items):
+        ns, nm = len(it["segments"]), len(it["poses"])
+        if ns:
+            segs[k, :ns] = it["segments"]
+            seg_stroke[k, :ns] = it["segment_stroke"]
+        poses[k, :nm] = it["poses"]
+        pose_stroke[k, :nm] = it["pose_stroke"]
+    return {
+        "points": torch.from_numpy(np.stack([it["points"] for it in items])),
+        "segments": torch.from_numpy(segs),
+        "num_segments": torch.tensor([len(it["segments"]) for it in items], dtype=torch.long),
+        "segment_stroke": torch.from_numpy(seg_stroke),
+        "poses": torch.from_numpy(poses),
+        "num_poses": torch.tensor([len(it["poses"]) for it in items], dtype=torch.long),
+        "pose_stroke": torch.from_numpy(pose_stroke),
+        "names": [it["name"] for it in items],
+        "categories": [it["category"] for it in items],
+        "indices": [it["index"] for it in items],
+        "normalizations": [it["normalization"] for it in items],
+    }
