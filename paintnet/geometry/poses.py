@@ -13,6 +13,8 @@ Going back, a direction has no roll, so the tool frame is the *minimal rotation*
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 from scipy.spatial.transform import Rotation
 
@@ -52,7 +54,10 @@ def direction_to_rotation(d: np.ndarray) -> Rotation:
 
 def direction_to_euler(d: np.ndarray) -> np.ndarray:
     """PaintNet angles ``(N, 3)`` = (A, B, C) in radians whose tool x axis is ``d``."""
-    bca = direction_to_rotation(d).as_euler("yzx")  # columns B, C, A
+    with warnings.catch_warnings():
+        # Gimbal lock (d ⟂ x-z plane): the free angle is the unrepresented roll, so any value is right.
+        warnings.simplefilter("ignore", UserWarning)
+        bca = direction_to_rotation(d).as_euler("yzx")  # columns B, C, A
     return np.stack([bca[:, 2], bca[:, 0], bca[:, 1]], axis=-1)
 
 

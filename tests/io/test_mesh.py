@@ -1,0 +1,59 @@
+import logging
+
+import numpy as np
+import pytest
+import trimesh
+
+from paintnet.errors import InputError
+from paintnet.io.mesh import load_mesh, load_point_cloud
+
+
+@pytest.mark.parametrize("suffix", [".obj", ".ply", ".stl"])
+def test_meshes_load_without_reordering(tmp_path, suffix):
+    mesh = trimesh.creation.icosphere(subdivisions=2, radius=400.0)
+    perm = np.random.default_rng(0).permutation(len(mesh.vertices))
+    inv = np.argsort(perm)
+    shuffled = trimesh.Trimesh(mesh.vertices[perm], inv[mesh.faces], process=False)
+    f = tmp_path / f"part{suffix}"
+    shuffled.export(f)
+    back = load_mesh(f)
+    if suffix != ".stl":  # STL stores triangles, not an indexed vertex list
+        np.testing.assert_allclose(back.vertices, shuffled.vertices, atol=1e-4)
+    assert len(back.faces) == len(mesh.faces)
+
+
+def test_bad_meshes(tmp_path, caplog):
+    empty = tmp_path / "empty.obj"
+    empty.write_text("# nothing\n")
+    with pytest.raises(InputError, match="empty|no triangle"):
+        load_mesh(empty)
+    bad = tmp_path / "bad.obj"
+    bad.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv nan 0 0\nf 1 2 4\n")
+    with pytest.raises(InputError):
+        load_mesh(bad)
+    with pytest.raises(InputError, match="not found"):
+        load_mesh(tmp_path / "missing.obj")
+    (tmp_path / "x.fbx").write_text("x")
+    with pytest.raises(InputError, match="unsupported"):
+        load_mesh(tmp_path / "x.fbx")
+    metres = tmp_path / "metres.obj"
+    trimesh.creation.box(extents=[1.0, 0.5, 0.4]).export(metres)
+    with caplog.at_level(logging.WARNING):
+        load_mesh(metres)
+    assert "millimetres" in caplog.text and "metres" in caplog.text
+
+
+def test_point_clouds(tmp_path):
+    pts = np.random.default_rng(0).uniform(-500, 500, (100, 3))
+    np.save(tmp_path / "c.npy", pts)
+    np.savetxt(tmp_path / "c.xyz", pts)
+    np.testing.assert_allclose(load_point_cloud(tmp_path / "c.npy"), pts)
+    np.testing.assert_allclose(load_point_cloud(tmp_path / "c.xyz"), pts)
+    trimesh.PointCloud(pts).export(tmp_path / "c.ply")
+    np.testing.assert_allclose(load_point_cloud(tmp_path / "c.ply"), pts, atol=1e-4)
+    np.save(tmp_path / "bad.npy", np.array([[1.0, np.nan, 0.0]]))
+    with pytest.raises(InputError, match="NaN"):
+        load_point_cloud(tmp_path / "bad.npy")
+    np.save(tmp_path / "flat.npy", np.zeros(5))
+    with pytest.raises(InputError, match="shape"):
+        load_point_cloud(tmp_path / "flat.npy")
