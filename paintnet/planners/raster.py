@@ -1,0 +1,278 @@
+"""Classical baseline: a plane-slicer raster planner (noether's ``PlaneSlicer`` re-done on trimesh).
+
+What users pick today instead of a learned planner (ANCHORS.md §1.1). Per gun side (± each
+principal axis of the area-weighted surface, so closed parts are painted all round, unlike
+noether's single mesh normal, noether #95): parallel cutting planes ``spacing`` apart, the
+visible surface facing the gun on each plane as a pass, pieces closer than ``join_gap_mm``
+joined, pieces shorter than ``min_length_mm`` dropped, every other pass reversed (noether's
+``SnakeOrganization``) and, optionally, passes linked at their ends into one gun-on stroke. The
+strokes are finally sampled at constant gun speed every ``dt_s`` (PaintNet's 4 ms), so the output
+is a :class:`~paintnet.data.program.Program` directly comparable with expert programs.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import asdict, dataclass, fields
+
+import numpy as np
+
+from paintnet.conventions import (
+    FOOTPRINT_RADIUS_MM,
+    GUN_SPEED_MM_S,
+    PASS_SPACING_MM,
+    SAMPLE_DT_S,
+    STANDOFF_MM,
+)
+from paintnet.data.program import Program
+from paintnet.errors import InputError
+from paintnet.planners.slicing import (
+    SIDE_SETS,
+    Piece,
+    Side,
+    make_sides,
+    principal_axes,
+    slice_side,
+    visible_from,
+)
+
+log = logging.getLogger(__name__)
+
+ORIENTATIONS = ("approach", "normal")
+
+
+@dataclass(frozen=True)
+class RasterConfig:
+    """Parameters of the raster planner (mm, s, degrees at this boundary); saved as plain JSON.
+
+    ``spacing_mm=None`` derives the pass spacing from the footprint and the overlap:
+    ``2 * footprint_radius_mm * (1 - overlap)`` (100 mm with the shared defaults, which is
+    ``PASS_SPACING_MM``). ``orientation`` ``"approach"`` sprays along the side's approach axis,
+    ``"normal"`` along the inward surface normal.
+    """
+
+    spacing_mm: float | None = None
+    overlap: float = 1.0 - PASS_SPACING_MM / (2.0 * FOOTPRINT_RADIUS_MM)
+    footprint_radius_mm: float = FOOTPRINT_RADIUS_MM
+    standoff_mm: float = STANDOFF_MM
+    min_length_mm: float = 50.0
+    join_gap_mm: float = 50.0
+    link_passes: bool = True
+    link_max_mm: float | None = None
+    speed_mm_s: float = GUN_SPEED_MM_S
+    dt_s: float = SAMPLE_DT_S
+    max_tilt_deg: float = 60.0
+    sides: str = "pca6"
+    orientation: str = "approach"
+
+    def __post_init__(self) -> None:
+        positive = ["footprint_radius_mm", "standoff_mm", "speed_mm_s", "dt_s"]
+        if self.spacing_mm is not None:
+            positive.append("spacing_mm")
+        if self.link_max_mm is not None:
+            positive.append("link_max_mm")
+        for name in positive:
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise InputError(f"raster config: {name} must be a positive number, got {v!r}")
+        for name in ("min_length_mm", "join_gap_mm"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise InputError(f"raster config: {name} must be >= 0, got {v!r}")
+        if not 0.0 <= self.overlap < 1.0:
+            raise InputError(f"raster config: overlap must be in [0, 1), got {self.overlap!r}")
+        if not 0.0 < self.max_tilt_deg < 90.0:
+            raise InputError(f"raster config: max_tilt_deg must be in (0, 90), got {self.max_tilt_deg!r}")
+        if self.sides not in SIDE_SETS:
+            raise InputError(f"raster config: sides must be one of {SIDE_SETS}, got {self.sides!r}")
+        if self.orientation not in ORIENTATIONS:
+            raise InputError(
+                f"raster config: orientation must be one of {ORIENTATIONS}, got {self.orientation!r}"
+            )
+
+    @property
+    def pass_spacing_mm(self) -> float:
+        if self.spacing_mm is not None:
+            return float(self.spacing_mm)
+        return 2.0 * self.footprint_radius_mm * (1.0 - self.overlap)
+
+    @property
+    def step_mm(self) -> float:
+        """Distance between consecutive poses: gun speed times the sampling period."""
+        return self.speed_mm_s * self.dt_s
+
+    @property
+    def link_limit_mm(self) -> float:
+        return 1.5 * self.pass_spacing_mm if self.link_max_mm is None else float(self.link_max_mm)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> RasterConfig:
+        names = {f.name for f in fields(cls)}
+        unknown = set(d) - names
+        if unknown:
+            raise InputError(f"raster config: unknown keys {sorted(unknown)}")
+        return cls(**d)
+
+
+@dataclass(frozen=True)
+class RasterPlan:
+    """A planned program plus what the planner did per side (for ``plan.json``)."""
+
+    program: Program
+    axes: np.ndarray
+    """``(3, 3)`` principal axes (rows) used for the sides."""
+    sides: list[dict]
+    """Per side: name, axis, passes (non-empty), strokes."""
+
+
+def _bridge(a: Piece, b: Piece, step_mm: float) -> Piece:
+    """``a`` then a straight run to ``b`` then ``b`` (normals interpolated across the bridge)."""
+    p0, p1 = a.points[-1], b.points[0]
+    n = max(1, math.ceil(float(np.linalg.norm(p1 - p0)) / step_mm))
+    f = (np.arange(1, n) / n)[:, None]
+    mid_n = a.normals[-1] + f * (b.normals[0] - a.normals[-1])
+    mid_n /= np.maximum(np.linalg.norm(mid_n, axis=1, keepdims=True), 1e-12)
+    return Piece(
+        np.concatenate([a.points, p0 + f * (p1 - p0), b.points]),
+        np.concatenate([a.normals, mid_n, b.normals]),
+    )
+
+
+def _join_pass(pieces: list[Piece], cfg: RasterConfig) -> list[Piece]:
+    """Join neighbouring pieces of one pass across gaps up to ``join_gap_mm``; drop short ones."""
+    out: list[Piece] = []
+    for p in pieces:
+        if out and np.linalg.norm(p.points[0] - out[-1].points[-1]) <= cfg.join_gap_mm:
+            out[-1] = _bridge(out[-1], p, cfg.step_mm)
+        else:
+            out.append(p)
+    return [p for p in out if p.length_mm >= cfg.min_length_mm]
+
+
+def _side_strokes(passes: list[list[Piece]], cfg: RasterConfig) -> tuple[list[Piece], int]:
+    """Snake-order the passes of one side and link pass ends into strokes."""
+    kept = [q for q in (_join_pass(p, cfg) for p in passes) if q]
+    ordered: list[tuple[int, Piece]] = []
+    for j, pieces in enumerate(kept):
+        if j % 2:
+            pieces = [p.reversed() for p in reversed(pieces)]
+        ordered.extend((j, p) for p in pieces)
+    strokes: list[Piece] = []
+    last_pass = -1
+    for j, p in ordered:
+        if (
+            strokes
+            and cfg.link_passes
+            and j == last_pass + 1
+            and np.linalg.norm(p.points[0] - strokes[-1].points[-1]) <= cfg.link_limit_mm
+        ):
+            strokes[-1] = _bridge(strokes[-1], p, cfg.step_mm)
+        else:
+            strokes.append(p)
+        last_pass = j
+    return strokes, len(kept)
+
+
+def resample_polyline(
+    points: np.ndarray, directions: np.ndarray, step_mm: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Sample a polyline every ``step_mm`` of arc length from its start (constant gun speed).
+
+    Directions are interpolated linearly and renormalised. The tail shorter than one step is
+    dropped: the gun moves on for less than one sampling period there.
+    """
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    keep = np.concatenate([[True], seg > 0])
+    s, points, directions = s[keep], points[keep], directions[keep]
+    q = np.arange(0.0, s[-1] + 1e-9 * max(s[-1], 1.0), step_mm)
+    p = np.stack([np.interp(q, s, points[:, k]) for k in range(3)], axis=1)
+    d = np.stack([np.interp(q, s, directions[:, k]) for k in range(3)], axis=1)
+    d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
+    return p, d
+
+
+def _clear_runs(mesh, p: Piece, d: np.ndarray, eps_mm: float, min_len: float) -> list[slice]:  # noqa: ANN001
+    """Index runs of a stroke whose gun (behind each point, along ``-d``) is clear of the part."""
+    ok = visible_from(mesh, p.points, -d, eps_mm)
+    runs, start = [], None
+    for i, good in enumerate([*ok.tolist(), False]):
+        if good and start is None:
+            start = i
+        elif not good and start is not None:
+            sub = p.points[start:i]
+            if len(sub) >= 2 and np.linalg.norm(np.diff(sub, axis=0), axis=1).sum() >= min_len:
+                runs.append(slice(start, i))
+            start = None
+    return runs
+
+
+def plan_raster_detailed(mesh, cfg: RasterConfig | None = None) -> RasterPlan:  # noqa: ANN001
+    """:func:`plan_raster` plus the per-side bookkeeping written to ``plan.json``."""
+    cfg = RasterConfig() if cfg is None else cfg
+    if len(mesh.faces) == 0 or float(mesh.area) <= 0:
+        raise InputError("cannot plan a raster on an empty mesh")
+    _, axes, _ = principal_axes(mesh)
+    scale = float(np.linalg.norm(np.ptp(np.asarray(mesh.vertices), axis=0)))
+    eps = 1e-4 * scale
+    fine = min(cfg.step_mm, 0.01 * scale)
+    strokes: list[np.ndarray] = []
+    report: list[dict] = []
+    for side in make_sides(axes, cfg.sides):
+        passes = slice_side(mesh, side, cfg.pass_spacing_mm, math.radians(cfg.max_tilt_deg), fine, eps)
+        pieces, n_pass = _side_strokes(passes, cfg)
+        n_before = len(strokes)
+        for piece in pieces:
+            d = _directions(piece, side, cfg)
+            for run in _clear_runs(mesh, piece, d, eps, cfg.min_length_mm):
+                p, dd = resample_polyline(piece.points[run], d[run], cfg.step_mm)
+                if len(p) >= 2:
+                    strokes.append(np.concatenate([p, dd], axis=1))
+        report.append(
+            {
+                "name": side.name,
+                "axis": side.axis.tolist(),
+                "travel": side.travel.tolist(),
+                "passes": n_pass,
+                "strokes": len(strokes) - n_before,
+            }
+        )
+        log.debug("side %s: %d passes, %d strokes", side.name, n_pass, len(strokes) - n_before)
+    return RasterPlan(Program.from_strokes(strokes), axes, report)
+
+
+def _directions(piece: Piece, side: Side, cfg: RasterConfig) -> np.ndarray:
+    if cfg.orientation == "normal":
+        return -piece.normals
+    return np.broadcast_to(-side.axis, piece.points.shape).copy()
+
+
+def plan_raster(mesh, cfg: RasterConfig | None = None) -> Program:  # noqa: ANN001
+    """Plan a raster program for ``mesh`` (mm): strokes of poses (deposit point, unit direction).
+
+    Deterministic. Deposit points lie on the surface except across joined gaps and pass links;
+    the nozzle (``standoff_mm`` behind each point) and the ray behind it are clear of the part.
+    """
+    return plan_raster_detailed(mesh, cfg).program
+
+
+def plan_summary(plan: RasterPlan, cfg: RasterConfig) -> dict:
+    """JSON-ready summary: parameters, stroke count, path length, duration, sides."""
+    prog = plan.program
+    lengths = prog.stroke_path_lengths_mm()
+    return {
+        "planner": "plane-slicer raster",
+        "config": cfg.to_dict(),
+        "pass_spacing_mm": cfg.pass_spacing_mm,
+        "pose_spacing_mm": cfg.step_mm,
+        "num_strokes": prog.num_strokes,
+        "num_poses": prog.num_poses,
+        "path_length_mm": float(lengths.sum()),
+        "duration_s": float(prog.num_poses * cfg.dt_s),
+        "principal_axes": plan.axes.tolist(),
+        "sides": plan.sides,
+    }
