@@ -1,0 +1,61 @@
+"""An open spray-painting simulator and the paint coverage (PC) metric.
+
+The paper's coverage numbers come from a proprietary simulator; this one is open, physically
+grounded (ANCHORS.md §2) and fast, so any program — learned, expert or from a raster planner —
+can be scored on any part. It is an approximation: its numbers are not the paper's.
+
+Model. A conic gun with its nozzle ``standoff_mm`` behind each deposit point sprays a radial
+flux footprint (beta by default, Gaussian optional) that is transferred to each surface point by
+``f_s = f_p · (h/d)² · cos γ / cos³ β``; back faces and points hidden from the nozzle (Embree
+ray casting) get nothing. Strokes are travelled at constant speed and integrated at a fixed
+arc-length step; single-pose strokes are held for ``dwell_s``. The film is evaluated on the part
+subdivided to ``max_edge_mm``; the part's own vertices keep their indices (first
+``num_original`` evaluation vertices). Units: mm, s, film in µm. Parameters:
+:class:`SprayParams`.
+
+Public API::
+
+    params = SprayParams()                                   # defaults from paintnet.conventions
+    surface = prepare_surface(mesh, params)                  # trimesh or (V, F); reuse per part
+    film = simulate_thickness(surface, program, params)      # (V_eval,) µm
+    pc = paint_coverage(pred_film, ref_film, surface.vertex_areas)   # {"pc_percent", ...}
+    m = evaluate_coverage(mesh, program, reference_program, params)  # all metrics, one dict
+    res = simulate_part(mesh, program, reference_program, params)    # films + metrics
+    ms = simulate_many([(mesh, program, reference), ...], params)    # list of metric dicts
+    prog = segments_program(segments)                        # (S, L, 6) -> one stroke each
+    write_report(out_dir, res, mesh_path=...)                # report.json, thickness.npy, PLY, PNG
+
+``paintnet simulate`` wraps :func:`simulate_part` and :func:`write_report`.
+"""
+
+from paintnet.sim.api import (
+    SimulationResult,
+    evaluate_coverage,
+    simulate_many,
+    simulate_part,
+    simulate_thickness,
+)
+from paintnet.sim.coverage import film_metrics, paint_coverage
+from paintnet.sim.params import SprayParams
+from paintnet.sim.path import GunSamples, gun_samples, segments_program
+from paintnet.sim.report import write_report
+from paintnet.sim.surface import Surface, prepare_surface
+from paintnet.sim.visibility import EmbreeMissingError
+
+__all__ = [
+    "EmbreeMissingError",
+    "GunSamples",
+    "SimulationResult",
+    "SprayParams",
+    "Surface",
+    "evaluate_coverage",
+    "film_metrics",
+    "gun_samples",
+    "paint_coverage",
+    "prepare_surface",
+    "segments_program",
+    "simulate_many",
+    "simulate_part",
+    "simulate_thickness",
+    "write_report",
+]

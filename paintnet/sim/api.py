@@ -1,0 +1,126 @@
+"""In-memory entry points of the simulator (re-exported by :mod:`paintnet.sim`)."""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from paintnet.data.program import Program
+from paintnet.sim.coverage import film_metrics, paint_coverage
+from paintnet.sim.film import simulate_film
+from paintnet.sim.params import SprayParams
+from paintnet.sim.path import gun_samples
+from paintnet.sim.surface import Surface, prepare_surface
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True, eq=False)
+class SimulationResult:
+    """Films on one part's evaluation surface and the metrics derived from them.
+
+    ``film_um`` / ``reference_film_um`` are per evaluation vertex; the part's own vertices (file
+    order) are the first ``surface.num_original`` entries (:meth:`film_at_mesh_vertices`).
+    """
+
+    surface: Surface
+    params: SprayParams
+    film_um: np.ndarray
+    metrics: dict[str, Any]
+    reference_film_um: np.ndarray | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def film_at_mesh_vertices(self) -> np.ndarray:
+        return self.film_um[: self.surface.num_original]
+
+
+def _surface(mesh: Any, params: SprayParams) -> Surface:
+    if isinstance(mesh, Surface):
+        if mesh.max_edge_mm != params.max_edge_mm:
+            log.debug("reusing a surface built with max_edge_mm=%s", mesh.max_edge_mm)
+        return mesh
+    return prepare_surface(mesh, params)
+
+
+def simulate_thickness(
+    mesh: Any, program: Program, params: SprayParams | None = None
+) -> np.ndarray:
+    """Film in µm per evaluation vertex (``mesh``: trimesh, ``(V, F)`` arrays or a Surface).
+
+    Build the Surface once with :func:`prepare_surface` to simulate many programs on one part.
+    """
+    params = params or SprayParams()
+    surface = _surface(mesh, params)
+    return simulate_film(surface, gun_samples(program, params), params).thickness_um
+
+
+def simulate_part(
+    mesh: Any,
+    program: Program,
+    reference_program: Program | None = None,
+    params: SprayParams | None = None,
+) -> SimulationResult:
+    """Simulate a program (and optionally the reference/expert program) and score it."""
+    params = params or SprayParams()
+    t0 = time.perf_counter()
+    surface = _surface(mesh, params)
+    t1 = time.perf_counter()
+    samples = gun_samples(program, params)
+    film = simulate_film(surface, samples, params)
+    metrics: dict[str, Any] = film_metrics(
+        film.thickness_um, surface.vertex_areas, film.emitted_um_mm2, params.target_film_um
+    )
+    metrics["gun_positions"] = len(samples)
+    metrics["spray_time_s"] = float(samples.dt_s.sum())
+    ref_film = None
+    if reference_program is not None:
+        ref_samples = gun_samples(reference_program, params)
+        ref = simulate_film(surface, ref_samples, params)
+        ref_film = ref.thickness_um
+        metrics.update(
+            paint_coverage(film.thickness_um, ref_film, surface.vertex_areas, params.pc_percentile)
+        )
+        ref_metrics = film_metrics(
+            ref_film, surface.vertex_areas, ref.emitted_um_mm2, params.target_film_um
+        )
+        ref_metrics["gun_positions"] = len(ref_samples)
+        ref_metrics["spray_time_s"] = float(ref_samples.dt_s.sum())
+        metrics["reference"] = ref_metrics
+    else:
+        metrics["pc_percent"] = None
+        metrics["pc_area_percent"] = None
+    t2 = time.perf_counter()
+    extra = {"surface_s": t1 - t0, "simulate_s": t2 - t1}
+    return SimulationResult(surface, params, film.thickness_um, metrics, ref_film, extra)
+
+
+def evaluate_coverage(
+    mesh: Any,
+    program: Program,
+    reference_program: Program | None = None,
+    params: SprayParams | None = None,
+) -> dict[str, Any]:
+    """Metrics only (see :mod:`paintnet.sim.coverage`); PC keys need a reference program."""
+    return simulate_part(mesh, program, reference_program, params).metrics
+
+
+def simulate_many(
+    items: Sequence[tuple[Any, Program] | tuple[Any, Program, Program | None]],
+    params: SprayParams | None = None,
+) -> list[dict[str, Any]]:
+    """:func:`evaluate_coverage` over many parts: items are ``(mesh, program[, reference])``.
+
+    A plain loop in this process: each part already uses every core in its ball queries, and
+    Embree scenes do not pickle, so a process pool would mostly add copying.
+    """
+    out = []
+    for item in items:
+        mesh, program = item[0], item[1]
+        ref = item[2] if len(item) > 2 else None
+        out.append(evaluate_coverage(mesh, program, ref, params))
+    return out

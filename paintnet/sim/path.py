@@ -1,0 +1,93 @@
+"""Turning a program into timed gun positions: constant speed, fixed arc-length step.
+
+Each stroke is treated as a polyline through its deposit points, travelled at
+``gun_speed_mm_s``. It is re-sampled at ``n = ceil(L / step_mm)`` equal arc-length intervals and
+one gun position is placed at the middle of each (midpoint rule), held for ``(L/n) / speed``
+seconds; the spray direction is interpolated linearly between the two neighbouring poses and
+re-normalised. The film therefore depends on the path, not on how densely it was sampled. A
+stroke of a single pose, or of zero length, is held at its first pose for ``dwell_s``.
+
+Unordered predicted segments are simulated by making each segment its own stroke
+(:func:`segments_program`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from paintnet.data.program import Program
+from paintnet.sim.params import SprayParams
+
+
+@dataclass(frozen=True)
+class GunSamples:
+    """Timed gun positions: deposit points ``(K, 3)`` mm, unit directions ``(K, 3)``, ``dt_s`` ``(K,)``."""
+
+    points: np.ndarray
+    directions: np.ndarray
+    dt_s: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.dt_s)
+
+    def nozzles(self, standoff_mm: float) -> np.ndarray:
+        return self.points - standoff_mm * self.directions
+
+
+def segments_program(segments: np.ndarray, num_segments: int | None = None) -> Program:
+    """A program that executes each ``(L, 6)`` segment as its own stroke (predicted segments)."""
+    seg = np.asarray(segments, dtype=np.float64)
+    if seg.ndim != 3 or seg.shape[-1] != 6:
+        raise ValueError(f"segments must be (S, L, 6), got {seg.shape}")
+    n = len(seg) if num_segments is None else int(num_segments)
+    return Program.from_strokes(list(seg[:n]))
+
+
+def _unit(d: np.ndarray) -> np.ndarray:
+    n = np.linalg.norm(d, axis=-1, keepdims=True)
+    return d / np.where(n > 0, n, 1.0)
+
+
+def gun_samples(program: Program, params: SprayParams) -> GunSamples:
+    """Timed gun positions of a whole program (vectorised over strokes)."""
+    poses = program.poses
+    if len(poses) == 0:
+        z = np.zeros((0, 3))
+        return GunSamples(z, z.copy(), np.zeros(0))
+    pts, dirs = poses[:, :3], _unit(poses[:, 3:])
+    si = program.stroke_index
+    same = si[1:] == si[:-1]
+    step_len = np.where(same, np.linalg.norm(np.diff(pts, axis=0), axis=1), 0.0)
+    cum = np.concatenate([[0.0], np.cumsum(step_len)])  # flat across stroke boundaries
+    starts = program.stroke_starts
+    ends = starts + program.stroke_lengths - 1
+    length = cum[ends] - cum[starts]
+    moving = length > 1e-9
+
+    out_p, out_d, out_t = [], [], []
+    # held strokes: a single pose or no travel
+    held = starts[~moving]
+    if len(held):
+        out_p.append(pts[held])
+        out_d.append(dirs[held])
+        out_t.append(np.full(len(held), params.dwell_s))
+    if moving.any():
+        L = length[moving]
+        n = np.maximum(np.ceil(L / params.step_mm - 1e-9).astype(np.int64), 1)
+        ds = L / n
+        stroke_of = np.repeat(np.arange(len(L)), n)
+        local = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)
+        s = cum[starts[moving]][stroke_of] + (local + 0.5) * ds[stroke_of]
+        j = np.searchsorted(cum, s, side="right") - 1
+        j = np.clip(j, 0, len(pts) - 2)
+        t = ((s - cum[j]) / np.where(step_len[j] > 0, step_len[j], 1.0))[:, None]
+        p = pts[j] + t * (pts[j + 1] - pts[j])
+        d = dirs[j] + t * (dirs[j + 1] - dirs[j])
+        bad = np.linalg.norm(d, axis=1) < 1e-9  # antipodal neighbours: keep the earlier one
+        d[bad] = dirs[j[bad]]
+        out_p.append(p)
+        out_d.append(_unit(d))
+        out_t.append(ds[stroke_of] / params.gun_speed_mm_s)
+    return GunSamples(np.concatenate(out_p), np.concatenate(out_d), np.concatenate(out_t))

@@ -1,0 +1,97 @@
+"""The evaluation surface: a part subdivided to a maximum edge length, with what the film needs.
+
+``trimesh.remesh.subdivide_to_size`` only *appends* midpoint vertices, so the first
+``num_original`` vertices of the evaluation surface are the mesh's own vertices in file order:
+per-vertex outputs in the file's order are ``film[:num_original]``, while metrics use every
+evaluation vertex (a 12-triangle box has no useful vertices of its own).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from paintnet.errors import InputError
+from paintnet.sim.params import SprayParams
+from paintnet.sim.visibility import Occluder
+
+
+@dataclass(frozen=True, eq=False)
+class Surface:
+    """Evaluation vertices ``(V, 3)`` mm, faces, unit vertex normals, vertex areas (mm²).
+
+    ``vertex_areas`` is one third of the area of the faces around each vertex, so they sum to
+    the part's area. ``tree`` (cKDTree of the vertices) and ``occluder`` (Embree scene of the
+    original mesh) are built once and shared by every program simulated on this part.
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    normals: np.ndarray
+    vertex_areas: np.ndarray
+    num_original: int
+    max_edge_mm: float
+    original_faces: np.ndarray
+    tree: Any
+    occluder: Occluder
+
+    @property
+    def num_vertices(self) -> int:
+        return len(self.vertices)
+
+    @property
+    def area_mm2(self) -> float:
+        return float(self.vertex_areas.sum())
+
+
+def vertex_areas_mm2(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """One third of the adjacent face areas per vertex."""
+    tri = vertices[faces]
+    a = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    return np.bincount(faces.ravel(), weights=np.repeat(a / 3.0, 3), minlength=len(vertices))
+
+
+def _as_arrays(mesh: Any) -> tuple[np.ndarray, np.ndarray]:
+    if isinstance(mesh, tuple):
+        v, f = mesh
+    else:
+        v, f = mesh.vertices, mesh.faces
+    v = np.asarray(v, dtype=np.float64)
+    f = np.asarray(f, dtype=np.int64)
+    if v.ndim != 2 or v.shape[1] != 3 or f.ndim != 2 or f.shape[1] != 3 or not len(f):
+        raise InputError(f"a mesh needs (V, 3) vertices and (F, 3) faces, got {v.shape}, {f.shape}")
+    if not np.isfinite(v).all():
+        raise InputError("mesh has NaN or infinite vertex coordinates")
+    if f.min() < 0 or f.max() >= len(v):
+        raise InputError("mesh faces index vertices that do not exist")
+    return v, f
+
+
+def prepare_surface(mesh: Any, params: SprayParams | None = None) -> Surface:
+    """Subdivide ``mesh`` (trimesh or ``(vertices, faces)``) and index it for simulation."""
+    import trimesh
+    from scipy.spatial import cKDTree
+
+    params = params or SprayParams()
+    v0, f0 = _as_arrays(mesh)
+    # max_iter bounds the growth: each iteration at most halves the longest edge
+    longest = float(np.linalg.norm(v0[f0] - v0[np.roll(f0, 1, axis=1)], axis=2).max())
+    iters = max(0, int(np.ceil(np.log2(max(longest / params.max_edge_mm, 1.0)))) + 1)
+    v, f = trimesh.remesh.subdivide_to_size(v0, f0, params.max_edge_mm, max_iter=iters)
+    if not np.array_equal(v[: len(v0)], v0):  # the property the per-vertex outputs rely on
+        raise RuntimeError("subdivision reordered the original vertices")
+    fine = trimesh.Trimesh(v, f, process=False)
+    normals = np.asarray(fine.vertex_normals, dtype=np.float64)
+    return Surface(
+        vertices=v,
+        faces=f,
+        normals=normals,
+        vertex_areas=vertex_areas_mm2(v, f),
+        num_original=len(v0),
+        max_edge_mm=params.max_edge_mm,
+        original_faces=f0,
+        tree=cKDTree(v),
+        occluder=Occluder(v0, f0),
+    )
