@@ -2,8 +2,8 @@
 
 For every timed gun position (:mod:`paintnet.sim.path`) the candidate vertices are those in the
 smallest ball holding the truncated spray cone (:func:`paintnet.sim.deposition.cull_ball`),
-found with a cKDTree for a chunk of positions at once. The transfer formula rejects points
-outside the cone, too deep or back-facing; the survivors of a chunk go to Embree in one batched
+found with a cKDTree for a chunk of positions at once. The transfer formula (a numba kernel, :mod:`paintnet.sim.kernels`) rejects
+points outside the cone, too deep or back-facing; the survivors of a chunk go to Embree in one batched
 occlusion call, and the film is accumulated with ``bincount``. Because the ball provably holds
 every point that can receive paint, the result equals the all-pairs computation
 (:mod:`paintnet.sim.naive`) exactly up to float rounding.
@@ -17,7 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from paintnet.sim.deposition import cull_ball, emitted_rate_um_mm2_s, transfer_rate_um_s
+from paintnet.sim.deposition import cull_ball, emitted_rate_um_mm2_s
+from paintnet.sim.kernels import pair_rates_um_s
 from paintnet.sim.params import SprayParams
 from paintnet.sim.path import GunSamples
 from paintnet.sim.surface import Surface
@@ -82,12 +83,14 @@ def _accumulate(
     params: SprayParams,
     nv: int,
 ) -> np.ndarray:
-    rate, u, dist = transfer_rate_um_s(
-        surface.vertices[vi], surface.normals[vi], nozzles[ki], samples.directions[ki], params
+    rate = pair_rates_um_s(
+        surface.vertices, surface.normals, vi, ki, nozzles, samples.directions, params
     )
-    hit = rate > 0
-    ki, vi, rate, u, dist = ki[hit], vi[hit], rate[hit], u[hit], dist[hit]
+    hit = np.flatnonzero(rate > 0)
+    ki, vi, rate = ki[hit], vi[hit], rate[hit]
     if params.occlusion and len(ki):
-        blocked = surface.occluder.blocked(nozzles[ki], u, dist - params.ray_eps_mm)
-        rate = np.where(blocked, 0.0, rate)
+        v = surface.vertices[vi] - nozzles[ki]
+        dist = np.sqrt(np.einsum("ij,ij->i", v, v))
+        blocked = surface.occluder.blocked(nozzles[ki], v / dist[:, None], dist - params.ray_eps_mm)
+        rate[blocked] = 0.0
     return np.bincount(vi, weights=rate * samples.dt_s[ki], minlength=nv)

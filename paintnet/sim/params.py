@@ -62,7 +62,7 @@ class SprayParams:
     dwell_s: float = 0.05
     step_mm: float = 0.1 * FOOTPRINT_RADIUS_MM
     reach_mm: float = 100.0
-    max_edge_mm: float = 10.0
+    max_edge_mm: float = 20.0
     ray_eps_mm: float = 1.0
     occlusion: bool = True
     target_film_um: float = 15.0
