@@ -22,6 +22,7 @@ COMMANDS: dict[str, str] = {
     "info": "info",
     "inspect": "inspect_cmd",
     "demo": "demo",
+    "simulate": "simulate",
 }
 
 EXIT_INPUT_ERROR = 2

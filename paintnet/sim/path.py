@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from paintnet.data.program import Program
+from paintnet.errors import InputError
 from paintnet.sim.params import SprayParams
 
 
@@ -56,6 +57,10 @@ def gun_samples(program: Program, params: SprayParams) -> GunSamples:
     if len(poses) == 0:
         z = np.zeros((0, 3))
         return GunSamples(z, z.copy(), np.zeros(0))
+    if not np.isfinite(poses).all():
+        raise InputError("program has NaN or infinite pose values")
+    if (np.linalg.norm(poses[:, 3:], axis=1) < 1e-9).any():
+        raise InputError("program has poses with a zero spray direction")
     pts, dirs = poses[:, :3], _unit(poses[:, 3:])
     si = program.stroke_index
     same = si[1:] == si[:-1]

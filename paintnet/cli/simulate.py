@@ -1,0 +1,85 @@
+"""``paintnet simulate``: film thickness and coverage of a program on a part (open simulator)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+HELP = "simulate spray painting of a trajectory on a mesh; write film thickness and coverage"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    from paintnet.sim.params import PROFILES, SprayParams
+
+    d = SprayParams()
+    p.add_argument("--mesh", required=True, help="part mesh (OBJ, PLY, STL) in mm")
+    p.add_argument("--trajectory", required=True, help="trajectory.txt to simulate")
+    p.add_argument("--reference", help="reference (expert) trajectory.txt: enables PC")
+    p.add_argument("--out", required=True, help="output folder (not inside an input folder)")
+    p.add_argument("--params", help="JSON file of SprayParams fields (flags below override it)")
+    g = p.add_argument_group("spray gun")
+    g.add_argument("--standoff-mm", type=float, help=f"default {d.standoff_mm}")
+    g.add_argument("--footprint-radius-mm", type=float, help=f"default {d.footprint_radius_mm}")
+    g.add_argument("--profile", choices=PROFILES, help=f"default {d.profile}")
+    g.add_argument("--beta", type=float, help=f"beta profile exponent, default {d.beta}")
+    g.add_argument("--gaussian-sigma-mm", type=float, help=f"default {d.gaussian_sigma_mm}")
+    g.add_argument("--peak-rate-um-s", type=float, help=f"default {d.peak_rate_um_s}")
+    g.add_argument("--gun-speed-mm-s", type=float, help=f"default {d.gun_speed_mm_s}")
+    g.add_argument("--dwell-s", type=float, help=f"single-pose strokes, default {d.dwell_s}")
+    g.add_argument("--step-mm", type=float, help=f"integration step, default {d.step_mm}")
+    g.add_argument("--reach-mm", type=float, help=f"default {d.reach_mm}")
+    g.add_argument(
+        "--max-edge-mm", type=float, help=f"evaluation resolution, default {d.max_edge_mm}"
+    )
+    g.add_argument("--target-film-um", type=float, help=f"default {d.target_film_um}")
+    p.add_argument("--no-png", action="store_true", help="skip coverage.png")
+
+
+PARAM_FLAGS = (
+    "standoff_mm",
+    "footprint_radius_mm",
+    "profile",
+    "beta",
+    "gaussian_sigma_mm",
+    "peak_rate_um_s",
+    "gun_speed_mm_s",
+    "dwell_s",
+    "step_mm",
+    "reach_mm",
+    "max_edge_mm",
+    "target_film_um",
+)
+
+
+def run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from paintnet.errors import InputError
+    from paintnet.io.atomic import ensure_outside
+    from paintnet.io.mesh import load_mesh
+    from paintnet.io.trajectory import read_trajectory
+    from paintnet.sim import SprayParams, simulate_part, write_report
+
+    inputs = [x for x in (args.mesh, args.trajectory, args.reference, args.params) if x]
+    ensure_outside(args.out, inputs)
+    values: dict[str, object] = {}
+    if args.params:
+        try:
+            values = json.loads(Path(args.params).read_text(encoding="utf-8"))
+        except (OSError, ValueError) as e:
+            raise InputError(f"cannot read spray parameters ({e})", args.params) from None
+        if not isinstance(values, dict):
+            raise InputError("spray parameters must be a JSON object", args.params)
+    values.update({k: getattr(args, k) for k in PARAM_FLAGS if getattr(args, k) is not None})
+    params = SprayParams.from_dict(values)
+    mesh = load_mesh(args.mesh)
+    program = read_trajectory(args.trajectory)
+    reference = read_trajectory(args.reference) if args.reference else None
+    result = simulate_part(mesh, program, reference, params)
+    files = {"mesh": args.mesh, "trajectory": args.trajectory, "reference": args.reference}
+    report = write_report(
+        args.out, result, {k: str(v) for k, v in files.items() if v}, png=not args.no_png
+    )
+    keys = ("pc_percent", "pc_area_percent", "mean_film_um", "film_cv", "overspray_percent")
+    print(json.dumps({k: report.get(k) for k in keys}))
+    return 0
