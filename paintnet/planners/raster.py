@@ -139,6 +139,7 @@ def _bridge(a: Piece, b: Piece, step_mm: float) -> Piece:
     return Piece(
         np.concatenate([a.points, p0 + f * (p1 - p0), b.points]),
         np.concatenate([a.normals, mid_n, b.normals]),
+        np.concatenate([a.on_surface, np.zeros(len(f), dtype=bool), b.on_surface]),
     )
 
 
@@ -196,9 +197,28 @@ def resample_polyline(
     return p, d
 
 
-def _clear_runs(mesh, p: Piece, d: np.ndarray, eps_mm: float, min_len: float) -> list[slice]:  # noqa: ANN001
-    """Index runs of a stroke whose gun (behind each point, along ``-d``) is clear of the part."""
-    ok = visible_from(mesh, p.points, -d, eps_mm)
+def gun_clear(mesh, piece: Piece, d: np.ndarray, standoff_mm: float, eps_mm: float) -> np.ndarray:  # noqa: ANN001
+    """``(n,)`` bool: the gun behind each point (nozzle at ``p - standoff * d`` and beyond) is clear.
+
+    On the surface, the ray from the point back along ``-d`` must miss the part (so the spray
+    reaches it and the nozzle is outside). Bridge and link points may lie inside a convex part
+    (a chord under a curved surface), so there the ray starts at the nozzle: it must miss the
+    part too, which also rules out a nozzle inside a closed part.
+    """
+    start = np.where(piece.on_surface[:, None], piece.points, piece.points - standoff_mm * d)
+    return visible_from(mesh, start, -d, eps_mm)
+
+
+def _clear_runs(
+    mesh,  # noqa: ANN001
+    p: Piece,
+    d: np.ndarray,
+    cfg: RasterConfig,
+    eps_mm: float,
+) -> list[slice]:
+    """Index runs of a stroke whose gun is clear of the part and that are long enough."""
+    ok = gun_clear(mesh, p, d, cfg.standoff_mm, eps_mm)
+    min_len = cfg.min_length_mm
     runs, start = [], None
     for i, good in enumerate([*ok.tolist(), False]):
         if good and start is None:
@@ -228,7 +248,7 @@ def plan_raster_detailed(mesh, cfg: RasterConfig | None = None) -> RasterPlan:  
         n_before = len(strokes)
         for piece in pieces:
             d = _directions(piece, side, cfg)
-            for run in _clear_runs(mesh, piece, d, eps, cfg.min_length_mm):
+            for run in _clear_runs(mesh, piece, d, cfg, eps):
                 p, dd = resample_polyline(piece.points[run], d[run], cfg.step_mm)
                 if len(p) >= 2:
                     strokes.append(np.concatenate([p, dd], axis=1))

@@ -42,13 +42,21 @@ class Piece:
     """``(n, 3)`` mm, on the surface."""
     normals: np.ndarray
     """``(n, 3)`` unit outward face normals at the points."""
+    on_surface: np.ndarray | None = None
+    """``(n,)`` bool, False at points added to bridge gaps or link passes (all True if None)."""
+
+    def __post_init__(self) -> None:
+        if self.on_surface is None:
+            object.__setattr__(self, "on_surface", np.ones(len(self.points), dtype=bool))
 
     @property
     def length_mm(self) -> float:
         return float(np.linalg.norm(np.diff(self.points, axis=0), axis=1).sum())
 
     def reversed(self) -> Piece:
-        return Piece(self.points[::-1].copy(), self.normals[::-1].copy())
+        return Piece(
+            self.points[::-1].copy(), self.normals[::-1].copy(), self.on_surface[::-1].copy()
+        )
 
 
 def _triangle_moments(mesh) -> tuple[np.ndarray, np.ndarray, float]:  # noqa: ANN001
