@@ -23,6 +23,7 @@ COMMANDS: dict[str, str] = {
     "inspect": "inspect_cmd",
     "demo": "demo",
     "simulate": "simulate",
+    "plan-raster": "plan_raster",
 }
 
 EXIT_INPUT_ERROR = 2
