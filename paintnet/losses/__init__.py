@@ -1,0 +1,21 @@
+"""Training losses and the pose-wise Chamfer used by evaluation (paper eqs. (1)–(2), §V-B).
+
+Public API: :mod:`paintnet.losses.chamfer` (generic masked Chamfer), :mod:`paintnet.losses.paintnet`
+(segment Chamfer, attraction, total loss, PCD core) and :mod:`paintnet.losses.multipath`
+(multi-path regression baseline).
+"""
+
+from paintnet.losses.chamfer import chamfer_terms, nearest_sq_dist
+from paintnet.losses.multipath import multipath_loss, strokes_to_fixed
+from paintnet.losses.paintnet import attraction_loss, paintnet_loss, pose_chamfer, segment_chamfer
+
+__all__ = [
+    "attraction_loss",
+    "chamfer_terms",
+    "multipath_loss",
+    "nearest_sq_dist",
+    "paintnet_loss",
+    "pose_chamfer",
+    "segment_chamfer",
+    "strokes_to_fixed",
+]

@@ -1,0 +1,39 @@
+"""Entry points of the model package: configs, :func:`build_model`, neighbourhood caching.
+
+Everything the trainer and the predictor need is importable from here::
+
+    from paintnet.model.build import ModelConfig, build_model, compute_groups, SAGroups
+"""
+
+from __future__ import annotations
+
+import torch
+
+from paintnet.model.config import ENCODER_PRESETS, EncoderConfig, ModelConfig, SALevel
+from paintnet.model.groups import SAGroups, compute_groups
+from paintnet.model.planner import PaintNetPlanner
+from paintnet.model.pretrained import load_modelnet_encoder
+
+__all__ = [
+    "ENCODER_PRESETS",
+    "EncoderConfig",
+    "ModelConfig",
+    "PaintNetPlanner",
+    "SAGroups",
+    "SALevel",
+    "build_model",
+    "compute_groups",
+    "load_modelnet_encoder",
+]
+
+
+def build_model(cfg: ModelConfig, seed: int | None = None) -> PaintNetPlanner:
+    """The planner for ``cfg``; with ``seed``, its initial weights depend on nothing else.
+
+    The seed is applied inside a forked RNG, so the caller's global torch RNG is untouched.
+    """
+    if seed is None:
+        return PaintNetPlanner(cfg)
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(seed)
+        return PaintNetPlanner(cfg)

@@ -1,0 +1,126 @@
+"""PointNet++ SSG encoder (no normals), channels-last.
+
+The original applies ``Conv2d(1×1) → BatchNorm2d → ReLU`` to a ``(B, C, ns, S)`` tensor. A 1×1
+convolution is a ``Linear`` over channels and BatchNorm2d normalises per channel over all other
+axes, so ``Linear → BatchNorm1d → ReLU`` on the flattened ``(B·S·ns, C)`` rows is the same function
+with the same parameters (the ModelNet weights map 1:1, see :mod:`paintnet.model.pretrained`) —
+and on a CPU it runs faster, most of all under bf16 autocast (CPU_FEASIBILITY §2).
+
+Grouping follows the reference: relative xyz of the neighbours, *then* their features, max-pooled
+over the neighbourhood; the group-all level takes absolute xyz then features.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from paintnet.model.config import EncoderConfig
+from paintnet.model.groups import SAGroups, compute_groups
+
+
+class LinearBNReLU(nn.Module):
+    """``Linear → BatchNorm1d → ReLU`` on 2-D ``(rows, C)`` input."""
+
+    def __init__(self, c_in: int, c_out: int):
+        super().__init__()
+        self.linear = nn.Linear(c_in, c_out)
+        self.bn = nn.BatchNorm1d(c_out)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return torch.relu(self.bn(self.linear(x)))
+
+
+class SharedMLP(nn.Module):
+    """Point-wise MLP over the last axis of a tensor of any shape."""
+
+    def __init__(self, c_in: int, widths: tuple[int, ...]):
+        super().__init__()
+        dims = (c_in, *widths)
+        self.layers = nn.ModuleList(LinearBNReLU(a, b) for a, b in zip(dims, dims[1:]))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        lead = x.shape[:-1]
+        y = x.reshape(-1, x.shape[-1])
+        for layer in self.layers:
+            y = layer(y)
+        return y.reshape(*lead, y.shape[-1])
+
+
+def _gather_rows(x: torch.Tensor, idx: torch.Tensor) -> torch.Tensor:
+    """``x`` ``(B, N, C)``, ``idx`` ``(B, *I)`` → ``(B, *I, C)`` via one flat ``index_select``.
+
+    ``index_select``'s backward is a single ``index_add``, cheaper on CPU than advanced indexing.
+    """
+    b, n, c = x.shape
+    offset = (torch.arange(b, device=idx.device) * n).view(b, *([1] * (idx.ndim - 1)))
+    flat = (idx + offset).reshape(-1)
+    return x.reshape(b * n, c).index_select(0, flat).view(*idx.shape, c)
+
+
+class SetAbstraction(nn.Module):
+    """One sampled level: gather neighbourhoods, shared MLP, max over neighbours."""
+
+    def __init__(self, c_in: int, widths: tuple[int, ...]):
+        super().__init__()
+        self.mlp = SharedMLP(c_in + 3, widths)
+
+    def forward(
+        self,
+        xyz: torch.Tensor,
+        feats: torch.Tensor | None,
+        centers: torch.Tensor,
+        neighbors: torch.Tensor,
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        new_xyz = _gather_rows(xyz, centers)  # (B, S, 3)
+        rel = _gather_rows(xyz, neighbors) - new_xyz.unsqueeze(2)  # (B, S, ns, 3)
+        grouped = rel if feats is None else torch.cat([rel, _gather_rows(feats, neighbors)], -1)
+        return new_xyz, self.mlp(grouped).amax(dim=2)
+
+
+class GroupAll(nn.Module):
+    """Final level: every point is one neighbourhood; absolute xyz then features."""
+
+    def __init__(self, c_in: int, widths: tuple[int, ...]):
+        super().__init__()
+        self.mlp = SharedMLP(c_in + 3, widths)
+
+    def forward(self, xyz: torch.Tensor, feats: torch.Tensor | None) -> torch.Tensor:
+        grouped = xyz if feats is None else torch.cat([xyz, feats], -1)
+        return self.mlp(grouped).amax(dim=1)
+
+
+class PointNet2Encoder(nn.Module):
+    """Cloud ``(B, N, 3)`` → global feature ``(B, encoder.out_dim)``.
+
+    Submodules are named ``sa1, sa2, …`` like the reference (the last one is the group-all level).
+    """
+
+    def __init__(self, encoder: EncoderConfig, ops_backend: str = "auto", fps_start: int = 0):
+        super().__init__()
+        self.config = encoder
+        self.ops_backend = ops_backend
+        self.fps_start = fps_start
+        c = 0
+        for i, lv in enumerate(encoder.levels):
+            self.add_module(f"sa{i + 1}", SetAbstraction(c, lv.mlp))
+            c = lv.mlp[-1]
+        self.add_module(f"sa{len(encoder.levels) + 1}", GroupAll(c, encoder.global_mlp))
+
+    def groups(self, points: torch.Tensor) -> SAGroups:
+        """Neighbourhoods of ``points`` with this encoder's backend (no gradient)."""
+        return compute_groups(points.detach(), self.config, self.ops_backend, self.fps_start)
+
+    def forward(self, points: torch.Tensor, groups: SAGroups | None = None) -> torch.Tensor:
+        if points.ndim != 3 or points.shape[-1] != 3:
+            raise ValueError(f"points must be (B, N, 3), got {tuple(points.shape)}")
+        if groups is None:
+            groups = self.groups(points)
+        else:
+            groups.check(self.config, points.shape[0])
+        groups = groups.to_torch(points.device)
+        xyz, feats = points, None
+        for i in range(len(self.config.levels)):
+            sa = getattr(self, f"sa{i + 1}")
+            xyz, feats = sa(xyz, feats, groups.centers[i], groups.neighbors[i])
+        return getattr(self, f"sa{len(self.config.levels) + 1}")(xyz, feats)
