@@ -183,16 +183,40 @@ def _densify(segments: np.ndarray, step_mm: float) -> tuple[np.ndarray, np.ndarr
     return p0 + frac[:, None] * (p1 - p0), seg
 
 
+TILT_RAD = 1e-3
+"""Tilt of the two extra rays of :func:`visible_from` (see there)."""
+
+
+def _perpendiculars(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors perpendicular to each unit ``d`` and to each other."""
+    e = np.eye(3)[np.argmin(np.abs(d), axis=1)]
+    t1 = np.cross(d, e)
+    t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
+    return t1, np.cross(d, t1)
+
+
 def visible_from(mesh, points: np.ndarray, directions: np.ndarray, eps_mm: float) -> np.ndarray:  # noqa: ANN001
     """``(n,)`` bool: a ray from each point out along its direction (unit) misses the mesh.
 
-    The ray starts ``eps_mm`` off the surface so that it does not hit the face it starts on
-    (embree works in float32).
+    The ray starts ``eps_mm`` off the point so that it does not hit the face it starts on.
+    Embree works in float32 and reports spurious hits for rays that lie in a face's plane (a ray
+    from a box edge along the neighbouring face), so a point counts as hidden only when the ray
+    and two rays tilted by ``TILT_RAD`` in perpendicular directions all hit: at least one tilted
+    ray leaves any plane that contains the original one.
     """
     if len(points) == 0:
         return np.zeros(0, dtype=bool)
-    hit = mesh.ray.intersects_any(points + eps_mm * directions, directions)
-    return ~np.asarray(hit, dtype=bool)
+    d = np.ascontiguousarray(directions, dtype=np.float64)
+    origins = points + eps_mm * d
+    hidden = np.asarray(mesh.ray.intersects_any(origins, d), dtype=bool)
+    idx = np.flatnonzero(hidden)
+    if len(idx):
+        for t in _perpendiculars(d[idx]):
+            still = np.asarray(mesh.ray.intersects_any(origins[idx], d[idx] + TILT_RAD * t), bool)
+            hidden[idx] &= still
+            if not hidden[idx].any():
+                break
+    return ~hidden
 
 
 def slice_side(
