@@ -108,10 +108,16 @@ def render_png(
     lo, hi = vertices.min(axis=0), vertices.max(axis=0)
     fig = plt.figure(figsize=(12, 9), dpi=90)
     views = [(30, -60), (30, 120), (90, -90), (-30, 30)]
+    normals = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
+    closed = _is_closed(faces)
     for k, (elev, azim) in enumerate(views):
         ax = fig.add_subplot(2, 2, k + 1, projection="3d")
+        # matplotlib sorts polygons only roughly; on a closed surface drop the faces turned away
+        e, a = np.radians(elev), np.radians(azim)
+        eye = np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
+        keep = normals @ eye > 0 if closed else np.ones(len(tris), dtype=bool)
         ax.add_collection3d(
-            Poly3DCollection(tris, facecolors=colors, edgecolors="none", linewidths=0)
+            Poly3DCollection(tris[keep], facecolors=colors[keep], edgecolors="none", linewidths=0)
         )
         ax.set_xlim(lo[0], hi[0])
         ax.set_ylim(lo[1], hi[1])
@@ -127,6 +133,13 @@ def render_png(
     with atomic_open(path, "wb") as f:
         fig.savefig(f, format="png")
     plt.close(fig)
+
+
+def _is_closed(faces: np.ndarray) -> bool:
+    """Every edge shared by exactly two faces, in opposite directions (consistently oriented)."""
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    fwd = {tuple(x) for x in e.tolist()}
+    return len(fwd) == len(e) and all((b, a) in fwd for a, b in fwd)
 
 
 def write_report(
