@@ -1,0 +1,120 @@
+"""Checkpoints that load anywhere: a dict of tensors and plain Python values, config as JSON.
+
+A checkpoint holds the model, optimiser and scheduler states, the RNG states of Python, NumPy
+and torch (CPU and CUDA), the epoch/step counters and the run's full config as a JSON string.
+Nothing is pickled as a class, so ``torch.load(..., weights_only=True, map_location="cpu")``
+reads it on any machine, with or without a GPU. Writes are atomic (temp file + rename), so a
+run killed mid-save keeps its previous checkpoint.
+"""
+
+from __future__ import annotations
+
+import json
+import random
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from paintnet.errors import InputError
+from paintnet.io.atomic import atomic_open
+
+FORMAT = "paintnet-checkpoint-v1"
+LAST = "last.pt"
+BEST = "best.pt"
+
+
+def rng_state() -> dict[str, Any]:
+    """The RNG states of Python, NumPy (legacy global) and torch, as loadable plain values."""
+    np_state = np.random.get_state(legacy=False)
+    state: dict[str, Any] = {
+        "python": random.getstate(),
+        "numpy": {
+            "bit_generator": str(np_state["bit_generator"]),
+            "key": torch.from_numpy(np.asarray(np_state["state"]["key"], dtype=np.int64)),
+            "pos": int(np_state["state"]["pos"]),
+            "has_gauss": int(np_state["has_gauss"]),
+            "gauss": float(np_state["gauss"]),
+        },
+        "torch": torch.get_rng_state(),
+    }
+    if torch.cuda.is_available():
+        state["cuda"] = torch.cuda.get_rng_state_all()
+    return state
+
+
+def set_rng_state(state: dict[str, Any]) -> None:
+    """Restore what :func:`rng_state` captured (CUDA states only where CUDA exists)."""
+    py = state["python"]
+    random.setstate((py[0], tuple(py[1]), py[2]))
+    n = state["numpy"]
+    np.random.set_state(
+        {
+            "bit_generator": n["bit_generator"],
+            "state": {"key": n["key"].numpy().astype(np.uint32), "pos": n["pos"]},
+            "has_gauss": n["has_gauss"],
+            "gauss": n["gauss"],
+        }
+    )
+    torch.set_rng_state(state["torch"].cpu())
+    if "cuda" in state and torch.cuda.is_available():
+        cuda = [s.cpu() for s in state["cuda"]][: torch.cuda.device_count()]
+        torch.cuda.set_rng_state_all(cuda)
+
+
+def _to_cpu(obj: Any) -> Any:
+    if isinstance(obj, torch.Tensor):
+        return obj.detach().cpu()
+    if isinstance(obj, dict):
+        return {k: _to_cpu(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return type(obj)(_to_cpu(v) for v in obj)
+    return obj
+
+
+def save_checkpoint(
+    path: str | Path,
+    *,
+    model: dict[str, torch.Tensor],
+    config: dict[str, Any],
+    epoch: int,
+    step: int,
+    optimizer: dict[str, Any] | None = None,
+    scheduler: dict[str, Any] | None = None,
+    extra: dict[str, Any] | None = None,
+    with_rng: bool = True,
+) -> None:
+    """Write a checkpoint atomically; ``model`` etc. are ``state_dict()`` results."""
+    payload: dict[str, Any] = {
+        "format": FORMAT,
+        "config_json": json.dumps(config, sort_keys=True),
+        "epoch": int(epoch),
+        "step": int(step),
+        "model": _to_cpu(model),
+        "optimizer": _to_cpu(optimizer) if optimizer is not None else None,
+        "scheduler": scheduler,
+        "extra": extra or {},
+    }
+    if with_rng:
+        payload["rng"] = rng_state()
+    with atomic_open(path, "wb") as f:
+        torch.save(payload, f)
+
+
+def load_checkpoint(path: str | Path) -> dict[str, Any]:
+    """Read a checkpoint on CPU with ``weights_only=True``; ``config`` is the parsed JSON."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / BEST if (path / BEST).is_file() else path / LAST
+    if not path.is_file():
+        raise InputError("checkpoint not found", path)
+    try:
+        ck = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as e:  # a truncated or foreign file
+        raise InputError(f"cannot read checkpoint ({type(e).__name__}: {e})", path) from None
+    if not isinstance(ck, dict) or ck.get("format") != FORMAT:
+        raise InputError(f"not a paintnet checkpoint (expected format {FORMAT})", path)
+    ck["config"] = json.loads(ck["config_json"])
+    ck["path"] = str(path)
+    return ck

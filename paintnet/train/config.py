@@ -1,0 +1,262 @@
+"""The training run's configuration: one frozen dataclass, saved as plain JSON with every run.
+
+:class:`TrainConfig` nests the data preprocessing (:class:`PreprocessConfig`) and the network
+(:class:`ModelConfig`) and adds the optimiser, loss, schedule and bookkeeping fields. Runs start
+from a named preset (:data:`PRESETS`) and any value can be overridden by name
+(:func:`build_config`); the network's output size (K*) is derived from the trajectory size, λ and
+overlap so that the two never disagree.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields, replace
+from typing import Any
+
+from paintnet.data.dataset import PreprocessConfig
+from paintnet.data.segments import k_star
+from paintnet.errors import InputError
+from paintnet.model.config import EncoderConfig, ModelConfig
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Everything that determines a training run (besides the data on disk)."""
+
+    data: PreprocessConfig = field(default_factory=PreprocessConfig)
+    model: ModelConfig = field(default_factory=ModelConfig)
+    categories: tuple[str, ...] = ("cuboids",)
+    preset: str = "custom"
+    epochs: int = 1200
+    batch_size: int = 32
+    lr: float = 1e-3
+    weight_decay: float = 0.0
+    lr_step_size: int = 400
+    """StepLR period in epochs (the configs' ``steplr``); the LR is multiplied by ``lr_gamma``."""
+    lr_gamma: float = 0.5
+    alpha: float = 0.5
+    """Weight of the attraction loss L_b2e (paper's α)."""
+    legacy_start_velocity: bool = False
+    """Reproduce the reference code's end-velocity bug in L_b2e (comparisons only)."""
+    grad_clip: float = 0.0
+    """Clip the gradient norm to this (0: off; the paper does not clip)."""
+    val_fraction: float = 0.1
+    """Share of the *train* split held out for validation (at least one sample)."""
+    train_fraction: float = 1.0
+    """Keep this share of the remaining train samples (seeded shuffle + truncation; few-shot)."""
+    select_on: str = "val_pcd"
+    """Validation metric that picks ``best.pt``: ``val_pcd`` or ``val_loss``."""
+    eval_every: int = 10
+    """Validate and write ``last.pt`` every this many epochs (and at the last epoch)."""
+    seed: int = 42
+    device: str = "auto"
+    precision: str = "auto"
+    dataset_scale_mm: float | None = None
+    """Per-dataset scale; ``None`` computes it from the train split(s) when the run starts."""
+    init_from: str | None = None
+    """Run directory (or checkpoint) whose weights initialise this run (fine-tuning)."""
+    encoder_init: str | None = None
+    """Optional ModelNet PointNet++ SSG checkpoint for the encoder."""
+    num_threads: int = 0
+    """torch intra-op threads (0: torch's default)."""
+
+    def __post_init__(self) -> None:
+        if isinstance(self.data, dict):
+            object.__setattr__(self, "data", PreprocessConfig.from_dict(self.data))
+        if isinstance(self.model, dict):
+            object.__setattr__(self, "model", ModelConfig.from_dict(self.model))
+        object.__setattr__(self, "categories", tuple(self.categories))
+        if not self.categories:
+            raise InputError("at least one category is needed")
+        for name in ("epochs", "batch_size", "lr_step_size", "eval_every"):
+            if int(getattr(self, name)) < 1:
+                raise InputError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if not self.lr > 0:
+            raise InputError(f"lr must be > 0, got {self.lr}")
+        if not 0.0 < self.val_fraction < 1.0:
+            raise InputError(f"val_fraction must be in (0, 1), got {self.val_fraction}")
+        if not 0.0 < self.train_fraction <= 1.0:
+            raise InputError(f"train_fraction must be in (0, 1], got {self.train_fraction}")
+        if self.select_on not in ("val_pcd", "val_loss"):
+            raise InputError(f"select_on must be val_pcd or val_loss, got {self.select_on!r}")
+        if self.model.kind == "segments" and self.model.lambda_points != self.data.lambda_points:
+            raise InputError(
+                f"model λ={self.model.lambda_points} differs from data λ={self.data.lambda_points}"
+            )
+        if self.data.pc_points < self.model.encoder.min_points:
+            raise InputError(
+                f"pc_points={self.data.pc_points} is below the encoder's first FPS level "
+                f"({self.model.encoder.min_points})"
+            )
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-able dict (nested configs as dicts, tuples as lists)."""
+        d = {f.name: getattr(self, f.name) for f in fields(self)}
+        d["data"] = self.data.to_dict()
+        d["model"] = self.model.to_dict()
+        d["categories"] = list(self.categories)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> TrainConfig:
+        """Inverse of :meth:`to_dict`; unknown keys are an :class:`InputError`."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise InputError(f"unknown training config keys: {unknown}")
+        d = dict(d)
+        d["data"] = PreprocessConfig.from_dict(d.get("data", {}))
+        d["model"] = ModelConfig.from_dict(d.get("model", {}))
+        return cls(**d)
+
+
+# Flat override names understood by build_config (CLI flags map onto these 1:1).
+DATA_KEYS = tuple(f.name for f in fields(PreprocessConfig))
+MODEL_KEYS = ("kind", "encoder", "hidden", "dropout", "num_strokes", "stroke_points", "ops_backend")
+DERIVED_KEYS = ("pred_poses",)
+TRAIN_KEYS = tuple(f.name for f in fields(TrainConfig) if f.name not in ("data", "model"))
+
+_PAPER_COMMON: dict[str, Any] = {
+    "pc_points": 5120,
+    "lambda_points": 4,
+    "overlap": 1,
+    "normalization": "per-dataset",
+    "encoder": "paper",
+    "epochs": 1200,
+    "lr_step_size": 400,
+    "batch_size": 32,
+    "lr": 1e-3,
+    "alpha": 0.5,
+    "eval_every": 10,
+}
+
+PRESETS: dict[str, dict[str, Any]] = {
+    # The paper's per-category runs (§VI-A; reference §7.1). The authors' configs say 1250 epochs,
+    # the paper 1200: we follow the paper, with the configs' StepLR period of 400 epochs.
+    "paper-cuboids": {**_PAPER_COMMON, "categories": ("cuboids",), "traj_points": 2000},
+    "paper-windows": {**_PAPER_COMMON, "categories": ("windows",), "traj_points": 500},
+    "paper-shelves": {**_PAPER_COMMON, "categories": ("shelves",), "traj_points": 4000},
+    "paper-containers": {**_PAPER_COMMON, "categories": ("containers",), "traj_points": 1000},
+    # A few minutes on 2 CPU cores: the "small" encoder, fewer points and poses, short schedule.
+    "quick": {
+        "pc_points": 2048,
+        "traj_points": 1000,
+        "lambda_points": 4,
+        "overlap": 1,
+        "normalization": "per-dataset",
+        "encoder": "small",
+        "hidden": (512, 512),
+        "epochs": 40,
+        "lr_step_size": 15,
+        "batch_size": 8,
+        "lr": 1e-3,
+        "alpha": 0.5,
+        "eval_every": 5,
+    },
+    # For tests: a model of a few hundred thousand weights that trains in seconds.
+    "tiny": {
+        "pc_points": 256,
+        "n_dense": 1024,
+        "traj_points": 120,
+        "lambda_points": 4,
+        "overlap": 1,
+        "normalization": "per-dataset",
+        "encoder": "tiny",
+        "hidden": (64, 64),
+        "dropout": 0.0,
+        "epochs": 4,
+        "lr_step_size": 2,
+        "batch_size": 4,
+        "eval_every": 1,
+    },
+}
+
+
+def preset_values(name: str) -> dict[str, Any]:
+    try:
+        return dict(PRESETS[name])
+    except KeyError:
+        raise InputError(f"unknown preset {name!r}; choose from {sorted(PRESETS)}") from None
+
+
+def build_config(preset: str = "quick", **overrides: Any) -> TrainConfig:
+    """A :class:`TrainConfig` from ``preset`` with flat ``overrides`` (``None`` values ignored).
+
+    Keys are :class:`PreprocessConfig` fields (``pc_points``, ``traj_points``, ``lambda_points``,
+    ``overlap``, ...), model keys (``kind``, ``encoder`` preset name, ``hidden``, ``dropout``,
+    ``num_strokes``, ``stroke_points``), ``pred_poses`` (predicted pose budget, default
+    ``traj_points``) and :class:`TrainConfig` fields (``epochs``, ``batch_size``, ``lr``, ...).
+    ``seed`` seeds both training and the data sampling. When λ is overridden to a value not above
+    the preset's overlap and ``overlap`` is not given, overlap becomes 0 (λ = 1 has none).
+    """
+    values = preset_values(preset)
+    given = {k: v for k, v in overrides.items() if v is not None}
+    allowed = set(DATA_KEYS) | set(MODEL_KEYS) | set(DERIVED_KEYS) | set(TRAIN_KEYS)
+    unknown = sorted(set(given) - allowed)
+    if unknown:
+        raise InputError(f"unknown config overrides: {unknown}")
+    if "lambda_points" in given and "overlap" not in given:
+        if values.get("overlap", 0) >= given["lambda_points"]:
+            values["overlap"] = 0
+    values.update(given)
+    values["preset"] = preset
+
+    data_kwargs = {k: values[k] for k in DATA_KEYS if k in values}
+    data_kwargs["seed"] = int(values.get("seed", TrainConfig.seed))
+    data = PreprocessConfig(**data_kwargs)
+    model = _model_config(data, values)
+    train_kwargs = {k: values[k] for k in TRAIN_KEYS if k in values}
+    if isinstance(train_kwargs.get("categories"), str):
+        train_kwargs["categories"] = tuple(
+            c.strip() for c in train_kwargs["categories"].split(",") if c.strip()
+        )
+    try:
+        return TrainConfig(data=data, model=model, **train_kwargs)
+    except (TypeError, ValueError) as e:
+        raise InputError(f"bad training config: {e}") from None
+
+
+def _model_config(data: PreprocessConfig, values: dict[str, Any]) -> ModelConfig:
+    kind = values.get("kind", "segments")
+    pred_poses = int(values.get("pred_poses") or data.traj_points)
+    kwargs: dict[str, Any] = {
+        "kind": kind,
+        "weight_orient": data.weight_orient,
+        "encoder": EncoderConfig.preset(values.get("encoder", "paper")),
+    }
+    for k in ("hidden", "dropout", "ops_backend"):
+        if k in values:
+            kwargs[k] = values[k]
+    if kind == "segments":
+        kwargs["lambda_points"] = data.lambda_points
+        kwargs["num_segments"] = k_star(pred_poses, data.lambda_points, data.overlap)
+    else:
+        strokes = int(values.get("num_strokes", 6))
+        kwargs["num_strokes"] = strokes
+        kwargs["stroke_points"] = int(values.get("stroke_points") or max(2, pred_poses // strokes))
+        kwargs["lambda_points"] = data.lambda_points
+    return ModelConfig(**kwargs)
+
+
+def with_overrides(cfg: TrainConfig, **changes: Any) -> TrainConfig:
+    """A copy with top-level :class:`TrainConfig` fields changed (``None`` values ignored)."""
+    return replace(cfg, **{k: v for k, v in changes.items() if v is not None})
+
+
+def config_summary(cfg: TrainConfig) -> str:
+    """One line for logs: the run's shape."""
+    k, per = cfg.model.output_shape
+    return (
+        f"{cfg.preset}: {','.join(cfg.categories)} kind={cfg.model.kind} K*={k} poses/item={per} "
+        f"pc={cfg.data.pc_points} traj={cfg.data.traj_points} epochs={cfg.epochs} "
+        f"batch={cfg.batch_size} lr={cfg.lr}"
+    )
+
+
+__all__ = [
+    "PRESETS",
+    "TrainConfig",
+    "build_config",
+    "config_summary",
+    "preset_values",
+    "with_overrides",
+]
