@@ -27,7 +27,7 @@ BEST = "best.pt"
 
 def rng_state() -> dict[str, Any]:
     """The RNG states of Python, NumPy (legacy global) and torch, as loadable plain values."""
-    np_state = np.random.get_state(legacy=False)
+    np_state = np.random.get_state(legacy=False)  # noqa: NPY002  (the global state is what we save)
     state: dict[str, Any] = {
         "python": random.getstate(),
         "numpy": {
@@ -49,7 +49,7 @@ def set_rng_state(state: dict[str, Any]) -> None:
     py = state["python"]
     random.setstate((py[0], tuple(py[1]), py[2]))
     n = state["numpy"]
-    np.random.set_state(
+    np.random.set_state(  # noqa: NPY002
         {
             "bit_generator": n["bit_generator"],
             "state": {"key": n["key"].numpy().astype(np.uint32), "pos": n["pos"]},

@@ -194,9 +194,12 @@ def build_config(preset: str = "quick", **overrides: Any) -> TrainConfig:
     unknown = sorted(set(given) - allowed)
     if unknown:
         raise InputError(f"unknown config overrides: {unknown}")
-    if "lambda_points" in given and "overlap" not in given:
-        if values.get("overlap", 0) >= given["lambda_points"]:
-            values["overlap"] = 0
+    if (
+        "lambda_points" in given
+        and "overlap" not in given
+        and values.get("overlap", 0) >= given["lambda_points"]
+    ):
+        values["overlap"] = 0
     values.update(given)
     values["preset"] = preset
 

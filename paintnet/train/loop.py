@@ -107,7 +107,7 @@ def evaluate_samples(
 
 def seed_everything(seed: int) -> None:
     random.seed(seed)
-    np.random.seed(seed % (2**32))
+    np.random.seed(seed % (2**32))  # noqa: NPY002  (code that still uses the global RNG)
     torch.manual_seed(seed)
 
 
@@ -203,7 +203,13 @@ def _train(
         splits = make_splits(root, cfg)
     else:
         splits = RunSplits(**json.loads((run_dir / "splits.json").read_text(encoding="utf-8")))
-    log.info("%s (device %s, %s, %d process(es))", config_summary(cfg), device, precision, info.world_size)
+    log.info(
+        "%s (device %s, %s, %d process(es))",
+        config_summary(cfg),
+        device,
+        precision,
+        info.world_size,
+    )
     train_set, val_set = build_sample_sets(root, cfg, splits)
     per_rank = max(2, min(cfg.batch_size, len(train_set)) // info.world_size)
 
@@ -211,9 +217,7 @@ def _train(
     model = build_model(cfg.model, seed=cfg.seed).to(device)
     if state is None:
         _init_weights(model, cfg)
-    opt = torch.optim.Adam(
-        model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True
-    )
+    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)
     sched = torch.optim.lr_scheduler.StepLR(opt, step_size=cfg.lr_step_size, gamma=cfg.lr_gamma)
     start_epoch, step = 0, 0
     best: dict[str, Any] = {"epoch": None, "metric": math.inf}
@@ -313,8 +317,10 @@ def _train(
             metrics.write(row)
         if bar is not None:
             bar.update(1)
-            bar.set_postfix(loss=f"{row.get('train_loss', math.nan):.4g}",
-                            val_pcd=f"{row.get('val_pcd', math.nan):.4g}" if "val_pcd" in row else "-")
+            bar.set_postfix(
+                loss=f"{row.get('train_loss', math.nan):.4g}",
+                val_pcd=f"{row.get('val_pcd', math.nan):.4g}" if "val_pcd" in row else "-",
+            )
         barrier(info)
     if bar is not None:
         bar.close()
