@@ -49,7 +49,9 @@ class RasterConfig:
     ``spacing_mm=None`` derives the pass spacing from the footprint and the overlap:
     ``2 * footprint_radius_mm * (1 - overlap)`` (100 mm with the shared defaults, which is
     ``PASS_SPACING_MM``). ``orientation`` ``"approach"`` sprays along the side's approach axis,
-    ``"normal"`` along the inward surface normal.
+    ``"normal"`` along the inward surface normal. ``two_sided`` ignores face winding (normals
+    are flipped towards the gun; hidden inner sides of closed parts fail the visibility test), so
+    open sheets and badly wound meshes are painted too; ``False`` trusts outward normals.
     """
 
     spacing_mm: float | None = None
@@ -65,6 +67,7 @@ class RasterConfig:
     max_tilt_deg: float = 60.0
     sides: str = "pca6"
     orientation: str = "approach"
+    two_sided: bool = True
 
     def __post_init__(self) -> None:
         positive = ["footprint_radius_mm", "standoff_mm", "speed_mm_s", "dt_s"]
@@ -243,7 +246,15 @@ def plan_raster_detailed(mesh, cfg: RasterConfig | None = None) -> RasterPlan:  
     strokes: list[np.ndarray] = []
     report: list[dict] = []
     for side in make_sides(axes, cfg.sides):
-        passes = slice_side(mesh, side, cfg.pass_spacing_mm, math.radians(cfg.max_tilt_deg), fine, eps)
+        passes = slice_side(
+            mesh,
+            side,
+            cfg.pass_spacing_mm,
+            math.radians(cfg.max_tilt_deg),
+            fine,
+            eps,
+            cfg.two_sided,
+        )
         pieces, n_pass = _side_strokes(passes, cfg)
         n_before = len(strokes)
         for piece in pieces:

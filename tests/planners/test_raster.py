@@ -254,3 +254,19 @@ def test_pca2_paints_only_the_two_largest_faces():
     plan = plan_raster_detailed(_box(), RasterConfig(sides="pca2"))
     assert [s["name"] for s in plan.sides] == ["+e3", "-e3"]
     np.testing.assert_allclose(np.abs(plan.program.poses[:, 2]), 200.0)
+
+
+def test_two_sided_ignores_winding_and_paints_open_sheets():
+    box = _box()
+    flipped = trimesh.Trimesh(box.vertices, box.faces[:, ::-1], process=False)
+    a, b = plan_raster(box), plan_raster(flipped)
+    np.testing.assert_allclose(a.poses, b.poses, atol=1e-9)
+    assert plan_raster(flipped, RasterConfig(two_sided=False)).num_poses == 0
+    # an open sheet (one square, no thickness) is painted from both of its sides
+    sheet = trimesh.Trimesh(
+        [[-300, -200, 0], [300, -200, 0], [300, 200, 0], [-300, 200, 0]], [[0, 1, 2], [0, 2, 3]]
+    )
+    plan = plan_raster_detailed(sheet)
+    z_dirs = np.unique(np.round(plan.program.poses[:, 5], 9))
+    np.testing.assert_allclose(z_dirs, [-1.0, 1.0])
+    np.testing.assert_allclose(plan.program.poses[:, 2], 0.0, atol=1e-9)
