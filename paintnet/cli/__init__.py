@@ -24,6 +24,8 @@ COMMANDS: dict[str, str] = {
     "demo": "demo",
     "simulate": "simulate",
     "plan-raster": "plan_raster",
+    "join": "join",
+    "export": "export",
 }
 
 EXIT_INPUT_ERROR = 2

@@ -1,0 +1,71 @@
+"""``paintnet export``: a trajectory.txt to PaintNet, CSV, JSON, ABB RAPID or KUKA KRL files."""
+
+from __future__ import annotations
+
+import argparse
+
+HELP = "export a trajectory.txt as paintnet, csv, json, rapid (ABB) or krl (KUKA) files"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    from paintnet.cli.join import add_modifier_arguments
+    from paintnet.conventions import GUN_SPEED_MM_S, STANDOFF_MM
+    from paintnet.export import EXPORTERS
+
+    p.add_argument("--trajectory", required=True, help="trajectory.txt (mm, degrees, strokeId)")
+    p.add_argument(
+        "--format",
+        required=True,
+        help=f"one of {', '.join(EXPORTERS)}; several comma-separated, or 'all' (then --out is a folder)",
+    )
+    p.add_argument("--out", required=True, help="output file (a folder for several formats)")
+    g = p.add_argument_group("robot and gun")
+    g.add_argument("--gun-speed-mm-s", type=float, default=GUN_SPEED_MM_S, help="painting speed")
+    g.add_argument("--travel-speed-mm-s", type=float, help="gun-off speed (default 1000)")
+    g.add_argument("--standoff-mm", type=float, default=STANDOFF_MM, help="nozzle to deposit point")
+    g.add_argument(
+        "--clearance-mm", type=float, help="approach/retract distance, 0 for none (default 100)"
+    )
+    g.add_argument(
+        "--tool-axis", choices=("x", "z"), help="RAPID tool axis along the spray (default z)"
+    )
+    g.add_argument("--tool", help="RAPID tooldata name (default tPaintGun)")
+    g.add_argument("--wobj", help="RAPID wobjdata name (default wobjPart)")
+    g.add_argument("--zone", help="RAPID zone within strokes (default z5)")
+    add_modifier_arguments(p)
+
+
+def run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from paintnet.cli.join import modifiers_from_args
+    from paintnet.errors import InputError
+    from paintnet.export import EXPORTERS, export_program, export_programs
+    from paintnet.io.atomic import ensure_outside
+    from paintnet.io.trajectory import read_trajectory
+
+    formats = list(EXPORTERS) if args.format == "all" else args.format.split(",")
+    unknown = [f for f in formats if f not in EXPORTERS]
+    if unknown:
+        raise InputError(f"unknown format(s) {unknown}; expected {sorted(EXPORTERS)} or 'all'")
+    ensure_outside(args.out, [args.trajectory])
+    program = modifiers_from_args(args)(read_trajectory(args.trajectory))
+    if program.num_poses == 0:
+        raise InputError("no poses left to export after the stroke modifiers", args.trajectory)
+    options = {
+        "gun_speed_mm_s": args.gun_speed_mm_s,
+        "travel_speed_mm_s": args.travel_speed_mm_s,
+        "standoff_mm": args.standoff_mm,
+        "clearance_mm": args.clearance_mm,
+        "tool_axis": args.tool_axis,
+        "tool": args.tool,
+        "wobj": args.wobj,
+        "zone": args.zone,
+    }
+    if len(formats) == 1:
+        files = export_program(program, formats[0], Path(args.out), **options)
+    else:
+        files = export_programs(program, Path(args.out), formats, **options)
+    for f in files:
+        print(f)
+    return 0

@@ -1,0 +1,88 @@
+"""Exporters: a Program (mm) to files people and robots use.
+
+``EXPORTERS`` maps a format name to ``writer(program, path, **options) -> list[Path]``:
+
+========== ==================================================== =============================
+format     files                                                options
+========== ==================================================== =============================
+paintnet   ``trajectory.txt`` (the dataset's own format)          —
+csv        ``PATH`` poses + ``<stem>_strokes.csv``                gun_speed_mm_s
+json       ``PATH`` (poses and a strokes list)                    gun_speed_mm_s
+rapid      ``PATH`` ABB RAPID ``.mod``                            see :func:`~.rapid.format_rapid`
+krl        ``<stem>.src`` + ``<stem>.dat`` KUKA KRL               see :func:`~.krl.format_krl`
+========== ==================================================== =============================
+
+Gun-off moves are not in a Program; the robot writers add approach/retract moves
+(``clearance_mm``, 0 to leave them out).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from paintnet.data.program import Program
+from paintnet.export.krl import write_krl
+from paintnet.export.paintnet_format import write_paintnet
+from paintnet.export.rapid import write_rapid
+from paintnet.export.table import write_csv, write_json
+
+Exporter = Callable[..., list[Path]]
+
+EXPORTERS: dict[str, Exporter] = {
+    "paintnet": write_paintnet,
+    "csv": write_csv,
+    "json": write_json,
+    "rapid": write_rapid,
+    "krl": write_krl,
+}
+
+DEFAULT_FILE_NAMES: dict[str, str] = {
+    "paintnet": "trajectory.txt",
+    "csv": "program.csv",
+    "json": "program.json",
+    "rapid": "PaintNetProgram.mod",
+    "krl": "PaintNetProgram.src",
+}
+"""File names :func:`export_programs` uses inside an output folder."""
+
+_OPTIONS: dict[str, set[str]] = {
+    "paintnet": set(),
+    "csv": {"gun_speed_mm_s"},
+    "json": {"gun_speed_mm_s"},
+    "rapid": {
+        "gun_speed_mm_s", "travel_speed_mm_s", "standoff_mm", "clearance_mm", "zone",
+        "travel_zone", "tool", "wobj", "gun_signal", "tool_axis", "module_name",
+    },
+    "krl": {
+        "gun_speed_mm_s", "travel_speed_mm_s", "standoff_mm", "clearance_mm", "approx_mm",
+        "tool_no", "base_no", "gun_output",
+    },
+}  # fmt: skip
+
+
+def export_program(program: Program, fmt: str, path: str | Path, **options: Any) -> list[Path]:
+    """Write ``program`` in format ``fmt`` to ``path``; returns the files written.
+
+    Options a format does not use are ignored, so one option set can serve every format.
+    """
+    if fmt not in EXPORTERS:
+        raise ValueError(f"unknown export format {fmt!r}; expected one of {sorted(EXPORTERS)}")
+    if program.num_poses == 0:
+        raise ValueError("cannot export an empty program")
+    used = {k: v for k, v in options.items() if k in _OPTIONS[fmt] and v is not None}
+    return EXPORTERS[fmt](program, path, **used)
+
+
+def export_programs(
+    program: Program, out_dir: str | Path, formats: Sequence[str] = tuple(EXPORTERS), **options: Any
+) -> list[Path]:
+    """Write ``program`` in several formats into ``out_dir`` (names: ``DEFAULT_FILE_NAMES``)."""
+    out: list[Path] = []
+    for f in formats:
+        out += export_program(program, f, Path(out_dir) / DEFAULT_FILE_NAMES[f], **options)
+    return out
+
+
+__all__ = ["DEFAULT_FILE_NAMES", "EXPORTERS", "export_program", "export_programs"]

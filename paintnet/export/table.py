@@ -1,0 +1,117 @@
+"""Generic pose tables: CSV and JSON, one row per pose, plus per-stroke length and duration.
+
+Columns ``stroke_id, x, y, z, dx, dy, dz, qw, qx, qy, qz``: the deposit point (mm, part frame),
+the unit spray direction, and the unit quaternion (scalar first, ``w ≥ 0``) of the tool frame
+whose x axis is the spray direction (minimal rotation from ``e_x``; see
+:func:`paintnet.geometry.poses.direction_to_quaternion_wxyz`). Rows are in execution order.
+
+Per-stroke ``num_poses, length_mm, duration_s`` (at ``gun_speed_mm_s``) go, for CSV, to a second
+file ``<stem>_strokes.csv`` next to the pose file (a plain table stays a plain table: no comment
+lines for CSV readers to trip over); for JSON, to a ``strokes`` list in the same document.
+Positions are written with 4 decimals (0.1 µm), unit vectors and quaternions with 8.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from paintnet.conventions import GUN_SPEED_MM_S
+from paintnet.data.program import Program
+from paintnet.export.robot import fmt, stroke_stats
+from paintnet.geometry.poses import direction_to_quaternion_wxyz
+from paintnet.io.atomic import atomic_write_text
+
+POSE_COLUMNS = ("stroke_id", "x", "y", "z", "dx", "dy", "dz", "qw", "qx", "qy", "qz")
+STROKE_COLUMNS = ("stroke_id", "num_poses", "length_mm", "duration_s")
+_POS_DEC, _UNIT_DEC = 4, 8
+
+
+def _pose_rows(program: Program) -> list[list[str]]:
+    if program.num_poses == 0:
+        raise ValueError("cannot export an empty program")
+    q = direction_to_quaternion_wxyz(program.poses[:, 3:6])
+    ids = program.stroke_ids[program.stroke_index]
+    rows = []
+    for sid, p, qq in zip(ids, program.poses, q):
+        rows.append(
+            [str(int(sid))]
+            + [fmt(v, _POS_DEC) for v in p[:3]]
+            + [fmt(v, _UNIT_DEC) for v in p[3:6]]
+            + [fmt(v, _UNIT_DEC) for v in qq]
+        )
+    return rows
+
+
+def strokes_csv_path(path: str | Path) -> Path:
+    """Where :func:`write_csv` puts the per-stroke table for pose file ``path``."""
+    p = Path(path)
+    return p.with_name(f"{p.stem}_strokes.csv")
+
+
+def format_csv(program: Program, gun_speed_mm_s: float = GUN_SPEED_MM_S) -> tuple[str, str]:
+    """Texts of the pose CSV and the per-stroke CSV."""
+    poses = [",".join(POSE_COLUMNS)] + [",".join(r) for r in _pose_rows(program)]
+    strokes = [",".join(STROKE_COLUMNS)]
+    for s in stroke_stats(program, gun_speed_mm_s):
+        strokes.append(
+            f"{s['stroke_id']},{s['num_poses']},{fmt(s['length_mm'], _POS_DEC)},"
+            f"{fmt(s['duration_s'], 6)}"
+        )
+    return "\n".join(poses) + "\n", "\n".join(strokes) + "\n"
+
+
+def write_csv(
+    program: Program, path: str | Path, gun_speed_mm_s: float = GUN_SPEED_MM_S
+) -> list[Path]:
+    """Write ``path`` (poses) and ``<stem>_strokes.csv`` (per-stroke length and duration)."""
+    poses, strokes = format_csv(program, gun_speed_mm_s)
+    atomic_write_text(path, poses)
+    atomic_write_text(strokes_csv_path(path), strokes)
+    return [Path(path), strokes_csv_path(path)]
+
+
+def format_json(program: Program, gun_speed_mm_s: float = GUN_SPEED_MM_S) -> str:
+    """One JSON document: metadata, a ``strokes`` list and a ``poses`` list (one line each)."""
+    head = {
+        "format": "paintnet-poses",
+        "version": 1,
+        "units": {"position": "mm", "length": "mm", "duration": "s", "speed": "mm/s"},
+        "frame": "part mesh frame; x, y, z = deposit point; tool x axis = spray direction",
+        "gun_speed_mm_s": float(gun_speed_mm_s),
+        "num_strokes": program.num_strokes,
+        "num_poses": program.num_poses,
+    }
+    strokes = []
+    for s in stroke_stats(program, gun_speed_mm_s):
+        s = dict(s)
+        s["length_mm"] = round(s["length_mm"], _POS_DEC) + 0.0
+        s["duration_s"] = round(s["duration_s"], 6) + 0.0
+        strokes.append(json.dumps(s))
+    poses = []
+    for r in _pose_rows(program):
+        obj = {"stroke_id": int(r[0])}
+        obj.update({k: float(v) for k, v in zip(POSE_COLUMNS[1:], r[1:])})
+        poses.append(json.dumps(obj))
+    lines = ["{"] + [f"  {json.dumps(k)}: {json.dumps(v)}," for k, v in head.items()]
+    lines += ['  "strokes": [', ",\n".join(f"    {s}" for s in strokes), "  ],"]
+    lines += ['  "poses": [', ",\n".join(f"    {p}" for p in poses), "  ]", "}"]
+    return "\n".join(lines) + "\n"
+
+
+def write_json(
+    program: Program, path: str | Path, gun_speed_mm_s: float = GUN_SPEED_MM_S
+) -> list[Path]:
+    """Write the JSON pose table (see :func:`format_json`)."""
+    atomic_write_text(path, format_json(program, gun_speed_mm_s))
+    return [Path(path)]
+
+
+def read_json_poses(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """Back from JSON: poses ``(N, 6)`` and stroke ids ``(N,)`` (for round-trip checks)."""
+    doc = json.loads(Path(path).read_text(encoding="utf-8"))
+    rows = doc["poses"]
+    poses = np.array([[r[k] for k in POSE_COLUMNS[1:7]] for r in rows], dtype=float)
+    return poses, np.array([r["stroke_id"] for r in rows], dtype=np.int64)
