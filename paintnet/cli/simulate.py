@@ -32,6 +32,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--max-edge-mm", type=float, help=f"evaluation resolution, default {d.max_edge_mm}"
     )
     g.add_argument("--target-film-um", type=float, help=f"default {d.target_film_um}")
+    g.add_argument(
+        "--two-sided", action="store_true", default=None, help="paint faces whatever their winding"
+    )
     p.add_argument("--no-png", action="store_true", help="skip coverage.png")
 
 
@@ -48,6 +51,7 @@ PARAM_FLAGS = (
     "reach_mm",
     "max_edge_mm",
     "target_film_um",
+    "two_sided",
 )
 
 

@@ -87,6 +87,8 @@ def transfer_rate_um_s(
     axial = np.einsum("ij,ij->i", v, directions)
     cos_b = np.clip(axial / safe, 0.0, 1.0)
     cos_g = -np.einsum("ij,ij->i", u, normals)
+    if params.two_sided:
+        cos_g = np.abs(cos_g)
     ok = (dist > 0) & (axial > 0) & (axial <= max_depth_mm(params)) & (cos_g > 0)
     h = params.standoff_mm
     # tan β from the perpendicular component, robust near the axis

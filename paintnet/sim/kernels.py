@@ -17,7 +17,9 @@ from paintnet.sim.params import SprayParams
 
 
 @numba.njit(parallel=True, fastmath=False, cache=True)
-def _rates(verts, normals, vi, ki, nozzles, dirs, h, R, depth, gaussian, beta, sigma, peak):
+def _rates(
+    verts, normals, vi, ki, nozzles, dirs, h, R, depth, gaussian, beta, sigma, peak, two_sided
+):
     n = len(vi)
     out = np.zeros(n)
     for m in numba.prange(n):
@@ -30,6 +32,8 @@ def _rates(verts, normals, vi, ki, nozzles, dirs, h, R, depth, gaussian, beta, s
         if axial <= 0.0 or axial > depth:
             continue
         dot_n = vx * normals[v, 0] + vy * normals[v, 1] + vz * normals[v, 2]
+        if two_sided and dot_n > 0.0:
+            dot_n = -dot_n
         if dot_n >= 0.0:  # back face (cos γ ≤ 0)
             continue
         d2 = vx * vx + vy * vy + vz * vz
@@ -79,4 +83,5 @@ def pair_rates_um_s(
         float(params.beta),
         float(params.gaussian_sigma_mm),
         float(params.peak_rate_um_s),
+        bool(params.two_sided),
     )

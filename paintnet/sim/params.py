@@ -48,6 +48,9 @@ class SprayParams:
         ray_eps_mm: occlusion segments stop this short of the surface point, so a point's own
             triangles never shadow it.
         occlusion: ray-cast visibility from the nozzle (turn off only for experiments).
+        two_sided: use ``|cos γ|``, i.e. ignore which way vertex normals point — for meshes with
+            inconsistent winding or single-sheet parts; with occlusion on, the hidden side of a
+            closed part still gets nothing. Off by default: back faces get nothing.
         target_film_um: film thickness that counts as "painted" in the absolute metrics.
         pc_percentile: the PC threshold percentile of the non-zero reference film (paper: 10).
     """
@@ -65,6 +68,7 @@ class SprayParams:
     max_edge_mm: float = 20.0
     ray_eps_mm: float = 1.0
     occlusion: bool = True
+    two_sided: bool = False
     target_film_um: float = 15.0
     pc_percentile: float = 10.0
 

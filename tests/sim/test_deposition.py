@@ -140,3 +140,13 @@ def test_film_is_linear_in_dwell_time_and_additive_over_strokes():
     )
     np.testing.assert_allclose(both, sep, rtol=1e-12, atol=1e-12)
     assert np.all(simulate_thickness(surf, Program.empty(), params) == 0)
+
+
+def test_two_sided_mode_ignores_the_winding_but_not_occlusion():
+    prog = single_pose([0, 0, 0], [0, 0, -1])
+    up, _ = _film(plate(150, 10), prog, dwell_s=0.1)
+    down, _ = _film(plate(150, 10, up=False), prog, dwell_s=0.1, two_sided=True)
+    np.testing.assert_allclose(down, up, rtol=1e-12)
+    a, b = plate(150, 10), plate(150, 10, z_mm=-30.0)  # b lies fully behind a
+    both, _ = _film(join(a, b), prog, dwell_s=0.1, two_sided=True)
+    assert np.all(both[len(a[0]) :] == 0) and both[: len(a[0])].max() > 0

@@ -34,8 +34,10 @@ def _program(rng, n_strokes: int) -> Program:
 
 
 @pytest.mark.parametrize("seed", range(4))
-@pytest.mark.parametrize("profile", ["beta", "gaussian"])
-def test_fast_equals_naive_on_random_scenes(seed, profile):
+@pytest.mark.parametrize(
+    ("profile", "two_sided"), [("beta", False), ("gaussian", False), ("beta", True)]
+)
+def test_fast_equals_naive_on_random_scenes(seed, profile, two_sided):
     (v, f), rng = _scene(seed)
     params = SprayParams(
         profile=profile, beta=float(rng.uniform(1.5, 4)), max_edge_mm=45.0, step_mm=25.0
