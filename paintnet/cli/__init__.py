@@ -26,6 +26,9 @@ COMMANDS: dict[str, str] = {
     "plan-raster": "plan_raster",
     "join": "join",
     "export": "export",
+    "train": "train",
+    "evaluate": "evaluate",
+    "predict": "predict",
 }
 
 EXIT_INPUT_ERROR = 2

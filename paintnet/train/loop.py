@@ -30,8 +30,9 @@ import torch
 from torch import nn
 
 from paintnet.errors import InputError
+from paintnet.eval.pcd import batch_pcd
 from paintnet.io.atomic import atomic_write_text, ensure_outside
-from paintnet.losses import multipath_loss, paintnet_loss, pose_chamfer
+from paintnet.losses import multipath_loss, paintnet_loss
 from paintnet.model.build import build_model, load_modelnet_encoder
 from paintnet.train import checkpoint as ckpt
 from paintnet.train.config import TrainConfig, config_summary
@@ -48,7 +49,6 @@ from paintnet.train.logs import MetricsLog
 
 log = logging.getLogger(__name__)
 
-PCD_SCALE = 1e4
 EVAL_BATCH = 16
 
 
@@ -71,8 +71,7 @@ def compute_loss(
 
 def per_part_pcd(pred: torch.Tensor, batch: dict[str, Any]) -> torch.Tensor:
     """PCD ×10⁴ per part: all predicted poses vs *all* resampled GT poses (reference §5.1)."""
-    flat = pred.float().flatten(1, 2)
-    return PCD_SCALE * pose_chamfer(flat, batch["poses"], batch["num_poses"], reduction="none")
+    return batch_pcd(pred, batch["poses"], batch["num_poses"])
 
 
 @torch.no_grad()

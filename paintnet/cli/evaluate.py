@@ -1,0 +1,54 @@
+"""``paintnet evaluate``: PCD (and paint coverage) of a trained run on a dataset split."""
+
+from __future__ import annotations
+
+import argparse
+
+HELP = "evaluate a trained run on a split: per-part and mean PCD and paint coverage"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--checkpoint", required=True, help="run folder (best.pt) or checkpoint file")
+    p.add_argument("--data", help="dataset root (default $PAINTNET_ROOT)")
+    p.add_argument("--category", help="category folder(s), comma separated (default: the run's)")
+    p.add_argument("--split", default="test", choices=("train", "test"))
+    p.add_argument("--out", required=True, help="folder for metrics.json and metrics.md")
+    cov = p.add_mutually_exclusive_group()
+    cov.add_argument(
+        "--coverage",
+        dest="coverage",
+        action="store_true",
+        default=None,
+        help="simulate paint coverage (default when paintnet.sim is installed)",
+    )
+    cov.add_argument(
+        "--no-coverage", dest="coverage", action="store_false", help="PCD only (much faster)"
+    )
+    p.add_argument("--max-parts", type=int, default=None, help="evaluate at most N parts")
+    p.add_argument("--device", default="cpu", help="cpu, cuda, auto")
+    p.add_argument("--precision", default="auto", help="auto, fp32 or bf16")
+
+
+def run(args: argparse.Namespace) -> int:
+    from paintnet.eval.evaluate import evaluate_run, write_metrics
+    from paintnet.io.atomic import ensure_outside
+    from paintnet.io.layout import parse_categories, resolve_root
+
+    root = resolve_root(args.data)
+    ensure_outside(args.out, [root])
+    cats = parse_categories(args.category) if args.category else None
+    m = evaluate_run(
+        args.checkpoint,
+        root,
+        cats,
+        args.split,
+        coverage=args.coverage,
+        max_parts=args.max_parts,
+        device=args.device,
+        precision=args.precision,
+    )
+    files = write_metrics(args.out, m)
+    mean = m["mean"]
+    pc = "n/a" if mean["pc_percent"] is None else f"{mean['pc_percent']:.2f} %"
+    print(f"{len(m['parts'])} parts: mean PCD {mean['pcd']:.2f}, mean PC {pc} -> {files[0]}")
+    return 0

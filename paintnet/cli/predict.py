@@ -1,0 +1,50 @@
+"""``paintnet predict``: predicted segments (mm, the part's frame) for one mesh or point cloud."""
+
+from __future__ import annotations
+
+import argparse
+
+HELP = "predict spray segments for a part (mesh or point cloud) with a trained run"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--checkpoint", required=True, help="run folder (best.pt) or checkpoint file")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--mesh", help="part mesh (mm): OBJ, PLY, STL")
+    src.add_argument("--points", help="scanned point cloud (mm); centred on its own mean")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument(
+        "--join",
+        action="store_true",
+        help="also join segments into strokes (trajectory_joined.txt)",
+    )
+    p.add_argument("--tau", type=float, default=None, help="joining threshold (default 0.15)")
+    p.add_argument(
+        "--format",
+        default=None,
+        help="also export the (joined) program: comma list of paintnet,csv,json,rapid,krl",
+    )
+    p.add_argument("--device", default="cpu", help="cpu, cuda, auto")
+    p.add_argument("--precision", default="auto", help="auto, fp32 or bf16")
+
+
+def run(args: argparse.Namespace) -> int:
+    from paintnet.errors import InputError
+    from paintnet.io.atomic import ensure_outside
+    from paintnet.predict import load_run, predict_cloud, predict_mesh, write_prediction
+
+    src = args.mesh or args.points
+    ensure_outside(args.out, [src])
+    formats = tuple(f.strip() for f in args.format.split(",") if f.strip()) if args.format else ()
+    if formats:
+        from paintnet.export import EXPORTERS
+
+        bad = [f for f in formats if f not in EXPORTERS]
+        if bad:
+            raise InputError(f"unknown export format(s) {bad}; choose from {sorted(EXPORTERS)}")
+    run_ = load_run(args.checkpoint, args.device, args.precision)
+    pred = predict_mesh(run_, args.mesh) if args.mesh else predict_cloud(run_, args.points)
+    files = write_prediction(args.out, pred, run_, join=args.join, tau=args.tau, formats=formats)
+    note = " (centred on the cloud mean)" if args.points else ""
+    print(f"{pred.segments.shape[0]} segments{note} -> {files[0]}")
+    return 0

@@ -1,0 +1,241 @@
+"""Inference: a trained run + a part (mesh or point cloud) -> segments in mm in the part's frame.
+
+The part is normalised exactly as the run's training data was: centred on its own mesh-vertex
+mean and divided by the run's per-dataset scale (computed on the run's train split and stored in
+its config). A point cloud has no vertices, so its *cloud mean* is the centre — close to, but not
+the same as, the vertex mean the model was trained with; the prediction records which was used.
+Mesh inputs are sampled with the same seeded Poisson-disk procedure as the dataset, so predicting
+a dataset part gives the same input cloud as evaluation does.
+
+Outputs (:func:`write_prediction`): ``trajectory.txt`` (PaintNet format, each predicted segment
+its own stroke id), ``segments.npy`` (raw normalised model output), ``prediction.json``
+(normalisation, run, K*, λ, ...), plus optionally the joined strokes and exported programs.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from paintnet.data.program import Program
+from paintnet.geometry.normalize import Normalization, make_normalization, max_vertex_distance_mm
+from paintnet.io.atomic import atomic_save_npy, atomic_write_text
+from paintnet.io.trajectory import write_trajectory
+from paintnet.model.build import build_model, compute_groups
+from paintnet.train.checkpoint import load_checkpoint
+from paintnet.train.config import TrainConfig
+from paintnet.train.device import autocast, resolve_device, resolve_precision
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class LoadedRun:
+    """A trained model ready for inference, with the config it was trained with."""
+
+    config: TrainConfig
+    model: nn.Module
+    device: torch.device
+    precision: str
+    checkpoint: str
+    epoch: int
+
+    @property
+    def run_dir(self) -> str:
+        return str(Path(self.checkpoint).parent)
+
+
+def load_run(checkpoint: str | Path, device: str = "cpu", precision: str = "auto") -> LoadedRun:
+    """Load ``RUN`` (its ``best.pt``, else ``last.pt``) or a checkpoint file, in eval mode."""
+    ck = load_checkpoint(checkpoint)
+    cfg = TrainConfig.from_dict(ck["config"])
+    dev = resolve_device(device)
+    model = build_model(cfg.model)
+    model.load_state_dict(ck["model"])
+    model.to(dev).eval()
+    return LoadedRun(
+        cfg, model, dev, resolve_precision(precision, dev), ck["path"], int(ck["epoch"])
+    )
+
+
+@dataclass
+class Prediction:
+    """Model output for one part, with the transform back to millimetres."""
+
+    segments: np.ndarray
+    """``(K, L, 6)`` float32 in the normalised space (strokes ``(T, P, 6)`` for multipath)."""
+    normalization: Normalization
+    source: str
+    """``mesh`` or ``points``."""
+    center_from: str
+    """``mesh-vertex-mean`` (as in training) or ``cloud-mean`` (point-cloud input)."""
+    name: str = "part"
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def segments_mm(self) -> np.ndarray:
+        """``(K, L, 6)`` poses in mm, unit spray directions, in the part's own frame."""
+        return self.normalization.poses_from_model(self.segments.astype(np.float64))
+
+    def program(self) -> Program:
+        """Each predicted segment as its own stroke (ids 0..K-1), in mm."""
+        return Program.from_strokes(list(self.segments_mm()))
+
+
+def normalization_for(cfg: TrainConfig, vertices_or_points_mm: np.ndarray) -> Normalization:
+    """The run's normalisation of one part (its own centre, the run's scale)."""
+    mode = cfg.data.normalization
+    scale = cfg.dataset_scale_mm if mode == "per-dataset" else None
+    return make_normalization(vertices_or_points_mm, mode, scale, cfg.data.weight_orient)
+
+
+def mesh_input(cfg: TrainConfig, mesh: Any, name: str) -> tuple[np.ndarray, Normalization]:
+    """Normalised input cloud ``(pc_points, 3)`` of a mesh, sampled as the dataset samples it."""
+    from paintnet.data.dataset import sample_seed
+    from paintnet.data.preprocess import sample_part_points
+
+    norm = normalization_for(cfg, np.asarray(mesh.vertices))
+    rng = np.random.default_rng(sample_seed(cfg.data.seed, name))
+    pts = sample_part_points(mesh, cfg.data.pc_points, cfg.data.n_dense, rng)
+    return norm.points_to_model(pts).astype(np.float32), norm
+
+
+def cloud_input(
+    cfg: TrainConfig, cloud_mm: np.ndarray, seed: int | None = None
+) -> tuple[np.ndarray, Normalization]:
+    """Normalised input from a scanned cloud: centred on its mean, subsampled to ``pc_points``."""
+    cloud = np.asarray(cloud_mm, dtype=np.float64).reshape(-1, 3)
+    norm = normalization_for(cfg, cloud)
+    if cfg.data.normalization == "per-mesh":
+        log.info(
+            "per-mesh scale of a point cloud: %.1f mm (max distance from the cloud mean)",
+            max_vertex_distance_mm(cloud),
+        )
+    rng = np.random.default_rng(cfg.data.seed if seed is None else seed)
+    n = cfg.data.pc_points
+    if len(cloud) < n:
+        log.warning(
+            "cloud has %d points, fewer than the run's %d: sampling with replacement", len(cloud), n
+        )
+    idx = rng.choice(len(cloud), size=n, replace=len(cloud) < n)
+    return norm.points_to_model(cloud[np.sort(idx)]).astype(np.float32), norm
+
+
+@torch.no_grad()
+def predict_normalized(run: LoadedRun, points: np.ndarray) -> np.ndarray:
+    """Model output ``(B, K, L, 6)`` (or ``(K, L, 6)``) for normalised clouds ``([B,] N, 3)``."""
+    pts = np.asarray(points, dtype=np.float32)
+    single = pts.ndim == 2
+    if single:
+        pts = pts[None]
+    groups = compute_groups(pts, run.config.model).to_torch(run.device)
+    x = torch.from_numpy(pts).to(run.device)
+    with autocast(run.device, run.precision):
+        out = run.model(x, groups=groups)
+    arr = out.float().cpu().numpy()
+    return arr[0] if single else arr
+
+
+def predict_mesh(run: LoadedRun, mesh_path: str | Path) -> Prediction:
+    """Predict for a mesh file (mm)."""
+    from paintnet.io.mesh import load_mesh
+
+    path = Path(mesh_path)
+    mesh = load_mesh(path)
+    name = path.stem
+    pts, norm = mesh_input(run.config, mesh, name)
+    return Prediction(predict_normalized(run, pts), norm, "mesh", "mesh-vertex-mean", name)
+
+
+def predict_cloud(run: LoadedRun, cloud_path: str | Path) -> Prediction:
+    """Predict for a point-cloud file (mm); the cloud mean is the centre (see module doc)."""
+    from paintnet.io.mesh import load_point_cloud
+
+    path = Path(cloud_path)
+    pts, norm = cloud_input(run.config, load_point_cloud(path))
+    return Prediction(predict_normalized(run, pts), norm, "points", "cloud-mean", path.stem)
+
+
+def joined_program(pred: Prediction, run: LoadedRun, tau: float) -> Program:
+    """Intra-stroke concatenation of the predicted segments (paper §IV-C), in mm."""
+    from paintnet.postprocess import join_segments
+
+    if run.config.model.kind != "segments" or pred.segments.shape[1] < 2:
+        raise ValueError("joining needs segment predictions with λ >= 2")
+    strokes = join_segments(
+        pred.segments.astype(np.float64),
+        tau,
+        pred.normalization.weight_orient,
+        run.config.data.overlap,
+    )
+    return Program.from_strokes([pred.normalization.poses_from_model(s) for s in strokes])
+
+
+def prediction_info(pred: Prediction, run: LoadedRun) -> dict[str, Any]:
+    """The ``prediction.json`` payload."""
+    cfg = run.config
+    items, per_item = cfg.model.output_shape
+    return {
+        "name": pred.name,
+        "source": pred.source,
+        "center_from": pred.center_from,
+        "normalization": pred.normalization.to_dict(),
+        "normalization_mode": cfg.data.normalization,
+        "run": run.run_dir,
+        "checkpoint": run.checkpoint,
+        "epoch": run.epoch,
+        "kind": cfg.model.kind,
+        "k_star": items,
+        "lambda_points": per_item,
+        "overlap": cfg.data.overlap,
+        "pc_points": cfg.data.pc_points,
+        "precision": run.precision,
+        "segments_shape": list(pred.segments.shape),
+        **pred.info,
+    }
+
+
+def write_prediction(
+    out_dir: str | Path,
+    pred: Prediction,
+    run: LoadedRun,
+    join: bool = False,
+    tau: float | None = None,
+    formats: tuple[str, ...] = (),
+    export_options: dict[str, Any] | None = None,
+) -> list[Path]:
+    """Write trajectory.txt, segments.npy and prediction.json (+ joined / exported programs)."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = [out / "trajectory.txt", out / "segments.npy", out / "prediction.json"]
+    program = pred.program()
+    write_trajectory(written[0], program)
+    atomic_save_npy(written[1], pred.segments.astype(np.float32))
+    info = prediction_info(pred, run)
+    final = program
+    if join:
+        from paintnet.postprocess import DEFAULT_TAU
+
+        t = DEFAULT_TAU if tau is None else float(tau)
+        final = joined_program(pred, run, t)
+        write_trajectory(out / "trajectory_joined.txt", final)
+        written.append(out / "trajectory_joined.txt")
+        info["joined"] = {"tau": t, "strokes": final.num_strokes, "file": "trajectory_joined.txt"}
+    if formats:
+        from paintnet.export import export_programs
+
+        files = export_programs(final, out / "export", formats, **(export_options or {}))
+        written += files
+        info["exported"] = {
+            "formats": list(formats),
+            "files": [str(f.relative_to(out)) for f in files],
+            "program": "joined" if join else "segments",
+        }
+    atomic_write_text(written[2], json.dumps(info, indent=2, sort_keys=True) + "\n")
+    return written
