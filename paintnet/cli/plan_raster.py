@@ -22,6 +22,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--standoff-mm", type=float, default=STANDOFF_MM, help="nozzle standoff")
     p.add_argument("--min-length-mm", type=float, default=None, help="drop shorter pieces (50)")
     p.add_argument("--join-gap-mm", type=float, default=None, help="join pieces across gaps (50)")
+    p.add_argument(
+        "--extend-mm", type=float, default=None, help="run passes on past the part's edges (0)"
+    )
     p.add_argument("--speed-mm-s", type=float, default=GUN_SPEED_MM_S, help="gun speed")
     p.add_argument("--dt-s", type=float, default=SAMPLE_DT_S, help="pose sampling period")
     p.add_argument("--max-tilt-deg", type=float, default=None, help="max normal tilt (60)")
@@ -51,6 +54,7 @@ def run(args: argparse.Namespace) -> int:
         "standoff_mm": args.standoff_mm,
         "min_length_mm": args.min_length_mm,
         "join_gap_mm": args.join_gap_mm,
+        "extend_mm": args.extend_mm,
         "speed_mm_s": args.speed_mm_s,
         "dt_s": args.dt_s,
         "max_tilt_deg": args.max_tilt_deg,

@@ -49,7 +49,9 @@ class RasterConfig:
     ``spacing_mm=None`` derives the pass spacing from the footprint and the overlap:
     ``2 * footprint_radius_mm * (1 - overlap)`` (100 mm with the shared defaults, which is
     ``PASS_SPACING_MM``). ``orientation`` ``"approach"`` sprays along the side's approach axis,
-    ``"normal"`` along the inward surface normal. ``two_sided`` ignores face winding (normals
+    ``"normal"`` along the inward surface normal. ``extend_mm`` runs every pass on past its ends
+    (a painter's overshoot; 0 as in noether's plane slicer), so part edges get full film; the
+    run-out deposit points are off the surface. ``two_sided`` ignores face winding (normals
     are flipped towards the gun; hidden inner sides of closed parts fail the visibility test), so
     open sheets and badly wound meshes are painted too; ``False`` trusts outward normals.
     """
@@ -60,6 +62,7 @@ class RasterConfig:
     standoff_mm: float = STANDOFF_MM
     min_length_mm: float = 50.0
     join_gap_mm: float = 50.0
+    extend_mm: float = 0.0
     link_passes: bool = True
     link_max_mm: float | None = None
     speed_mm_s: float = GUN_SPEED_MM_S
@@ -79,7 +82,7 @@ class RasterConfig:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise InputError(f"raster config: {name} must be a positive number, got {v!r}")
-        for name in ("min_length_mm", "join_gap_mm"):
+        for name in ("min_length_mm", "join_gap_mm", "extend_mm"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise InputError(f"raster config: {name} must be >= 0, got {v!r}")
@@ -146,15 +149,41 @@ def _bridge(a: Piece, b: Piece, step_mm: float) -> Piece:
     )
 
 
+def _end_tangent(points: np.ndarray, reach_mm: float) -> np.ndarray:
+    """Unit direction out of the polyline's first point, averaged over ``reach_mm`` of arc."""
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
+    k = min(int(np.searchsorted(s, min(reach_mm, 0.5 * s[-1]))), len(points) - 1)
+    t = points[0] - points[max(k, 1)]
+    return t / max(float(np.linalg.norm(t)), 1e-12)
+
+
+def _extend(p: Piece, dist_mm: float, step_mm: float) -> Piece:
+    """Run-out of ``dist_mm`` straight past both ends of a piece (points off the surface)."""
+    n = max(1, math.ceil(dist_mm / step_mm))
+    f = (np.arange(n, 0, -1) / n * dist_mm)[:, None]
+    head = p.points[0] + f * _end_tangent(p.points, 10.0 * step_mm)
+    tail = p.points[-1] + f[::-1] * _end_tangent(p.points[::-1], 10.0 * step_mm)
+    off = np.zeros(n, dtype=bool)
+    return Piece(
+        np.concatenate([head, p.points, tail]),
+        np.concatenate([np.repeat(p.normals[:1], n, 0), p.normals, np.repeat(p.normals[-1:], n, 0)]),
+        np.concatenate([off, p.on_surface, off]),
+    )
+
+
 def _join_pass(pieces: list[Piece], cfg: RasterConfig) -> list[Piece]:
-    """Join neighbouring pieces of one pass across gaps up to ``join_gap_mm``; drop short ones."""
+    """Join neighbouring pieces of one pass across gaps up to ``join_gap_mm``; drop short ones;
+    add the run-out."""
     out: list[Piece] = []
     for p in pieces:
         if out and np.linalg.norm(p.points[0] - out[-1].points[-1]) <= cfg.join_gap_mm:
             out[-1] = _bridge(out[-1], p, cfg.step_mm)
         else:
             out.append(p)
-    return [p for p in out if p.length_mm >= cfg.min_length_mm]
+    out = [p for p in out if p.length_mm >= cfg.min_length_mm]
+    if cfg.extend_mm > 0:
+        out = [_extend(p, cfg.extend_mm, cfg.step_mm) for p in out]
+    return out
 
 
 def _side_strokes(passes: list[list[Piece]], cfg: RasterConfig) -> tuple[list[Piece], int]:

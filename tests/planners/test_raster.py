@@ -270,3 +270,19 @@ def test_two_sided_ignores_winding_and_paints_open_sheets():
     z_dirs = np.unique(np.round(plan.program.poses[:, 5], 9))
     np.testing.assert_allclose(z_dirs, [-1.0, 1.0])
     np.testing.assert_allclose(plan.program.poses[:, 2], 0.0, atol=1e-9)
+
+
+def test_extend_runs_passes_past_the_edges():
+    mesh = _box()
+    base = plan_raster_detailed(mesh, RasterConfig(link_passes=False))
+    ext = plan_raster_detailed(mesh, RasterConfig(link_passes=False, extend_mm=60.0))
+    assert [s["strokes"] for s in ext.sides] == [s["strokes"] for s in base.sides]
+    for a, b, axis in zip(base.program.strokes(), ext.program.strokes(), _stroke_sides(base), strict=True):
+        travel = b[-1, :3] - b[0, :3]
+        travel /= np.linalg.norm(travel)
+        # 60 mm more at each end, along the pass, in the same plane as the pass
+        assert np.ptp(b[:, :3] @ travel) == pytest.approx(np.ptp(a[:, :3] @ travel) + 120.0, abs=2 * STEP_MM)
+        np.testing.assert_allclose(b[:, :3] @ axis, a[0, :3] @ axis, atol=1e-6)
+    poses = ext.program.poses
+    assert (np.abs(poses[:, :3]) > BOX_MM / 2 + 1.0).any()
+    assert not mesh.contains(poses[:, :3] - 120.0 * poses[:, 3:]).any()
