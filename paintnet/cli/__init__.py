@@ -22,6 +22,7 @@ COMMANDS: dict[str, str] = {
     "info": "info",
     "inspect": "inspect_cmd",
     "demo": "demo",
+    "generate": "generate",
     "simulate": "simulate",
     "plan-raster": "plan_raster",
     "join": "join",
@@ -29,6 +30,7 @@ COMMANDS: dict[str, str] = {
     "train": "train",
     "evaluate": "evaluate",
     "predict": "predict",
+    "experiment": "experiment",
 }
 
 EXIT_INPUT_ERROR = 2

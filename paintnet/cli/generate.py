@@ -1,0 +1,68 @@
+"""``paintnet generate``: write a synthetic PaintNet dataset (parts + expert programs)."""
+
+from __future__ import annotations
+
+import argparse
+
+from paintnet.conventions import CATEGORIES, SAMPLE_DT_S
+
+HELP = "generate a synthetic PaintNet dataset (cuboids, windows, shelves, containers) in the real layout"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--category",
+        required=True,
+        choices=[*CATEGORIES, "all"],
+        help="category to generate, or all four",
+    )
+    p.add_argument(
+        "--num-samples",
+        type=int,
+        default=None,
+        help="samples per category (default: the paper's 300/145/312/88)",
+    )
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="dataset seed (each sample depends only on seed, category and index)",
+    )
+    p.add_argument(
+        "--out", required=True, help="dataset root to write; samples go to OUT/<category>/"
+    )
+    p.add_argument(
+        "--dt-s",
+        type=float,
+        default=SAMPLE_DT_S,
+        help="time between expert poses in s (default 0.004, as PaintNet)",
+    )
+    p.add_argument(
+        "--overwrite", action="store_true", help="replace an existing non-empty category folder"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from paintnet.synth.generate import PAPER_COUNTS, generate_dataset
+
+    cats = list(CATEGORIES) if args.category == "all" else [args.category]
+    all_stats = []
+    for c in cats:
+        n = PAPER_COUNTS[c] if args.num_samples is None else args.num_samples
+        with tqdm(total=n, desc=c, unit="sample") as bar:
+            all_stats.append(
+                generate_dataset(
+                    args.out,
+                    c,
+                    n,
+                    seed=args.seed,
+                    dt_s=args.dt_s,
+                    overwrite=args.overwrite,
+                    progress=bar.update,
+                )
+            )
+    for s in all_stats:
+        print(s.summary())
+    return 0

@@ -1,0 +1,243 @@
+"""Synthetic PaintNet: generate samples and write them in the exact PaintNet layout.
+
+Every sample is a pure function of ``(category, seed, index)``: its random generator is
+``np.random.default_rng(np.random.SeedSequence([seed, CATEGORY_CODES[category], index]))``, so one
+sample can be regenerated alone and a full run is deterministic (byte-identical files). The 80/20
+train/test split is a seeded permutation of the indices.
+
+Written layout (see :mod:`paintnet.io.layout`)::
+
+    OUT/<category>/train_split.json, test_split.json   # JSON arrays of names
+    OUT/<category>/<name>/<name>.obj                    # mm
+    OUT/<category>/<name>/trajectory.txt                # 4 ms poses, PaintNet format
+
+Each sample folder is built under a hidden temporary name and renamed into place, so a sample
+folder is complete or absent; split files are written last.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import shutil
+import tempfile
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from paintnet.conventions import CATEGORIES, SAMPLE_DT_S, STANDOFF_MM
+from paintnet.data.program import Program
+from paintnet.errors import InputError
+from paintnet.geometry.normalize import max_vertex_distance_mm
+from paintnet.io.atomic import atomic_write_text
+from paintnet.io.trajectory import format_trajectory
+from paintnet.synth import containers, cuboids, shelves, windows
+from paintnet.synth.part import SynthPart
+from paintnet.synth.paths import execute
+
+log = logging.getLogger(__name__)
+
+CATEGORY_CODES: dict[str, int] = {c: k for k, c in enumerate(CATEGORIES)}
+PAPER_COUNTS: dict[str, int] = {"cuboids": 300, "windows": 145, "shelves": 312, "containers": 88}
+"""Samples per category in the real PaintNet dataset (paper Table II)."""
+BUILDERS: dict[str, Callable[[np.random.Generator], SynthPart]] = {
+    "cuboids": cuboids.build,
+    "windows": windows.build,
+    "shelves": shelves.build,
+    "containers": containers.build,
+}
+SPEED_RANGE_MM_S = (300.0, 500.0)
+TRAIN_FRACTION = 0.8
+SPLIT_STREAM = 2**31 - 1  # SeedSequence entry of the split permutation (never a sample index)
+POSITION_DECIMALS = 3
+"""Deposit points are rounded to 1 µm: shorter files, and the text reads back to the same floats."""
+
+
+def check_category(category: str) -> None:
+    if category not in CATEGORY_CODES:
+        raise InputError(f"unknown category {category!r}; expected one of {', '.join(CATEGORIES)}")
+
+
+def sample_rng(category: str, seed: int, index: int) -> np.random.Generator:
+    """The generator of one sample: independent of every other sample."""
+    check_category(category)
+    return np.random.default_rng(np.random.SeedSequence([seed, CATEGORY_CODES[category], index]))
+
+
+def round_positions(poses: np.ndarray) -> np.ndarray:
+    """Round xyz to ``POSITION_DECIMALS`` through the decimal text, so that writing with ``repr``
+    and reading back returns exactly these floats."""
+    out = poses.copy()
+    out[:, :3] = np.char.mod(f"%.{POSITION_DECIMALS}f", poses[:, :3]).astype(np.float64)
+    return out
+
+
+def generate_sample(
+    category: str, seed: int, index: int, dt_s: float = SAMPLE_DT_S
+):  # -> tuple[trimesh.Trimesh, Program, str]
+    """Build sample ``index`` of ``category`` for ``seed``: its mesh (mm, bounding box centred on
+    the origin), its expert program (poses every ``dt_s`` at a per-stroke gun speed drawn from
+    300–500 mm/s) and its name (``NNNN_<design>``)."""
+    import trimesh
+
+    if dt_s <= 0:
+        raise InputError(f"--dt-s must be positive, got {dt_s}")
+    rng = sample_rng(category, seed, index)
+    part = BUILDERS[category](rng).centred()
+    speeds = rng.uniform(*SPEED_RANGE_MM_S, size=len(part.strokes))
+    strokes = [
+        execute(*w.arrays(), speed_mm_s=float(v), dt_s=dt_s, standoff_mm=STANDOFF_MM)
+        for w, v in zip(part.strokes, speeds, strict=True)
+    ]
+    program = Program.from_strokes([round_positions(s) for s in strokes])
+    vertices = np.char.mod("%.6f", part.mesh.vertices).astype(np.float64)
+    mesh = trimesh.Trimesh(vertices, part.mesh.faces, process=False)
+    return mesh, program, f"{index:04d}_{part.name}"
+
+
+def format_obj(mesh) -> str:
+    """Minimal OBJ text (vertices with 6 decimals, 1-based faces), in vertex order."""
+    v = np.char.mod("%.6f", mesh.vertices)
+    f = np.char.mod("%d", np.asarray(mesh.faces) + 1)
+    lines = ["# paintnet synthetic part, mm"]
+    lines += ["v " + " ".join(r) for r in v]
+    lines += ["f " + " ".join(r) for r in f]
+    return "\n".join(lines) + "\n"
+
+
+def split_names(names: list[str], category: str, seed: int) -> tuple[list[str], list[str]]:
+    """Seeded 80/20 split (train gets ``round(0.8 n)``), each list in index order."""
+    rng = sample_rng(category, seed, SPLIT_STREAM)
+    perm = rng.permutation(len(names))
+    n_train = int(round(TRAIN_FRACTION * len(names)))
+    train, test = sorted(perm[:n_train]), sorted(perm[n_train:])
+    return [names[i] for i in train], [names[i] for i in test]
+
+
+@dataclass
+class CategoryStats:
+    """Per-category statistics of a generated dataset (returned and logged)."""
+
+    category: str
+    samples: int
+    strokes_mean: float
+    strokes_std: float
+    strokes_min: int
+    strokes_max: int
+    poses_mean: float
+    faces_mean: float
+    max_vertex_distance_mm_mean: float
+    train_scale_mm: float
+    bytes_written: int
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    def summary(self) -> str:
+        return (
+            f"{self.category}: {self.samples} samples, strokes {self.strokes_mean:.1f} ± "
+            f"{self.strokes_std:.1f} (min {self.strokes_min}, max {self.strokes_max}), "
+            f"poses/sample {self.poses_mean:.0f}, faces/sample {self.faces_mean:.0f}, "
+            f"max vertex distance {self.max_vertex_distance_mm_mean:.0f} mm "
+            f"(train scale {self.train_scale_mm:.0f} mm), {self.bytes_written / 1e6:.1f} MB"
+        )
+
+
+def write_sample(cat_dir: Path, name: str, mesh, program: Program) -> int:
+    """Write one sample folder atomically (temp folder + rename); returns bytes written."""
+    tmp = Path(tempfile.mkdtemp(prefix=f".{name}.", suffix=".tmp", dir=cat_dir))
+    try:
+        obj = format_obj(mesh).encode()
+        traj = format_trajectory(program).encode()
+        (tmp / f"{name}.obj").write_bytes(obj)
+        (tmp / "trajectory.txt").write_bytes(traj)
+        final = cat_dir / name
+        if final.exists():
+            old = cat_dir / f".{name}.old"
+            shutil.rmtree(old, ignore_errors=True)
+            os.rename(final, old)
+            os.rename(tmp, final)
+            shutil.rmtree(old)
+        else:
+            os.rename(tmp, final)
+        return len(obj) + len(traj)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def prepare_category_dir(out_root: Path, category: str, overwrite: bool) -> Path:
+    """Create ``OUT/<category>``; refuse a non-empty one unless ``overwrite``; with
+    ``overwrite``, remove the samples the old split files listed."""
+    cat_dir = Path(out_root) / category
+    if cat_dir.exists() and not cat_dir.is_dir():
+        raise InputError("output exists and is not a folder", cat_dir)
+    if cat_dir.is_dir() and any(cat_dir.iterdir()):
+        if not overwrite:
+            raise InputError("output category folder is not empty (use --overwrite)", cat_dir)
+        for split in ("train", "test"):
+            f = cat_dir / f"{split}_split.json"
+            try:
+                old = json.loads(f.read_text(encoding="utf-8"))
+            except (OSError, ValueError):
+                continue
+            for n in old if isinstance(old, list) else []:
+                d = cat_dir / str(n)
+                if d.is_dir() and d.resolve().parent == cat_dir.resolve():
+                    shutil.rmtree(d)
+            f.unlink()
+    cat_dir.mkdir(parents=True, exist_ok=True)
+    return cat_dir
+
+
+def generate_dataset(
+    out_root: str | Path,
+    category: str,
+    num_samples: int | None = None,
+    seed: int = 0,
+    dt_s: float = SAMPLE_DT_S,
+    overwrite: bool = False,
+    progress: Callable[[int], None] | None = None,
+) -> CategoryStats:
+    """Generate ``num_samples`` (default: the paper's count) samples of ``category`` into
+    ``out_root/<category>/`` in the PaintNet layout. ``progress(1)`` is called per sample."""
+    check_category(category)
+    n = PAPER_COUNTS[category] if num_samples is None else int(num_samples)
+    if n < 1:
+        raise InputError(f"--num-samples must be at least 1, got {n}")
+    cat_dir = prepare_category_dir(Path(out_root), category, overwrite)
+    names, strokes, poses, faces, dist, nbytes = [], [], [], [], [], 0
+    for i in range(n):
+        mesh, program, name = generate_sample(category, seed, i, dt_s)
+        nbytes += write_sample(cat_dir, name, mesh, program)
+        names.append(name)
+        strokes.append(program.num_strokes)
+        poses.append(program.num_poses)
+        faces.append(len(mesh.faces))
+        dist.append(max_vertex_distance_mm(mesh.vertices))
+        if progress is not None:
+            progress(1)
+    train, test = split_names(names, category, seed)
+    atomic_write_text(cat_dir / "train_split.json", json.dumps(train, indent=1) + "\n")
+    atomic_write_text(cat_dir / "test_split.json", json.dumps(test, indent=1) + "\n")
+    train_idx = [names.index(t) for t in train]
+    st = np.asarray(strokes)
+    stats = CategoryStats(
+        category=category,
+        samples=n,
+        strokes_mean=float(st.mean()),
+        strokes_std=float(st.std()),
+        strokes_min=int(st.min()),
+        strokes_max=int(st.max()),
+        poses_mean=float(np.mean(poses)),
+        faces_mean=float(np.mean(faces)),
+        max_vertex_distance_mm_mean=float(np.mean(dist)),
+        train_scale_mm=float(np.mean([dist[i] for i in train_idx])) if train_idx else float("nan"),
+        bytes_written=nbytes,
+    )
+    log.debug("%s", stats.summary())
+    return stats

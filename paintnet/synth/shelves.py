@@ -1,0 +1,142 @@
+"""Shelves: open-front shelf units with a varying number of shelves and of dividers per row.
+
+Frame: width along x, depth along y (open front at y=0, closed back panel at y=D), height along
+z. Panels (sides, top, bottom, shelves, dividers, back) have their own thicknesses; each row of
+cells has its own number of dividers, so the units are highly concave and diverse.
+
+Expert strokes:
+
+* one raster per exterior face: top, bottom, left, right, back;
+* the front edges of the horizontal panels as one boustrophedon (joined along the side
+  panels' front edges), and per row with dividers one stroke snaking over the dividers' front
+  edges;
+* one stroke per cell, reached through the open front: loops around the cell (floor, side
+  wall, ceiling, side wall) at depth stations from the front to the back, the gun tilted 30–45°
+  towards the back and swung into the inner edges, then a raster of the cell's back panel.
+
+Rows and dividers are drawn so that the program has 6–34 strokes (the paper's 20 ± 14).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from paintnet.conventions import PASS_SPACING_MM
+from paintnet.synth.cuboids import box_faces, face_raster
+from paintnet.synth.meshes import grid_solid
+from paintnet.synth.part import SynthPart, spacing, uniform
+from paintnet.synth.paths import Waypoints, corner_loop, raster_rect, tilted, unit
+
+STROKE_RANGE = (6, 34)
+EXTERIOR_STROKES = 6
+MIN_CELL_W_MM = 260.0
+MIN_CELL_H_MM = 240.0
+MAX_CELL_MM = 200.0
+BACK_MARGIN_MM = 30.0
+BLEND_MM = 80.0
+EX, EY, EZ = np.eye(3)
+
+
+def draw_layout(rng: np.random.Generator, width: float, height: float, t: float) -> list[int]:
+    """Cells per row (bottom to top) such that the stroke count stays in range."""
+    max_rows = max(1, int((height - t) // (MIN_CELL_H_MM + t)))
+    max_cols = max(1, int((width - t) // (MIN_CELL_W_MM + t)))
+    while True:
+        rows = int(rng.integers(1, min(max_rows, 6) + 1))
+        cells = [int(rng.integers(1, min(max_cols, 5) + 1)) for _ in range(rows)]
+        n = EXTERIOR_STROKES + sum(cells) + sum(c > 1 for c in cells)
+        if STROKE_RANGE[0] <= n <= STROKE_RANGE[1]:
+            return cells
+
+
+def cell_stroke(
+    box: tuple[float, float, float, float], depth_in: float, s: float, tilt: float
+) -> Waypoints:
+    """Paint one cell ``(x0, x1, z0, z1)`` open at y=0 with its back at ``depth_in``."""
+    x0, x1, z0, z1 = box
+    normals = [EZ, -EX, -EZ, EX]  # floor, right wall, ceiling, left wall (pointing into the cell)
+    face_dirs = [tilted(-n, EY, tilt) for n in normals]
+    corner_dirs = [tilted(unit(-(normals[k - 1] + normals[k])), EY, tilt) for k in range(4)]
+    n_st = max(1, int(np.ceil(depth_in / s - 1e-9)))
+    wp = Waypoints.new()
+    for k in range(n_st):
+        y = (k + 0.5) * depth_in / n_st
+        c = [
+            np.array([x0, y, z0]),
+            np.array([x1, y, z0]),
+            np.array([x1, y, z1]),
+            np.array([x0, y, z1]),
+        ]
+        loop = corner_loop(c, face_dirs, corner_dirs, blend_mm=BLEND_MM)
+        wp.points += loop.points
+        wp.dirs += loop.dirs
+    # The back panel of the cell: a raster, gun straight at it.
+    corner = np.array([x0, depth_in, z0])
+    wp.add(corner, corner_dirs[0])
+    pts = raster_rect(corner, EX, EZ, x1 - x0, z1 - z0, s, margin_u_mm=BACK_MARGIN_MM)
+    wp.add(pts[0], EY).add(pts, EY)
+    return wp
+
+
+def build(rng: np.random.Generator) -> SynthPart:
+    width = uniform(rng, 600.0, 1800.0)
+    height = uniform(rng, 600.0, 1900.0)
+    depth = uniform(rng, 300.0, 550.0)
+    t = uniform(rng, 18.0, 32.0)  # panel thickness
+    tb = uniform(rng, 8.0, t)  # back panel
+    cells = draw_layout(rng, width, height, t)
+    rows = len(cells)
+    h_cell = (height - (rows + 1) * t) / rows
+    z_panels = [k * (h_cell + t) for k in range(rows + 1)]  # lower faces of horizontal panels
+    xs, zs = {0.0, t, width - t, width}, set()
+    dividers = []  # per row: lower x of each divider
+    for k, c in enumerate(cells):
+        w_cell = (width - (c + 1) * t) / c
+        dividers.append([t + j * (w_cell + t) + w_cell for j in range(c - 1)])
+        xs.update(v for x in dividers[k] for v in (x, x + t))
+    zs.update(v for z in z_panels for v in (z, z + t))
+    xs, zs = np.array(sorted(xs)), np.array(sorted(zs))
+    ys = np.array([0.0, depth - tb, depth])
+    xc, zc = 0.5 * (xs[1:] + xs[:-1]), 0.5 * (zs[1:] + zs[:-1])
+    occ = np.ones((len(xc), 2, len(zc)), bool)
+    boxes = []  # cell interiors (x0, x1, z0, z1)
+    for k, c in enumerate(cells):
+        z0, z1 = z_panels[k] + t, z_panels[k + 1]
+        edges = [t, *[v for x in dividers[k] for v in (x, x + t)], width - t]
+        for j in range(c):
+            x0, x1 = edges[2 * j], edges[2 * j + 1]
+            boxes.append((x0, x1, z0, z1))
+            occ[np.ix_((xc > x0) & (xc < x1), [0], (zc > z0) & (zc < z1))] = False
+    mesh = grid_solid(xs, ys, zs, occ, MAX_CELL_MM)
+
+    s = spacing(rng, PASS_SPACING_MM)
+    faces = box_faces(width, depth, height)  # top, front, right, back, left, bottom
+    strokes = [face_raster(rng, *faces[i], s) for i in (0, 2, 3, 4, 5)]
+    # Front edges of the horizontal panels, top to bottom, joined along the side panels' edges.
+    zc_panels = [z + t / 2 for z in reversed(z_panels)]
+    front = Waypoints.new()
+    for k, z in enumerate(zc_panels):
+        a, b = (t / 2, width - t / 2) if k % 2 == 0 else (width - t / 2, t / 2)
+        front.add(np.array([[a, 0.0, z], [b, 0.0, z]]), EY)
+    strokes.append(front)
+    for k, divs in enumerate(dividers):
+        if not divs:
+            continue
+        lo, hi = z_panels[k] + t / 2, z_panels[k + 1] + t / 2
+        wp = Waypoints.new()
+        for j, x in enumerate(divs):
+            a, b = (hi, lo) if j % 2 == 0 else (lo, hi)
+            wp.add(np.array([[x + t / 2, 0.0, a], [x + t / 2, 0.0, b]]), EY)
+        strokes.append(wp)
+    tilt = np.deg2rad(uniform(rng, 30.0, 45.0))
+    strokes += [cell_stroke(b, depth - tb, s, tilt) for b in boxes]
+    name = f"shelf_{rows}r{sum(cells)}c_w{round(width)}_h{round(height)}_d{round(depth)}"
+    params = {
+        "cells_per_row": cells,
+        "width_mm": width,
+        "height_mm": height,
+        "depth_mm": depth,
+        "panel_mm": t,
+        "spacing_mm": s,
+    }
+    return SynthPart(mesh, strokes, name, params)
