@@ -30,7 +30,6 @@ COMMANDS: dict[str, str] = {
     "train": "train",
     "evaluate": "evaluate",
     "predict": "predict",
-    "experiment": "experiment",
 }
 
 EXIT_INPUT_ERROR = 2
