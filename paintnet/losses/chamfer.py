@@ -30,6 +30,64 @@ def length_mask(
 
 
 @torch.no_grad()
+def nearest_indices(
+    x: torch.Tensor,
+    y: torch.Tensor,
+    x_valid: torch.Tensor | None = None,
+    y_valid: torch.Tensor | None = None,
+    exclude_diagonal: bool = False,
+    chunk_elems: int = CHUNK_ELEMS,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Nearest valid neighbour in both directions from *one* distance matrix.
+
+    Args:
+        x: ``(B, P, D)``; y: ``(B, Q, D)``; ``*_valid``: ``(B, P)`` / ``(B, Q)`` bool masks.
+        exclude_diagonal: forbid pairing row ``i`` of x with row ``i`` of y (the paper's j ≠ k).
+
+    Returns:
+        ``(x_to_y (B, P), y_to_x (B, Q))`` int64; rows with no admissible neighbour get 0
+        (callers mask them out).
+
+    The squared distances come from one ``bmm`` of augmented rows ``[-2x, |x|², 1]·[y, 1, |y|²]``
+    into a reused buffer, chunked over P; the column minimum is carried across chunks. Padded
+    rows get a huge finite ``|·|²`` so they never win (and never produce NaN).
+    """
+    batch, p, dim = x.shape
+    q = y.shape[1]
+    dtype = torch.float64 if torch.float64 in (x.dtype, y.dtype) else torch.float32
+    dev = x.device
+    inf = float("inf")
+    big = torch.finfo(dtype).max / 8  # masked rows: finite, so the product never makes NaN
+    with torch.autocast(device_type=dev.type, enabled=False):
+        xf, yf = x.detach().to(dtype), y.detach().to(dtype)
+        x2, y2 = (xf * xf).sum(-1, keepdim=True), (yf * yf).sum(-1, keepdim=True)
+        if x_valid is not None:
+            x2 = x2.masked_fill(~x_valid[..., None], big)
+        if y_valid is not None:
+            y2 = y2.masked_fill(~y_valid[..., None], big)
+        xa = torch.cat([-2.0 * xf, x2, torch.ones_like(x2)], -1)
+        ya_t = torch.cat([yf, torch.ones_like(y2), y2], -1).transpose(1, 2).contiguous()
+        step = max(1, min(p, chunk_elems // max(1, batch * q)))
+        buf = torch.empty(batch * step * q, dtype=dtype, device=dev)
+        idx_xy = torch.empty(batch, p, dtype=torch.long, device=dev)
+        best_yx = torch.full((batch, q), inf, dtype=dtype, device=dev)
+        idx_yx = torch.zeros(batch, q, dtype=torch.long, device=dev)
+        for i0 in range(0, p, step):
+            n = min(step, p - i0)
+            d = buf[: batch * n * q].view(batch, n, q)
+            torch.bmm(xa[:, i0 : i0 + n], ya_t, out=d)  # |x|² + |y|² − 2 x·y
+            if exclude_diagonal:
+                r = torch.arange(i0, i0 + n, device=dev)
+                r = r[r < q]
+                d[:, r - i0, r] = inf
+            idx_xy[:, i0 : i0 + n] = d.min(dim=-1).indices
+            col_val, col_idx = d.min(dim=-2)
+            better = col_val < best_yx
+            best_yx = torch.where(better, col_val, best_yx)
+            idx_yx = torch.where(better, col_idx + i0, idx_yx)
+    return idx_xy, idx_yx
+
+
 def nearest_index(
     x: torch.Tensor,
     y: torch.Tensor,
@@ -37,31 +95,15 @@ def nearest_index(
     exclude_diagonal: bool = False,
     chunk_elems: int = CHUNK_ELEMS,
 ) -> torch.Tensor:
-    """Index ``(B, P)`` of the nearest valid row of ``y`` ``(B, Q, D)`` for each row of ``x`` ``(B, P, D)``.
+    """Index ``(B, P)`` of the nearest valid row of ``y`` for each row of ``x`` (one direction)."""
+    return nearest_indices(x, y, None, y_valid, exclude_diagonal, chunk_elems)[0]
 
-    ``exclude_diagonal`` forbids ``j == i`` (x and y indexed alike, the paper's ``j ≠ k``). Rows with
-    no admissible neighbour get index 0; callers mask them out.
-    """
-    batch, p, _ = x.shape
-    q = y.shape[1]
-    dtype = torch.float64 if x.dtype == torch.float64 else torch.float32
-    with torch.autocast(device_type=x.device.type, enabled=False):
-        xf, yf = x.detach().to(dtype), y.detach().to(dtype)
-        y2 = (yf * yf).sum(-1)  # (B, Q)
-        if y_valid is not None:
-            y2 = y2.masked_fill(~y_valid, float("inf"))
-        out = torch.empty(batch, p, dtype=torch.long, device=x.device)
-        step = max(1, chunk_elems // max(1, batch * q))
-        for i0 in range(0, p, step):
-            xc = xf[:, i0 : i0 + step]
-            # |x|² is constant per row, so argmin of |y|² − 2 x·y is the nearest neighbour
-            d = torch.baddbmm(y2[:, None, :], xc, yf.transpose(1, 2), alpha=-2.0)
-            if exclude_diagonal:
-                rows = torch.arange(i0, i0 + xc.shape[1], device=x.device)
-                keep = rows < q
-                d[:, keep.nonzero()[:, 0], rows[keep]] = float("inf")
-            out[:, i0 : i0 + xc.shape[1]] = d.argmin(dim=-1)
-    return out
+
+def _gather_sq_dist(x: torch.Tensor, y: torch.Tensor, idx: torch.Tensor) -> torch.Tensor:
+    """``|x_i − y_{idx_i}|²`` computed exactly from the gathered rows (this carries the gradient)."""
+    nearest = torch.gather(y, 1, idx[..., None].expand(-1, -1, y.shape[-1]))
+    diff = x - nearest
+    return (diff * diff).sum(-1)
 
 
 def nearest_sq_dist(
@@ -71,13 +113,10 @@ def nearest_sq_dist(
     exclude_diagonal: bool = False,
 ) -> torch.Tensor:
     """``(B, P)`` squared distance from each row of ``x`` to its nearest valid row of ``y`` (with grad)."""
-    y_valid = (
-        None if y_lengths is None else length_mask(y_lengths, y.shape[1], y.shape[0], y.device)
-    )
-    idx = nearest_index(x, y, y_valid, exclude_diagonal)
-    nearest = torch.gather(y, 1, idx[..., None].expand(-1, -1, y.shape[-1]))
-    diff = x - nearest
-    return (diff * diff).sum(-1)
+    y_valid = None
+    if y_lengths is not None:
+        y_valid = length_mask(y_lengths, y.shape[1], y.shape[0], y.device)
+    return _gather_sq_dist(x, y, nearest_index(x, y, y_valid, exclude_diagonal))
 
 
 def chamfer_terms(
@@ -105,8 +144,14 @@ def chamfer_terms(
     nx, ny = xm.sum(1), ym.sum(1)
     need = 2 if exclude_diagonal else 1
     valid = (nx >= need) & (ny >= need)
-    dx = nearest_sq_dist(x, y, ny if y_lengths is not None else None, exclude_diagonal)
-    dy = nearest_sq_dist(y, x, nx if x_lengths is not None else None, exclude_diagonal)
+    idx_xy, idx_yx = nearest_indices(
+        x,
+        y,
+        xm if x_lengths is not None else None,
+        ym if y_lengths is not None else None,
+        exclude_diagonal,
+    )
+    dx, dy = _gather_sq_dist(x, y, idx_xy), _gather_sq_dist(y, x, idx_yx)
     zero = dx.new_zeros(())
     sx = torch.where(xm & valid[:, None], dx, zero).sum(1)
     sy = torch.where(ym & valid[:, None], dy, zero).sum(1)
