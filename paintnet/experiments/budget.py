@@ -1,0 +1,172 @@
+"""Experiment budgets: how many parts, epochs, points and repetitions each study may use.
+
+One frozen dataclass fixes everything that scales an experiment, so the same study code runs as a
+seconds-long smoke test (``tiny``), as a CPU reproduction that finishes all six studies in about
+half an hour on 2 cores (``cpu``), and at the paper's scale on a GPU (``paper``: 1200 epochs,
+5120 input points, the paper's L per category, 12 repetitions, the full splits). The budget is
+saved with every result so that a table always says what it was computed with.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, fields, replace
+from typing import Any
+
+from paintnet.conventions import CATEGORIES
+from paintnet.errors import InputError
+
+PAPER_TRAJ_POINTS: dict[str, int] = {
+    "cuboids": 2000,
+    "windows": 500,
+    "shelves": 4000,
+    "containers": 1000,
+}
+"""The paper's L (time-uniform poses kept per program) per category (§V-A)."""
+
+PAPER_JOINT_TRAJ_POINTS = 2000
+"""L of the joint-training and generalisation studies (§V-E)."""
+
+
+@dataclass(frozen=True)
+class Budget:
+    """Everything that makes an experiment cheaper or dearer; nothing that changes its meaning."""
+
+    name: str
+    epochs: int
+    """Training epochs of a full run (the paper's 1200)."""
+    batch_size: int = 32
+    lr: float = 1e-3
+    pc_points: int = 5120
+    traj_points: dict[str, int] = field(default_factory=lambda: dict(PAPER_TRAJ_POINTS))
+    joint_traj_points: int = PAPER_JOINT_TRAJ_POINTS
+    encoder: str = "paper"
+    """Encoder preset of :class:`paintnet.model.config.EncoderConfig` (paper / small / tiny)."""
+    hidden: tuple[int, ...] = (1024, 1024)
+    max_train: int | None = None
+    """Train parts used per category (first N of the split); ``None`` = the whole split."""
+    max_test: int | None = None
+    """Test parts evaluated per category; ``None`` = the whole split."""
+    generate_train: int = 240
+    """Train parts per category when the synthetic data set is generated for the study."""
+    generate_test: int = 60
+    repetitions: int = 12
+    """Repetitions (seeds) of the few-shot and convergence studies (the paper's 12)."""
+    few_shot_fractions: tuple[float, ...] = (0.05, 0.1, 0.25, 0.5)
+    convergence_fractions: tuple[float, ...] = (0.5, 1.0)
+    convergence_factor: float = 0.1
+    """Epoch share of the short schedule (the paper's 120 of 1200 epochs)."""
+    few_shot_epoch_factors: tuple[float, ...] = (0.5, 1.0)
+    """Epoch shares at which few-shot runs are reported (the paper's 600 and 1200)."""
+    lambda_grid: tuple[tuple[int, int], ...] = (
+        (1, 0), (2, 0), (4, 0), (6, 0), (8, 0), (10, 0),
+        (2, 1), (4, 1), (6, 1), (8, 1), (10, 1),
+        (4, 2), (6, 2), (8, 2), (10, 2),
+    )
+    """(λ, overlap) pairs of the sensitivity study."""
+    lambda_category: str = "cuboids"
+    taus: tuple[float, ...] = (0.02, 0.05, 0.1, 0.15, 0.25, 0.5, 1.0)
+    concat_ablation: bool = True
+    """Also train attraction-only and overlap-only models in the concatenation study."""
+    multipath_strokes: int = 6
+    """Strokes of the multi-path regression baseline (the paper's 6 × 333 on cuboids)."""
+    num_threads: int = 0
+    """torch threads per run (0: torch's default). On a shared 2-core machine 1 is much faster
+    than 2: two threads contending with other jobs made a training step 20× slower."""
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
+        object.__setattr__(self, "traj_points", {str(k): int(v) for k, v in self.traj_points.items()})
+        object.__setattr__(
+            self, "lambda_grid", tuple((int(a), int(b)) for a, b in self.lambda_grid)
+        )
+        for name in ("few_shot_fractions", "convergence_fractions", "taus", "few_shot_epoch_factors"):
+            object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
+        if self.epochs < 1 or self.repetitions < 1 or self.batch_size < 1:
+            raise InputError(f"budget {self.name!r}: epochs, repetitions and batch size must be >= 1")
+        for lam, ov in self.lambda_grid:
+            if not 0 <= ov < lam:
+                raise InputError(f"budget {self.name!r}: overlap {ov} must be in [0, λ={lam})")
+
+    def traj_points_for(self, category: str) -> int:
+        """L of one category (unknown, e.g. real ``cuboids-v1``, falls back to its base name)."""
+        base = category.split("-")[0]
+        return int(self.traj_points.get(category, self.traj_points.get(base, self.joint_traj_points)))
+
+    def short_epochs(self) -> int:
+        return max(1, round(self.epochs * self.convergence_factor))
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["hidden"] = list(self.hidden)
+        d["lambda_grid"] = [list(p) for p in self.lambda_grid]
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> Budget:
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(d) - names)
+        if unknown:
+            raise InputError(f"unknown budget keys: {unknown}")
+        return cls(**d)
+
+
+_SMALL_LAMBDA_GRID = ((1, 0), (2, 0), (4, 0), (8, 0), (2, 1), (4, 1), (8, 1), (4, 2), (8, 2))
+
+BUDGETS: dict[str, Budget] = {
+    "paper": Budget(name="paper", epochs=1200),
+    "cpu": Budget(
+        name="cpu",
+        epochs=30,
+        batch_size=8,
+        pc_points=1024,
+        traj_points=dict.fromkeys(CATEGORIES, 600),
+        joint_traj_points=600,
+        encoder="tiny",
+        hidden=(256, 256),
+        max_train=24,
+        max_test=4,
+        generate_train=24,
+        generate_test=4,
+        repetitions=2,
+        few_shot_fractions=(0.1, 0.25, 0.5),
+        convergence_fractions=(0.5, 1.0),
+        few_shot_epoch_factors=(1.0,),
+        lambda_grid=_SMALL_LAMBDA_GRID,
+        taus=(0.02, 0.05, 0.15, 0.5),
+        num_threads=1,
+    ),
+    "tiny": Budget(
+        name="tiny",
+        epochs=1,
+        batch_size=4,
+        pc_points=256,
+        traj_points=dict.fromkeys(CATEGORIES, 96),
+        joint_traj_points=96,
+        encoder="tiny",
+        hidden=(32,),
+        max_train=4,
+        max_test=2,
+        generate_train=4,
+        generate_test=2,
+        repetitions=1,
+        few_shot_fractions=(0.5,),
+        convergence_fractions=(1.0,),
+        few_shot_epoch_factors=(1.0,),
+        lambda_grid=((2, 0), (4, 1)),
+        taus=(0.15,),
+        multipath_strokes=2,
+        concat_ablation=False,
+        num_threads=1,
+    ),
+}
+
+
+def get_budget(name: str, **overrides: Any) -> Budget:
+    """A named budget, optionally with fields replaced (e.g. ``epochs=5``)."""
+    try:
+        b = BUDGETS[name]
+    except KeyError:
+        raise InputError(f"unknown budget {name!r}; choose from {sorted(BUDGETS)}") from None
+    overrides = {k: v for k, v in overrides.items() if v is not None}
+    return replace(b, **overrides) if overrides else b

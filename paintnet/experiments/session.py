@@ -1,0 +1,68 @@
+"""Setting up an experiment invocation: budget, data (given or generated), category folders.
+
+``open_experiment`` is what the CLI calls; ``run_studies`` runs one or several studies in order
+and records each study's wall time in ``OUT/timings.json`` (merged over invocations).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from paintnet.conventions import CATEGORIES
+from paintnet.experiments import STUDIES, study_module
+from paintnet.experiments.budget import Budget
+from paintnet.experiments.data import generate_synthetic, limited_view, resolve_categories
+from paintnet.experiments.runner import Experiment
+from paintnet.io.atomic import atomic_write_text, ensure_outside
+from paintnet.io.layout import resolve_root
+
+log = logging.getLogger(__name__)
+
+
+def open_experiment(
+    out_dir: str | Path,
+    budget: Budget,
+    data: str | Path | None = None,
+    categories: Sequence[str] | None = None,
+    device: str = "auto",
+) -> Experiment:
+    """The :class:`Experiment` for ``out_dir``; generates synthetic data there without ``data``."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    if data is None:
+        cats = list(categories) if categories else list(CATEGORIES)
+        source = generate_synthetic(out / "data", cats, budget.generate_train,
+                                    budget.generate_test, budget.seed)
+    else:
+        source = resolve_root(data)
+        ensure_outside(out, [source])
+    folders = resolve_categories(source, categories)
+    root = limited_view(out / "views" / "limited", source, list(folders.values()),
+                        budget.max_train, budget.max_test)
+    atomic_write_text(out / "budget.json", json.dumps(budget.to_dict(), indent=2) + "\n")
+    log.info("experiment in %s: budget %s, data %s, categories %s", out, budget.name, source,
+             folders)
+    return Experiment(out_dir=out, budget=budget, data_root=root, folders=folders, device=device)
+
+
+def run_studies(exp: Experiment, names: Sequence[str]) -> dict[str, Any]:
+    """Run ``names`` (``["all"]`` = every study) and record their wall times."""
+    todo = list(STUDIES) if list(names) == ["all"] else list(names)
+    mods = [study_module(n) for n in todo]
+    results: dict[str, Any] = {}
+    path = exp.out_dir / "timings.json"
+    for name, mod in zip(todo, mods):
+        t0 = time.perf_counter()
+        results[name] = mod.run(exp)
+        wall = time.perf_counter() - t0
+        timings = json.loads(path.read_text(encoding="utf-8")) if path.is_file() else {}
+        timings[name] = {"wall_s": wall, "budget": exp.budget.name,
+                         "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+        atomic_write_text(path, json.dumps(timings, indent=2) + "\n")
+        log.info("study %s finished in %.0f s -> %s", name, wall, exp.out_dir / name)
+    return results
