@@ -23,8 +23,8 @@ class Surface:
     """Evaluation vertices ``(V, 3)`` mm, faces, unit vertex normals, vertex areas (mm²).
 
     ``vertex_areas`` is one third of the area of the faces around each vertex, so they sum to
-    the part's area. ``tree`` (cKDTree of the vertices) and ``occluder`` (Embree scene of the
-    original mesh) are built once and shared by every program simulated on this part.
+    the part's area. ``occluder`` (Embree scene of the original mesh) is built once and shared
+    by every program simulated on this part.
     """
 
     vertices: np.ndarray
@@ -34,7 +34,6 @@ class Surface:
     num_original: int
     max_edge_mm: float
     original_faces: np.ndarray
-    tree: Any
     occluder: Occluder
 
     @property
@@ -72,7 +71,6 @@ def _as_arrays(mesh: Any) -> tuple[np.ndarray, np.ndarray]:
 def prepare_surface(mesh: Any, params: SprayParams | None = None) -> Surface:
     """Subdivide ``mesh`` (trimesh or ``(vertices, faces)``) and index it for simulation."""
     import trimesh
-    from scipy.spatial import cKDTree
 
     params = params or SprayParams()
     v0, f0 = _as_arrays(mesh)
@@ -92,6 +90,5 @@ def prepare_surface(mesh: Any, params: SprayParams | None = None) -> Surface:
         num_original=len(v0),
         max_edge_mm=params.max_edge_mm,
         original_faces=f0,
-        tree=cKDTree(v),
         occluder=Occluder(v0, f0),
     )

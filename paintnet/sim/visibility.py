@@ -55,14 +55,27 @@ class Occluder:
 
         ``directions`` must be unit vectors; ``lengths`` ≤ 0 are never blocked.
         """
+        o = (np.asarray(origins, dtype=np.float64) - self.origin).astype(np.float32)
+        return self.blocked_shifted(o, directions, lengths)
+
+    def blocked_shifted(
+        self, origins: np.ndarray, directions: np.ndarray, lengths: np.ndarray
+    ) -> np.ndarray:
+        """:meth:`blocked` for origins already shifted by ``-self.origin`` (float32 fast path)."""
         n = len(lengths)
         out = np.zeros(n, dtype=bool)
-        live = lengths > 0
+        live = np.asarray(lengths) > 0
         if not live.any():
             return out
-        o = (np.asarray(origins)[live] - self.origin).astype(np.float32)
-        d = np.ascontiguousarray(np.asarray(directions)[live], dtype=np.float32)
-        t = np.ascontiguousarray(np.asarray(lengths)[live], dtype=np.float32)
-        res = self._scene.run(np.ascontiguousarray(o), d, dists=t, query="OCCLUDED")
+        if live.all():
+            o, d, t = origins, directions, lengths
+        else:
+            o, d, t = origins[live], directions[live], lengths[live]
+        res = self._scene.run(
+            np.ascontiguousarray(o, dtype=np.float32),
+            np.ascontiguousarray(d, dtype=np.float32),
+            dists=np.ascontiguousarray(t, dtype=np.float32),
+            query="OCCLUDED",
+        )
         out[live] = np.asarray(res) != -1
         return out
