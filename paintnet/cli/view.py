@@ -1,0 +1,25 @@
+"""``paintnet view``: a PNG or a self-contained HTML viewer of a trajectory on its part."""
+
+from __future__ import annotations
+
+import argparse
+
+HELP = (
+    "draw a trajectory on its part as PNG or offline HTML (optionally film thickness, before/after)"
+)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--mesh", help="part mesh (OBJ, PLY, STL) in mm")
+    p.add_argument("--trajectory", required=True, help="trajectory.txt to draw")
+    p.add_argument("--thickness", help="per-vertex film thickness .npy (paintnet simulate)")
+    p.add_argument("--before", help="trajectory.txt to show beside it (e.g. the raw segments)")
+    p.add_argument("--out", required=True, help="FILE.png or FILE.html")
+
+
+def run(args: argparse.Namespace) -> int:
+    from paintnet.viz.view import render_view
+
+    out = render_view(args.out, args.trajectory, args.mesh, args.thickness, args.before)
+    print(out)
+    return 0

@@ -1,0 +1,153 @@
+"""PNG pictures of a program on its part: strokes in distinct colours, poses as spray arrows.
+
+Headless (matplotlib's Agg backend, imported lazily: install the ``viz`` extra). The part is
+drawn flat-shaded (or coloured by film thickness), reduced for display like the HTML viewer;
+each stroke gets its own colour (golden-ratio hues, distinct for hundreds of strokes) and a
+subset of its poses an arrow from the nozzle side to the deposit point.
+"""
+
+from __future__ import annotations
+
+import colorsys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from paintnet.conventions import STANDOFF_MM
+from paintnet.data.program import Program
+from paintnet.io.atomic import atomic_write_bytes
+from paintnet.viz.html import decimate_for_display
+
+DEFAULT_VIEWS: tuple[tuple[str, float, float], ...] = (
+    ("iso", 30.0, -60.0),
+    ("front", 0.0, -90.0),
+    ("top", 90.0, -90.0),
+)
+"""(name, elevation°, azimuth°) of the panels."""
+
+
+def stroke_colours(n: int) -> np.ndarray:
+    """``(n, 3)`` RGB in [0, 1]: hues spaced by the golden ratio (as in the HTML viewer)."""
+    return np.array([colorsys.hsv_to_rgb((k * 0.618033988749895) % 1, 0.85, 0.9) for k in range(n)])
+
+
+def _pyplot():
+    import matplotlib  # noqa: TID251 - optional dependency, imported lazily
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt  # noqa: TID251
+
+    return plt
+
+
+def draw_program(
+    ax,  # noqa: ANN001 - a matplotlib 3-D Axes
+    program: Program,
+    vertices: np.ndarray | None = None,
+    faces: np.ndarray | None = None,
+    thickness: np.ndarray | None = None,
+    view: tuple[float, float] = (30.0, -60.0),
+    max_faces: int = 6000,
+    max_arrows: int = 150,
+    arrow_mm: float = STANDOFF_MM * 0.5,
+) -> None:
+    """Draw the part, strokes and arrows into a 3-D axes, with equal axis scales."""
+    from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
+
+    pts = [program.poses[:, :3]] if program.num_poses else []
+    if vertices is not None and faces is not None and len(faces):
+        v, f, (th,) = decimate_for_display(vertices, faces, max_faces, [thickness])
+        tri = v[f]
+        n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+        el, az = np.deg2rad(view)
+        eye = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+        shade = 0.4 + 0.6 * np.abs(n @ eye)
+        if th is not None:
+            import matplotlib  # noqa: TID251
+
+            base = matplotlib.colormaps["viridis"](th[f].mean(axis=1) / max(th.max(), 1e-12))[:, :3]
+        else:
+            base = np.tile([0.80, 0.81, 0.84], (len(f), 1))
+        ax.add_collection3d(
+            Poly3DCollection(tri, facecolors=base * shade[:, None], edgecolors="none", alpha=0.55)
+        )
+        pts.append(v)
+    colours = stroke_colours(program.num_strokes)
+    strokes = program.strokes()
+    lines = [s[:, :3] for s in strokes if len(s) > 1]
+    line_cols = [colours[k] for k, s in enumerate(strokes) if len(s) > 1]
+    if lines:
+        ax.add_collection3d(Line3DCollection(lines, colors=line_cols, linewidths=1.6))
+    if program.num_poses:
+        step = max(1, int(np.ceil(program.num_poses / max_arrows)))
+        idx = np.arange(0, program.num_poses, step)
+        p = program.poses[idx]
+        tails = p[:, :3] - arrow_mm * p[:, 3:6]
+        ax.add_collection3d(
+            Line3DCollection(
+                np.stack([tails, p[:, :3]], axis=1),
+                colors=colours[program.stroke_index[idx]],
+                linewidths=0.7,
+            )
+        )
+        single = [s[0, :3] for s in strokes if len(s) == 1]
+        if single:
+            ax.scatter(*np.array(single).T, s=4, c="k")
+    allp = np.concatenate(pts) if pts else np.zeros((1, 3))
+    lo, hi = allp.min(axis=0), allp.max(axis=0)
+    mid, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 1e-6)
+    ax.set_xlim(mid[0] - half, mid[0] + half)
+    ax.set_ylim(mid[1] - half, mid[1] + half)
+    ax.set_zlim(mid[2] - half, mid[2] + half)
+    ax.set_box_aspect((1, 1, 1))
+    ax.view_init(elev=view[0], azim=view[1])
+    ax.set_axis_off()
+
+
+def render_panels(
+    path: str | Path,
+    panels: Sequence[tuple[str, Program, np.ndarray | None]],
+    vertices: np.ndarray | None = None,
+    faces: np.ndarray | None = None,
+    views: Sequence[tuple[str, float, float]] = DEFAULT_VIEWS,
+    title: str | None = None,
+    dpi: int = 110,
+) -> Path:
+    """A grid PNG: one row per panel ``(caption, program, thickness)``, one column per view."""
+    import io
+
+    plt = _pyplot()
+    rows, cols = len(panels), len(views)
+    fig = plt.figure(figsize=(4.2 * cols, 4.0 * rows + (0.4 if title else 0)))
+    try:
+        for r, (caption, prog, th) in enumerate(panels):
+            for c, (vname, el, az) in enumerate(views):
+                ax = fig.add_subplot(rows, cols, r * cols + c + 1, projection="3d")
+                draw_program(ax, prog, vertices, faces, th, (el, az))
+                ax.set_title(f"{caption} ({vname})" if caption else vname, fontsize=10)
+        if title:
+            fig.suptitle(title, fontsize=12)
+        fig.tight_layout()
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=dpi)
+    finally:
+        plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())
+    return Path(path)
+
+
+def render_png(
+    path: str | Path,
+    program: Program,
+    vertices: np.ndarray | None = None,
+    faces: np.ndarray | None = None,
+    thickness: np.ndarray | None = None,
+    title: str | None = None,
+    views: Sequence[tuple[str, float, float]] = DEFAULT_VIEWS,
+    dpi: int = 110,
+) -> Path:
+    """The program on its part from a few ``views`` (default iso, front, top)."""
+    title = title or f"{program.num_strokes} strokes, {program.num_poses} poses"
+    return render_panels(path, [("", program, thickness)], vertices, faces, views, title, dpi)
