@@ -27,6 +27,7 @@ COMMANDS: dict[str, str] = {
     "plan-raster": "plan_raster",
     "join": "join",
     "export": "export",
+    "view": "view",
     "train": "train",
     "evaluate": "evaluate",
     "predict": "predict",
