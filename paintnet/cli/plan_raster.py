@@ -28,9 +28,23 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--speed-mm-s", type=float, default=GUN_SPEED_MM_S, help="gun speed")
     p.add_argument("--dt-s", type=float, default=SAMPLE_DT_S, help="pose sampling period")
     p.add_argument("--max-tilt-deg", type=float, default=None, help="max normal tilt (60)")
-    p.add_argument("--sides", default=None, help="pca6 (default), pca2 (noether-like), xyz6")
     p.add_argument(
-        "--orientation", default=None, help="approach (spray along side axis, default) or normal"
+        "--sides",
+        default=None,
+        choices=("pca6", "pca2", "xyz6"),
+        help="± each principal axis (pca6, default), ± the smallest only (pca2, noether-like), ± x, y, z",
+    )
+    p.add_argument(
+        "--orientation",
+        default=None,
+        choices=("approach", "normal"),
+        help="spray along the side's axis (default) or along the inward surface normal",
+    )
+    p.add_argument(
+        "--face-sides",
+        default=None,
+        choices=("auto", "two-sided", "as-wound"),
+        help="auto (default): outward normals of closed meshes, else two-sided faces",
     )
     p.add_argument(
         "--no-link", action="store_true", help="one stroke per pass (gun off between passes)"
@@ -60,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
         "max_tilt_deg": args.max_tilt_deg,
         "sides": args.sides,
         "orientation": args.orientation,
+        "face_sides": args.face_sides,
     }
     cfg = RasterConfig(**{k: v for k, v in given.items() if v is not None}, link_passes=not args.no_link)
     mesh = load_mesh(args.mesh)

@@ -40,6 +40,7 @@ from paintnet.planners.slicing import (
 log = logging.getLogger(__name__)
 
 ORIENTATIONS = ("approach", "normal")
+FACE_SIDES = ("auto", "two-sided", "as-wound")
 
 
 @dataclass(frozen=True)
@@ -51,9 +52,11 @@ class RasterConfig:
     ``PASS_SPACING_MM``). ``orientation`` ``"approach"`` sprays along the side's approach axis,
     ``"normal"`` along the inward surface normal. ``extend_mm`` runs every pass on past its ends
     (a painter's overshoot; 0 as in noether's plane slicer), so part edges get full film; the
-    run-out deposit points are off the surface. ``two_sided`` ignores face winding (normals
-    are flipped towards the gun; hidden inner sides of closed parts fail the visibility test), so
-    open sheets and badly wound meshes are painted too; ``False`` trusts outward normals.
+    run-out deposit points are off the surface. ``face_sides``: ``"as-wound"`` trusts
+    the face normals; ``"two-sided"`` ignores winding (normals flipped towards the gun; the hidden
+    inner side of a closed part fails the visibility test), so open sheets and badly wound meshes
+    are painted too; ``"auto"`` uses the outward normals of closed, consistently wound meshes
+    (turned outwards if the mesh is inside out) and two-sided faces otherwise.
     """
 
     spacing_mm: float | None = None
@@ -70,7 +73,7 @@ class RasterConfig:
     max_tilt_deg: float = 60.0
     sides: str = "pca6"
     orientation: str = "approach"
-    two_sided: bool = True
+    face_sides: str = "auto"
 
     def __post_init__(self) -> None:
         positive = ["footprint_radius_mm", "standoff_mm", "speed_mm_s", "dt_s"]
@@ -92,6 +95,10 @@ class RasterConfig:
             raise InputError(f"raster config: max_tilt_deg must be in (0, 90), got {self.max_tilt_deg!r}")
         if self.sides not in SIDE_SETS:
             raise InputError(f"raster config: sides must be one of {SIDE_SETS}, got {self.sides!r}")
+        if self.face_sides not in FACE_SIDES:
+            raise InputError(
+                f"raster config: face_sides must be one of {FACE_SIDES}, got {self.face_sides!r}"
+            )
         if self.orientation not in ORIENTATIONS:
             raise InputError(
                 f"raster config: orientation must be one of {ORIENTATIONS}, got {self.orientation!r}"
@@ -133,6 +140,8 @@ class RasterPlan:
     """``(3, 3)`` principal axes (rows) used for the sides."""
     sides: list[dict]
     """Per side: name, axis, passes (non-empty), strokes."""
+    faces: str = "outward"
+    """How faces were treated: ``outward``, ``outward (mesh was inside out)`` or ``two-sided``."""
 
 
 def _bridge(a: Piece, b: Piece, step_mm: float) -> Piece:
@@ -263,6 +272,17 @@ def _clear_runs(
     return runs
 
 
+def face_orientation(mesh, face_sides: str) -> tuple[float, bool]:  # noqa: ANN001
+    """``(normal_sign, two_sided)`` for :func:`~paintnet.planners.slicing.slice_side`."""
+    if face_sides == "as-wound":
+        return 1.0, False
+    if face_sides == "two-sided":
+        return 1.0, True
+    if mesh.is_watertight and mesh.is_winding_consistent:
+        return (-1.0 if float(mesh.volume) < 0 else 1.0), False
+    return 1.0, True
+
+
 def plan_raster_detailed(mesh, cfg: RasterConfig | None = None) -> RasterPlan:  # noqa: ANN001
     """:func:`plan_raster` plus the per-side bookkeeping written to ``plan.json``."""
     cfg = RasterConfig() if cfg is None else cfg
@@ -272,6 +292,7 @@ def plan_raster_detailed(mesh, cfg: RasterConfig | None = None) -> RasterPlan:  
     scale = float(np.linalg.norm(np.ptp(np.asarray(mesh.vertices), axis=0)))
     eps = 1e-4 * scale
     fine = min(cfg.step_mm, 0.01 * scale)
+    sign, two_sided = face_orientation(mesh, cfg.face_sides)
     strokes: list[np.ndarray] = []
     report: list[dict] = []
     for side in make_sides(axes, cfg.sides):
@@ -282,7 +303,8 @@ def plan_raster_detailed(mesh, cfg: RasterConfig | None = None) -> RasterPlan:  
             math.radians(cfg.max_tilt_deg),
             fine,
             eps,
-            cfg.two_sided,
+            sign,
+            two_sided,
         )
         pieces, n_pass = _side_strokes(passes, cfg)
         n_before = len(strokes)
@@ -302,7 +324,8 @@ def plan_raster_detailed(mesh, cfg: RasterConfig | None = None) -> RasterPlan:  
             }
         )
         log.debug("side %s: %d passes, %d strokes", side.name, n_pass, len(strokes) - n_before)
-    return RasterPlan(Program.from_strokes(strokes), axes, report)
+    faces = "two-sided" if two_sided else ("outward" if sign > 0 else "outward (mesh was inside out)")
+    return RasterPlan(Program.from_strokes(strokes), axes, report, faces)
 
 
 def _directions(piece: Piece, side: Side, cfg: RasterConfig) -> np.ndarray:
@@ -334,5 +357,6 @@ def plan_summary(plan: RasterPlan, cfg: RasterConfig) -> dict:
         "path_length_mm": float(lengths.sum()),
         "duration_s": float(prog.num_poses * cfg.dt_s),
         "principal_axes": plan.axes.tolist(),
+        "faces": plan.faces,
         "sides": plan.sides,
     }

@@ -226,17 +226,19 @@ def slice_side(
     max_tilt_rad: float,
     step_mm: float,
     eps_mm: float,
+    normal_sign: float = 1.0,
     two_sided: bool = False,
 ) -> list[list[Piece]]:
     """The raster passes of one side: for each cutting plane, its visible pieces along travel.
 
     Planes are ``spacing_mm`` apart across the span of the faces that face the gun; empty
-    passes are kept as empty lists so that pass indices match plane offsets. ``two_sided``
+    passes are kept as empty lists so that pass indices match plane offsets. ``normal_sign``
+    ``-1`` turns an inside-out mesh's normals outwards. ``two_sided``
     treats every face as facing both ways (normals flipped towards the gun): meshes with
     inconsistent winding and open sheets then still work, and on a closed part the visibility
     test drops the inner side anyway.
     """
-    normals = np.asarray(mesh.face_normals, dtype=np.float64)
+    normals = normal_sign * np.asarray(mesh.face_normals, dtype=np.float64)
     if two_sided:
         normals = normals * np.where(normals @ side.axis < 0, -1.0, 1.0)[:, None]
     facing = np.flatnonzero(normals @ side.axis > math.cos(max_tilt_rad))

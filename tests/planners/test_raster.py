@@ -234,6 +234,7 @@ def test_sphere_poses_valid(orientation):
         {"max_tilt_deg": 90.0},
         {"sides": "pca7"},
         {"orientation": "sideways"},
+        {"face_sides": "both"},
         {"min_length_mm": -1.0},
     ],
 )
@@ -259,9 +260,13 @@ def test_pca2_paints_only_the_two_largest_faces():
 def test_two_sided_ignores_winding_and_paints_open_sheets():
     box = _box()
     flipped = trimesh.Trimesh(box.vertices, box.faces[:, ::-1], process=False)
-    a, b = plan_raster(box), plan_raster(flipped)
-    np.testing.assert_allclose(a.poses, b.poses, atol=1e-9)
-    assert plan_raster(flipped, RasterConfig(two_sided=False)).num_poses == 0
+    a = plan_raster(box)
+    for mode in ("auto", "two-sided"):  # auto: closed and inside out -> turned outwards
+        np.testing.assert_allclose(plan_raster(flipped, RasterConfig(face_sides=mode)).poses, a.poses, atol=1e-9)
+    assert plan_raster(flipped, RasterConfig(face_sides="as-wound")).num_poses == 0
+    # a closed box with one face wound the wrong way is no longer consistent: two-sided
+    bad = trimesh.Trimesh(box.vertices, np.concatenate([box.faces[:1, ::-1], box.faces[1:]]), process=False)
+    np.testing.assert_allclose(plan_raster(bad).poses, a.poses, atol=1e-9)
     # an open sheet (one square, no thickness) is painted from both of its sides
     sheet = trimesh.Trimesh(
         [[-300, -200, 0], [300, -200, 0], [300, 200, 0], [-300, 200, 0]], [[0, 1, 2], [0, 2, 3]]
