@@ -1,0 +1,1 @@
+"""The main job in one command: ``paintnet demo`` (see :mod:`paintnet.demo.pipeline`)."""

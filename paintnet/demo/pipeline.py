@@ -1,0 +1,388 @@
+"""``paintnet demo``: generate → train → plan → join → simulate → export → report, resumable.
+
+Every stage writes into its own folder under ``out`` and finishes by writing ``.done`` (a small
+JSON of what it produced). Running the demo again skips finished stages, and an interrupted
+training continues from its last checkpoint, so the demo can be stopped and restarted at any
+point without losing work.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import shutil
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from paintnet.io.atomic import atomic_write_text
+
+log = logging.getLogger(__name__)
+
+BUDGETS: dict[str, dict[str, Any]] = {
+    # ≤ 10 min on 2 CPU cores, end to end.
+    "default": {"num_samples": 40, "epochs": None, "preset": "quick", "test_parts": 6},
+    # Seconds: the test suite runs the whole demo at this budget.
+    "tiny": {"num_samples": 5, "epochs": 2, "preset": "tiny", "test_parts": 1},
+}
+
+
+@dataclass(frozen=True)
+class DemoConfig:
+    out: str = "paintnet_demo"
+    category: str = "cuboids"
+    budget: str = "default"
+    seed: int = 0
+    num_samples: int | None = None
+    """Parts to generate (default from the budget)."""
+    epochs: int | None = None
+    """Training epochs (default: the preset's)."""
+    tau: float = 0.15
+
+    def resolved(self) -> dict[str, Any]:
+        b = dict(BUDGETS[self.budget])
+        if self.num_samples is not None:
+            b["num_samples"] = self.num_samples
+        if self.epochs is not None:
+            b["epochs"] = self.epochs
+        return b
+
+
+Progress = Callable[[str], None]
+
+MAX_PLOT_FACES = 12000
+
+
+def _stage(out: Path, name: str) -> Path:
+    return out / name
+
+
+def _done(folder: Path) -> dict[str, Any] | None:
+    f = folder / ".done"
+    if f.is_file():
+        try:
+            return json.loads(f.read_text())
+        except json.JSONDecodeError:
+            return None
+    return None
+
+
+def _mark_done(folder: Path, info: dict[str, Any]) -> None:
+    atomic_write_text(folder / ".done", json.dumps(info, indent=2, default=str) + "\n")
+
+
+def stage_data(cfg: DemoConfig, out: Path, say: Progress) -> Path:
+    """Generate the synthetic dataset (a dataset root) unless already complete."""
+    from paintnet.synth.generate import generate_dataset
+
+    folder = _stage(out, "data")
+    if _done(folder):
+        say("data: already generated")
+        return folder
+    n = cfg.resolved()["num_samples"]
+    say(f"data: generating {n} synthetic {cfg.category} parts with expert programs")
+    cat_dir = folder / cfg.category
+    if cat_dir.exists():  # a previous, interrupted generation: start that category again
+        shutil.rmtree(cat_dir)
+    generate_dataset(folder, cfg.category, n, cfg.seed)
+    _mark_done(folder, {"category": cfg.category, "num_samples": n, "seed": cfg.seed})
+    return folder
+
+
+def stage_train(cfg: DemoConfig, data: Path, out: Path, say: Progress) -> Path:
+    """Train the budget's preset; resume when a previous run was interrupted."""
+    from paintnet.train.config import build_config
+    from paintnet.train.loop import train
+
+    run = _stage(out, "run")
+    if (run / "summary.json").is_file() and _done(run):
+        say("train: already trained")
+        return run
+    b = cfg.resolved()
+    overrides: dict[str, Any] = {"categories": (cfg.category,), "seed": cfg.seed}
+    if b["epochs"] is not None:
+        overrides["epochs"] = b["epochs"]
+    tcfg = build_config(b["preset"], **overrides)
+    resume = (run / "last.pt").is_file()
+    say(
+        f"train: {'resuming' if resume else 'training'} preset {b['preset']!r} "
+        f"({tcfg.epochs} epochs) on {cfg.category}"
+    )
+    summary = train(None if resume else tcfg, data, run, resume=resume, progress=True)
+    _mark_done(run, {"summary": summary})
+    return run
+
+
+@dataclass
+class PartResult:
+    name: str
+    pcd: float
+    pc_segments: float
+    pc_joined: float
+    pc_raster: float
+    expert_strokes: int
+    predicted_segments: int
+    joined_strokes: int
+    raster_strokes: int
+
+
+def _part_pcd(segments_model: np.ndarray, item: dict[str, Any]) -> float:
+    from paintnet.eval.pcd import part_pcd
+
+    return float(part_pcd(segments_model.reshape(-1, 6), item["poses"]))
+
+
+def stage_plan_and_score(
+    cfg: DemoConfig, data: Path, run_dir: Path, out: Path, say: Progress
+) -> list[PartResult]:
+    """Predict, join and raster-plan each held-out part; simulate all against the expert."""
+    from paintnet.data.dataset import PaintNetDataset
+    from paintnet.io.layout import list_samples
+    from paintnet.io.mesh import load_mesh
+    from paintnet.io.trajectory import read_trajectory, write_trajectory
+    from paintnet.planners.raster import plan_raster
+    from paintnet.predict import (
+        Prediction,
+        joined_program,
+        load_run,
+        mesh_input,
+        predict_normalized,
+        write_prediction,
+    )
+    from paintnet.sim import (
+        SprayParams,
+        paint_coverage,
+        prepare_surface,
+        segments_program,
+        simulate_thickness,
+    )
+
+    folder = _stage(out, "parts")
+    done = _done(folder)
+    if done:
+        say("plan + simulate: already done")
+        return [PartResult(**r) for r in done["parts"]]
+    run = load_run(run_dir)
+    samples = list_samples(data, cfg.category, "test")[: cfg.resolved()["test_parts"]]
+    ds = PaintNetDataset(
+        data,
+        cfg.category,
+        "test",
+        run.config.data,
+        run.config.dataset_scale_mm,
+        names=[s.name for s in samples],
+    )
+    params = SprayParams()
+    results: list[PartResult] = []
+    for k, sp in enumerate(ds.samples):
+        t0 = time.perf_counter()
+        part_dir = folder / sp.name
+        mesh = load_mesh(sp.mesh)
+        expert = read_trajectory(sp.trajectory)
+        pts, norm = mesh_input(run.config, mesh, sp.name)
+        pred = Prediction(predict_normalized(run, pts), norm, "mesh", "mesh-vertex-mean", sp.name)
+        write_prediction(part_dir / "predicted", pred, run, join=True, tau=cfg.tau)
+        joined = joined_program(pred, run, cfg.tau)
+        raster = plan_raster(mesh)
+        write_trajectory(part_dir / "raster" / "trajectory.txt", raster)
+        surface = prepare_surface(mesh, params)
+        ref = simulate_thickness(surface, expert, params)
+        films = {
+            "segments": simulate_thickness(surface, segments_program(pred.segments_mm()), params),
+            "joined": simulate_thickness(surface, joined, params),
+            "raster": simulate_thickness(surface, raster, params),
+        }
+        pcs = {
+            k2: float(paint_coverage(f, ref, surface.vertex_areas)["pc_percent"])
+            for k2, f in films.items()
+        }
+        # Films on the simulator's evaluation surface (the part subdivided to max_edge_mm).
+        np.save(part_dir / "film_expert_um.npy", ref)
+        for k2, f in films.items():
+            np.save(part_dir / f"film_{k2}_um.npy", f)
+        res = PartResult(
+            name=sp.name,
+            pcd=_part_pcd(pred.segments, ds[k]),
+            pc_segments=pcs["segments"],
+            pc_joined=pcs["joined"],
+            pc_raster=pcs["raster"],
+            expert_strokes=expert.num_strokes,
+            predicted_segments=int(pred.segments.shape[0]),
+            joined_strokes=joined.num_strokes,
+            raster_strokes=raster.num_strokes,
+        )
+        results.append(res)
+        say(
+            f"part {k + 1}/{len(ds)} {sp.name}: PCD {res.pcd:.1f}, PC segments {res.pc_segments:.1f} %, "
+            f"joined {res.pc_joined:.1f} % ({res.joined_strokes} strokes), raster {res.pc_raster:.1f} % "
+            f"[{time.perf_counter() - t0:.1f} s]"
+        )
+    _mark_done(folder, {"parts": [asdict(r) for r in results]})
+    return results
+
+
+def stage_export(cfg: DemoConfig, out: Path, parts: list[PartResult], say: Progress) -> Path:
+    """Export the first held-out part's joined program in every format."""
+    from paintnet.export import EXPORTERS, export_programs
+    from paintnet.io.trajectory import read_trajectory
+
+    folder = _stage(out, "export")
+    if _done(folder):
+        say("export: already done")
+        return folder
+    name = parts[0].name
+    program = read_trajectory(out / "parts" / name / "predicted" / "trajectory_joined.txt")
+    files = export_programs(program, folder / name, tuple(EXPORTERS))
+    say(f"export: {name} as {', '.join(EXPORTERS)} -> {folder / name}")
+    _mark_done(folder, {"part": name, "files": [str(f.relative_to(folder)) for f in files]})
+    return folder
+
+
+def stage_figures(
+    cfg: DemoConfig, data: Path, out: Path, parts: list[PartResult], say: Progress
+) -> list[tuple[str, Path]]:
+    """Pictures: predicted vs expert strokes, and coverage heatmaps, for a few parts."""
+    from paintnet.io.layout import sample_paths
+    from paintnet.io.mesh import load_mesh
+    from paintnet.io.trajectory import read_trajectory
+    from paintnet.sim import SprayParams, prepare_surface
+    from paintnet.sim.report import render_png
+    from paintnet.viz.png import DEFAULT_VIEWS, render_panels
+
+    folder = _stage(out, "figures")
+    done = _done(folder)
+    if done:
+        say("figures: already drawn")
+        return [(c, folder / f) for c, f in done["images"]]
+    images: list[tuple[str, str]] = []
+    for r in parts[:2]:
+        sp = sample_paths(data, cfg.category, r.name)
+        mesh = load_mesh(sp.mesh)
+        pdir = out / "parts" / r.name
+        progs = {
+            "expert": read_trajectory(sp.trajectory),
+            "predicted segments": read_trajectory(pdir / "predicted" / "trajectory.txt"),
+            f"joined (τ={cfg.tau})": read_trajectory(pdir / "predicted" / "trajectory_joined.txt"),
+            "raster baseline": read_trajectory(pdir / "raster" / "trajectory.txt"),
+        }
+        f = f"{r.name}_strokes.png"
+        panels = [(caption, prog, None) for caption, prog in progs.items()]
+        title = f"{r.name}: expert vs predicted strokes"
+        render_panels(folder / f, panels, mesh.vertices, mesh.faces, DEFAULT_VIEWS[:2], title, dpi=70)
+        images.append(
+            (f"{r.name}: expert, predicted segments, joined strokes and raster baseline", f)
+        )
+        surface = prepare_surface(mesh, SprayParams())
+        for kind in ("expert", "joined"):
+            film = np.load(pdir / f"film_{kind}_um.npy")
+            faces = surface.faces
+            if len(faces) > MAX_PLOT_FACES:  # matplotlib is slow: a seeded subset suffices
+                keep = np.random.default_rng(0).choice(len(faces), MAX_PLOT_FACES, replace=False)
+                faces = faces[np.sort(keep)]
+            f = f"{r.name}_coverage_{kind}.png"
+            render_png(
+                folder / f,
+                surface.vertices,
+                faces,
+                film,
+                f"{r.name}: film of the {kind} program (µm)",
+            )
+            images.append((f"{r.name}: film thickness of the {kind} program", f))
+    _mark_done(folder, {"images": images})
+    say(f"figures: {len(images)} pictures in {folder}")
+    return [(c, folder / f) for c, f in images]
+
+
+def stage_report(
+    cfg: DemoConfig,
+    out: Path,
+    run_dir: Path,
+    parts: list[PartResult],
+    images: list[tuple[str, Path]],
+) -> tuple[Path, Path]:
+    from paintnet.demo.report import PartRow, Report, write_report
+
+    summary = json.loads((run_dir / "summary.json").read_text())
+    rows = [
+        PartRow(
+            r.name,
+            r.pcd,
+            r.pc_segments,
+            r.pc_joined,
+            r.pc_raster,
+            r.expert_strokes,
+            r.predicted_segments,
+            r.joined_strokes,
+        )
+        for r in parts
+    ]
+    b = cfg.resolved()
+    mean_pc = float(np.mean([r.pc_joined for r in parts]))
+    rep = Report(
+        title=f"paintnet demo — {cfg.category}",
+        summary=[
+            f"{b['num_samples']} synthetic {cfg.category} parts (80/20 split), seed {cfg.seed}",
+            f"model: PaintNet segments (λ=4, overlap 1), preset {b['preset']!r}, "
+            f"{summary.get('epochs', '?')} epochs, best epoch {summary.get('best', {}).get('epoch', '?')}, "
+            f"{summary.get('seconds', float('nan')):.0f} s of training on {summary.get('device', '?')} "
+            f"({summary.get('precision', '?')})",
+            f"held-out parts: {len(parts)}; mean PC of the joined predicted strokes {mean_pc:.1f} % "
+            f"of the expert program's painted surface",
+            "PC: share of the surface the expert paints (≥ its 10th-percentile film) that the plan paints "
+            "as thickly; simulated with paintnet's open spray model, so it is not comparable to the "
+            "paper's proprietary simulator",
+        ],
+        rows=rows,
+        images=images,
+        commands=[
+            f"paintnet inspect {out / 'data'}",
+            f"paintnet evaluate --checkpoint {run_dir} --data {out / 'data'} --category {cfg.category} --split test --out {out / 'eval'}",
+            f"paintnet predict --checkpoint {run_dir} --mesh PART.obj --join --format rapid --out OUT",
+            "paintnet simulate --mesh PART.obj --trajectory OUT/trajectory_joined.txt --reference EXPERT.txt --out SIM",
+            "paintnet view --mesh PART.obj --trajectory OUT/trajectory_joined.txt --out view.html",
+            "paintnet generate --category windows --out DATA   # then train --preset quick on it",
+            "paintnet experiment segments --budget cpu --out EXP",
+        ],
+        notes=[
+            "PC segments: each predicted segment sprayed as its own short stroke in random order, as in "
+            "the paper; PC joined: after intra-stroke concatenation; PC raster: the classical "
+            "plane-slicer baseline (paintnet plan-raster) on the same simulator.",
+            f"Exported programs of {parts[0].name} (every format) are in {out / 'export'}.",
+        ],
+    )
+    return write_report(rep, out)
+
+
+STAGES = ("data", "train", "plan + simulate", "export", "figures", "report")
+
+
+def run_demo(cfg: DemoConfig, say: Progress | None = None) -> dict[str, Any]:
+    """Run (or continue) the demo in ``cfg.out``; returns where everything is."""
+    if cfg.budget not in BUDGETS:
+        raise ValueError(f"unknown budget {cfg.budget!r}; expected one of {sorted(BUDGETS)}")
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+
+    def step(k: int, msg: str) -> None:
+        line = f"[{k}/{len(STAGES)} {time.perf_counter() - t0:5.0f} s] {msg}"
+        (say or log.info)(line)
+
+    data = stage_data(cfg, out, lambda m: step(1, m))
+    run = stage_train(cfg, data, out, lambda m: step(2, m))
+    parts = stage_plan_and_score(cfg, data, run, out, lambda m: step(3, m))
+    stage_export(cfg, out, parts, lambda m: step(4, m))
+    images = stage_figures(cfg, data, out, parts, lambda m: step(5, m))
+    md, page = stage_report(cfg, out, run, parts, images)
+    step(6, f"report: {page} and {md}")
+    return {
+        "out": str(out),
+        "report_html": str(page),
+        "report_md": str(md),
+        "parts": [asdict(p) for p in parts],
+        "seconds": time.perf_counter() - t0,
+    }

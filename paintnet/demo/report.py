@@ -1,0 +1,130 @@
+"""The demo's report: a Markdown file and a self-contained HTML page (images inlined as base64).
+
+Pure formatting: it receives the numbers and the image paths and writes text; nothing here
+computes a metric.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from paintnet.io.atomic import atomic_write_text
+
+
+@dataclass
+class PartRow:
+    """One held-out part's numbers."""
+
+    name: str
+    pcd: float
+    pc_percent: float
+    pc_joined_percent: float
+    raster_pc_percent: float
+    expert_strokes: int
+    predicted_segments: int
+    joined_strokes: int
+
+
+@dataclass
+class Report:
+    title: str
+    summary: list[str]
+    rows: list[PartRow]
+    images: list[tuple[str, Path]] = field(default_factory=list)
+    """(caption, PNG path) pairs."""
+    commands: list[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+
+_COLUMNS = (
+    ("part", "name", "{}"),
+    ("PCD ×10⁴ ↓", "pcd", "{:.2f}"),
+    ("PC segments %", "pc_percent", "{:.1f}"),
+    ("PC joined %", "pc_joined_percent", "{:.1f}"),
+    ("PC raster %", "raster_pc_percent", "{:.1f}"),
+    ("expert strokes", "expert_strokes", "{}"),
+    ("pred. segments", "predicted_segments", "{}"),
+    ("joined strokes", "joined_strokes", "{}"),
+)
+
+
+def _mean_row(rows: list[PartRow]) -> list[str]:
+    out = ["**mean**"]
+    for _, attr, fmt in _COLUMNS[1:]:
+        vals = [float(getattr(r, attr)) for r in rows]
+        out.append(
+            fmt.format(sum(vals) / len(vals)) if "{}" not in fmt else f"{sum(vals) / len(vals):.1f}"
+        )
+    return out
+
+
+def _table_cells(rows: list[PartRow]) -> tuple[list[str], list[list[str]]]:
+    header = [c[0] for c in _COLUMNS]
+    body = [[fmt.format(getattr(r, attr)) for _, attr, fmt in _COLUMNS] for r in rows]
+    if rows:
+        body.append(_mean_row(rows))
+    return header, body
+
+
+def to_markdown(rep: Report, relative_to: Path) -> str:
+    header, body = _table_cells(rep.rows)
+    lines = [f"# {rep.title}", ""]
+    lines += [f"- {s}" for s in rep.summary] + [""]
+    lines.append("| " + " | ".join(header) + " |")
+    lines.append("|" + "---|" * len(header))
+    lines += ["| " + " | ".join(r) + " |" for r in body]
+    lines.append("")
+    for caption, path in rep.images:
+        rel = Path(path).resolve().relative_to(relative_to.resolve())
+        lines += [f"**{caption}**", "", f"![{caption}]({rel.as_posix()})", ""]
+    if rep.notes:
+        lines += ["## Notes", ""] + [f"- {n}" for n in rep.notes] + [""]
+    if rep.commands:
+        lines += ["## Go further", "", "```bash", *rep.commands, "```", ""]
+    return "\n".join(lines)
+
+
+def to_html(rep: Report) -> str:
+    esc = html.escape
+    header, body = _table_cells(rep.rows)
+    parts = [
+        "<!doctype html><html><head><meta charset='utf-8'>",
+        f"<title>{esc(rep.title)}</title>",
+        "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em}"
+        "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:4px 8px;text-align:right}"
+        "td:first-child,th:first-child{text-align:left}img{max-width:100%;border:1px solid #eee}"
+        "pre{background:#f5f5f5;padding:1em;overflow:auto}</style></head><body>",
+        f"<h1>{esc(rep.title)}</h1><ul>",
+        *[f"<li>{esc(s)}</li>" for s in rep.summary],
+        "</ul><table><tr>",
+        *[f"<th>{esc(h)}</th>" for h in header],
+        "</tr>",
+    ]
+    for row in body:
+        cells = [esc(c.replace("**", "")) for c in row]
+        parts.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
+    parts.append("</table>")
+    for caption, path in rep.images:
+        data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
+        parts.append(
+            f"<h3>{esc(caption)}</h3><img alt='{esc(caption)}' src='data:image/png;base64,{data}'>"
+        )
+    if rep.notes:
+        parts.append(
+            "<h2>Notes</h2><ul>" + "".join(f"<li>{esc(n)}</li>" for n in rep.notes) + "</ul>"
+        )
+    if rep.commands:
+        parts.append("<h2>Go further</h2><pre>" + esc("\n".join(rep.commands)) + "</pre>")
+    parts.append("</body></html>")
+    return "\n".join(parts)
+
+
+def write_report(rep: Report, out_dir: Path) -> tuple[Path, Path]:
+    """Write ``report.md`` and ``report.html`` into ``out_dir`` (atomically)."""
+    md, page = out_dir / "report.md", out_dir / "report.html"
+    atomic_write_text(md, to_markdown(rep, out_dir))
+    atomic_write_text(page, to_html(rep))
+    return md, page

@@ -1,0 +1,32 @@
+"""The demo end to end at the tiny budget: it finishes, reports, reruns and recovers."""
+
+import json
+
+from paintnet.demo.pipeline import DemoConfig, run_demo
+
+
+def test_demo_tiny_end_to_end_and_rerun(tmp_path):
+    out = tmp_path / "demo"
+    msgs: list[str] = []
+    res = run_demo(DemoConfig(out=str(out), budget="tiny"), say=msgs.append)
+    html = (out / "report.html").read_text()
+    md = (out / "report.md").read_text()
+    assert "<table>" in html and "data:image/png;base64," in html and "http" not in html.split("<pre>")[0]
+    assert "| part |" in md and "**mean**" in md
+    part = res["parts"][0]
+    assert 0.0 <= part["pc_joined"] <= 100.0 and part["pcd"] > 0
+    # Every export format was written for the first held-out part.
+    files = json.loads((out / "export" / ".done").read_text())["files"]
+    for suffix in (".txt", ".csv", ".json", ".mod", ".src", ".dat"):
+        assert any(f.endswith(suffix) for f in files), suffix
+    # A second run skips every finished stage.
+    again: list[str] = []
+    run_demo(DemoConfig(out=str(out), budget="tiny"), say=again.append)
+    assert sum("already" in m for m in again) == 5
+    # An interruption after training (parts stage not finished) is picked up where it stopped.
+    (out / "parts" / ".done").unlink()
+    (out / "export" / ".done").unlink()
+    third: list[str] = []
+    res3 = run_demo(DemoConfig(out=str(out), budget="tiny"), say=third.append)
+    assert any("train: already trained" in m for m in third)
+    assert res3["parts"][0]["name"] == part["name"]
