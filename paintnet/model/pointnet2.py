@@ -13,6 +13,7 @@ over the neighbourhood; the group-all level takes absolute xyz then features.
 from __future__ import annotations
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 from paintnet.model.config import EncoderConfig
@@ -32,18 +33,32 @@ class LinearBNReLU(nn.Module):
 
 
 class SharedMLP(nn.Module):
-    """Point-wise MLP over the last axis of a tensor of any shape."""
+    """Point-wise MLP over the last axis of a tensor of any shape, optionally max-pooled."""
 
     def __init__(self, c_in: int, widths: tuple[int, ...]):
         super().__init__()
         dims = (c_in, *widths)
         self.layers = nn.ModuleList(LinearBNReLU(a, b) for a, b in zip(dims, dims[1:]))
 
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
+    def forward(
+        self, x: torch.Tensor, pool_dim: int | None = None, first_applied: bool = False
+    ) -> torch.Tensor:
+        """Apply the layers to ``x`` ``(*lead, C)``; with ``pool_dim`` (an axis of ``lead``),
+        return the max over it.
+
+        ``first_applied``: ``x`` already holds the first layer's *linear* output (see
+        :class:`SetAbstraction`). Pooling happens before the last ReLU — ``relu`` is monotonic,
+        so ``max ∘ relu = relu ∘ max`` — which saves one pass over the largest tensor.
+        """
         lead = x.shape[:-1]
         y = x.reshape(-1, x.shape[-1])
-        for layer in self.layers:
-            y = layer(y)
+        last = len(self.layers) - 1
+        for i, layer in enumerate(self.layers):
+            z = y if (i == 0 and first_applied) else layer.linear(y)
+            z = layer.bn(z)
+            if i == last and pool_dim is not None:
+                return torch.relu(z.reshape(*lead, z.shape[-1]).amax(dim=pool_dim))
+            y = torch.relu(z)
         return y.reshape(*lead, y.shape[-1])
 
 
@@ -59,10 +74,18 @@ def _gather_rows(x: torch.Tensor, idx: torch.Tensor) -> torch.Tensor:
 
 
 class SetAbstraction(nn.Module):
-    """One sampled level: gather neighbourhoods, shared MLP, max over neighbours."""
+    """One sampled level: gather neighbourhoods, shared MLP, max over neighbours.
+
+    With input features, the first layer's feature part is applied *before* grouping:
+    ``W·[p_j − c, f_j] + b = W_f·f_j + (W_xyz·(p_j − c) + b)``, so the big ``C_f → C_1`` matmul
+    runs once per input point instead of once per (centre, neighbour) pair (16× fewer rows at
+    SA2); only the 3-wide relative-xyz part runs per pair. Same parameters, same function (the
+    relative xyz stay exact, so bf16 autocast loses no more precision than the plain layout).
+    """
 
     def __init__(self, c_in: int, widths: tuple[int, ...]):
         super().__init__()
+        self.c_in = c_in
         self.mlp = SharedMLP(c_in + 3, widths)
 
     def forward(
@@ -73,9 +96,14 @@ class SetAbstraction(nn.Module):
         neighbors: torch.Tensor,
     ) -> tuple[torch.Tensor, torch.Tensor]:
         new_xyz = _gather_rows(xyz, centers)  # (B, S, 3)
-        rel = _gather_rows(xyz, neighbors) - new_xyz.unsqueeze(2)  # (B, S, ns, 3)
-        grouped = rel if feats is None else torch.cat([rel, _gather_rows(feats, neighbors)], -1)
-        return new_xyz, self.mlp(grouped).amax(dim=2)
+        if feats is None:
+            rel = _gather_rows(xyz, neighbors) - new_xyz.unsqueeze(2)  # (B, S, ns, 3)
+            return new_xyz, self.mlp(rel, pool_dim=2)
+        first = self.mlp.layers[0].linear
+        rel = _gather_rows(xyz, neighbors) - new_xyz.unsqueeze(2)  # (B, S, ns, 3), exact
+        per_point = F.linear(feats, first.weight[:, 3:])  # (B, N, C1): W_f·f_j once per point
+        pre = _gather_rows(per_point, neighbors) + F.linear(rel, first.weight[:, :3], first.bias)
+        return new_xyz, self.mlp(pre, pool_dim=2, first_applied=True)
 
 
 class GroupAll(nn.Module):
@@ -87,7 +115,7 @@ class GroupAll(nn.Module):
 
     def forward(self, xyz: torch.Tensor, feats: torch.Tensor | None) -> torch.Tensor:
         grouped = xyz if feats is None else torch.cat([xyz, feats], -1)
-        return self.mlp(grouped).amax(dim=1)
+        return self.mlp(grouped, pool_dim=1)
 
 
 class PointNet2Encoder(nn.Module):

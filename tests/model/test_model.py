@@ -117,3 +117,37 @@ def test_bf16_autocast_forward_runs_and_stays_close():
             low = model(x)
     assert low.dtype == torch.float32
     assert (low - ref).abs().max() < 0.1 * ref.abs().max()
+
+
+def _plain_sa(sa, xyz, feats, centers, neighbors):
+    """The reference layout: group [rel xyz, feats], every layer Linear-BN-ReLU, then max."""
+    b = torch.arange(xyz.shape[0])[:, None, None]
+    new_xyz = xyz[b[..., 0], centers]
+    grouped = xyz[b, neighbors] - new_xyz[:, :, None]
+    if feats is not None:
+        grouped = torch.cat([grouped, feats[b, neighbors]], -1)
+    y = grouped.reshape(-1, grouped.shape[-1])
+    for layer in sa.mlp.layers:
+        y = torch.relu(layer.bn(layer.linear(y)))
+    return new_xyz, y.reshape(*grouped.shape[:-1], -1).amax(2)
+
+
+@pytest.mark.parametrize("with_feats", [False, True])
+def test_set_abstraction_equals_plain_layout(with_feats):
+    from paintnet.model.pointnet2 import SetAbstraction
+
+    torch.manual_seed(0)
+    c_in = 5 if with_feats else 0
+    sa = SetAbstraction(c_in, (8, 6)).double()
+    xyz = torch.rand(2, 40, 3, dtype=torch.float64)
+    feats = torch.randn(2, 40, 5, dtype=torch.float64, requires_grad=True) if with_feats else None
+    centers = torch.randint(0, 40, (2, 10))
+    neighbors = torch.randint(0, 40, (2, 10, 7))
+    out = sa(xyz, feats, centers, neighbors)[1]
+    ref = _plain_sa(sa, xyz, feats, centers, neighbors)[1]
+    torch.testing.assert_close(out, ref)
+    w = torch.randn_like(out)
+    grads = torch.autograd.grad((out * w).sum(), list(sa.parameters()))
+    grads_ref = torch.autograd.grad((ref * w).sum(), list(sa.parameters()))
+    for g, r in zip(grads, grads_ref):
+        torch.testing.assert_close(g, r)
