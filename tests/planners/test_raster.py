@@ -291,3 +291,11 @@ def test_extend_runs_passes_past_the_edges():
     poses = ext.program.poses
     assert (np.abs(poses[:, :3]) > BOX_MM / 2 + 1.0).any()
     assert not mesh.contains(poses[:, :3] - 120.0 * poses[:, 3:]).any()
+
+
+def test_plan_does_not_depend_on_the_triangulation():
+    mesh = _box(_rotation(7))
+    a = plan_raster(mesh)
+    b = plan_raster(mesh.subdivide().subdivide())
+    assert a.num_strokes == b.num_strokes and a.num_poses == b.num_poses
+    np.testing.assert_allclose(a.poses, b.poses, atol=1e-6)
