@@ -58,12 +58,15 @@ def perturbed(program: Program, rng: np.random.Generator) -> Program:
 
 
 def timed(fn, repeats: int = 3):
-    best = np.inf
+    """Best wall time, the CPU time (all threads) of that run, and the result."""
+    best, cpu = np.inf, np.inf
     for _ in range(repeats):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         out = fn()
-        best = min(best, time.perf_counter() - t)
-    return best, out
+        wall = time.perf_counter() - t
+        if wall < best:
+            best, cpu = wall, time.process_time() - c
+    return best, cpu, out
 
 
 def main() -> None:
@@ -83,16 +86,16 @@ def main() -> None:
     print(f"first call incl. numba load/compile: {time.perf_counter() - t:.2f} s\n")
 
     print(
-        "| max edge mm | eval vertices | poses (ref) | gun positions (ref) | prepare s | full PC eval s | naive all-pairs s | PC % |"
+        "| max edge mm | eval vertices | poses (ref) | gun positions (ref) | prepare s | full PC eval wall / CPU s | naive all-pairs wall / CPU s | PC % |"
     )
     print("|---|---|---|---|---|---|---|---|")
     for me in edges:
         params = SprayParams(max_edge_mm=me)
-        t_prep, surf = timed(lambda params=params: prepare_surface(box, params), 1)
+        t_prep, _, surf = timed(lambda params=params: prepare_surface(box, params), 1)
         for rep in repeats:
             ref = raster(100, args.pose_spacing_mm, rep)
             pred = perturbed(ref, rng)
-            t_eval, m = timed(
+            t_eval, c_eval, m = timed(
                 lambda s=surf, a=pred, b=ref, q=params: evaluate_coverage(s, a, b, q), 2
             )
             n_pos = len(gun_samples(ref, params))
@@ -100,15 +103,15 @@ def main() -> None:
             pairs = n_pos * surf.num_vertices
             if rep == 1 and pairs <= 1.2e8:
                 samples = gun_samples(ref, params), gun_samples(pred, params)
-                t_n, _ = timed(
+                t_n, c_n, _ = timed(
                     lambda s=surf, q=params, g=samples: [
                         naive_film_um(s, x, q, "embree") for x in g
                     ],
                     1,
                 )
-                naive = f"{t_n:.2f}"
+                naive = f"{t_n:.2f} / {c_n:.2f}"
             print(
-                f"| {me:g} | {surf.num_vertices} | {ref.num_poses} | {n_pos} | {t_prep:.2f} | {t_eval:.3f} | {naive} | {m['pc_percent']:.2f} |"
+                f"| {me:g} | {surf.num_vertices} | {ref.num_poses} | {n_pos} | {t_prep:.2f} | {t_eval:.3f} / {c_eval:.3f} | {naive} | {m['pc_percent']:.2f} |"
             )
 
 

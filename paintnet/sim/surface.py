@@ -17,6 +17,9 @@ from paintnet.errors import InputError
 from paintnet.sim.params import SprayParams
 from paintnet.sim.visibility import Occluder
 
+MAX_EVAL_VERTICES = 5_000_000
+"""Refuse resolutions that would not fit in memory (about 200 bytes per evaluation vertex)."""
+
 
 @dataclass(frozen=True, eq=False)
 class Surface:
@@ -74,10 +77,22 @@ def prepare_surface(mesh: Any, params: SprayParams | None = None) -> Surface:
 
     params = params or SprayParams()
     v0, f0 = _as_arrays(mesh)
-    # max_iter bounds the growth: each iteration at most halves the longest edge
+    area = float(vertex_areas_mm2(v0, f0).sum())
+    estimate = len(v0) + 4.0 * area / params.max_edge_mm**2
+    if estimate > MAX_EVAL_VERTICES:
+        raise InputError(
+            f"max_edge_mm={params.max_edge_mm} would give ~{estimate:.3g} evaluation vertices on "
+            f"this {area / 1e6:.3g} m² part (limit {MAX_EVAL_VERTICES:.0e}); use a larger edge"
+        )
+    # each pass halves the long edges; slivers may need a few more passes than log2 suggests
     longest = float(np.linalg.norm(v0[f0] - v0[np.roll(f0, 1, axis=1)], axis=2).max())
-    iters = max(0, int(np.ceil(np.log2(max(longest / params.max_edge_mm, 1.0)))) + 1)
-    v, f = trimesh.remesh.subdivide_to_size(v0, f0, params.max_edge_mm, max_iter=iters)
+    iters = int(np.ceil(np.log2(max(longest / params.max_edge_mm, 1.0)))) + 10
+    try:
+        v, f = trimesh.remesh.subdivide_to_size(v0, f0, params.max_edge_mm, max_iter=iters)
+    except ValueError as e:
+        raise InputError(
+            f"cannot subdivide the mesh to {params.max_edge_mm} mm edges ({e})"
+        ) from None
     if not np.array_equal(v[: len(v0)], v0):  # the property the per-vertex outputs rely on
         raise RuntimeError("subdivision reordered the original vertices")
     fine = trimesh.Trimesh(v, f, process=False)
