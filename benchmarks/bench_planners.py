@@ -35,7 +35,11 @@ def generated_parts() -> list[tuple[str, trimesh.Trimesh, Program | None]]:
     from tests.planners.parts import open_shelf, pocket_box
 
     box = trimesh.creation.box((600.0, 400.0, 300.0))
-    return [("box", box, None), ("pocket block", pocket_box(), None), ("open shelf", open_shelf(), None)]
+    return [
+        ("box", box, None),
+        ("pocket block", pocket_box(), None),
+        ("open shelf", open_shelf(), None),
+    ]
 
 
 def synth_parts(seeds: int) -> list[tuple[str, trimesh.Trimesh, Program | None]]:
@@ -46,7 +50,9 @@ def synth_parts(seeds: int) -> list[tuple[str, trimesh.Trimesh, Program | None]]
         mod = importlib.import_module(f"paintnet.synth.{cat}")
         for seed in range(seeds):
             part = mod.build(np.random.default_rng(seed)).centred()
-            expert = Program.from_strokes([execute(*w.arrays(), 400.0, 0.004) for w in part.strokes])
+            expert = Program.from_strokes(
+                [execute(*w.arrays(), 400.0, 0.004) for w in part.strokes]
+            )
             out.append((f"{cat} #{seed}", part.mesh, expert))
     return out
 
@@ -57,7 +63,9 @@ def main() -> None:
     ap.add_argument("--no-synth", action="store_true")
     args = ap.parse_args()
     parts = generated_parts() + ([] if args.no_synth else synth_parts(args.seeds))
-    print("| part | faces | variant | plan s | strokes | spray s | painted % | ≥ target % | PC % | expert ≥ target % |")
+    print(
+        "| part | faces | variant | plan s | strokes | spray s | painted % | ≥ target % | PC % | expert ≥ target % |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|")
     for name, mesh, expert in parts:
         for vname, cfg in VARIANTS.items():

@@ -76,7 +76,9 @@ def run(args: argparse.Namespace) -> int:
         "orientation": args.orientation,
         "face_sides": args.face_sides,
     }
-    cfg = RasterConfig(**{k: v for k, v in given.items() if v is not None}, link_passes=not args.no_link)
+    cfg = RasterConfig(
+        **{k: v for k, v in given.items() if v is not None}, link_passes=not args.no_link
+    )
     mesh = load_mesh(args.mesh)
     plan = plan_raster_detailed(mesh, cfg)
     summary = {"mesh": str(Path(args.mesh).resolve()), **plan_summary(plan, cfg)}

@@ -92,7 +92,9 @@ class RasterConfig:
         if not 0.0 <= self.overlap < 1.0:
             raise InputError(f"raster config: overlap must be in [0, 1), got {self.overlap!r}")
         if not 0.0 < self.max_tilt_deg < 90.0:
-            raise InputError(f"raster config: max_tilt_deg must be in (0, 90), got {self.max_tilt_deg!r}")
+            raise InputError(
+                f"raster config: max_tilt_deg must be in (0, 90), got {self.max_tilt_deg!r}"
+            )
         if self.sides not in SIDE_SETS:
             raise InputError(f"raster config: sides must be one of {SIDE_SETS}, got {self.sides!r}")
         if self.face_sides not in FACE_SIDES:
@@ -175,7 +177,9 @@ def _extend(p: Piece, dist_mm: float, step_mm: float) -> Piece:
     off = np.zeros(n, dtype=bool)
     return Piece(
         np.concatenate([head, p.points, tail]),
-        np.concatenate([np.repeat(p.normals[:1], n, 0), p.normals, np.repeat(p.normals[-1:], n, 0)]),
+        np.concatenate(
+            [np.repeat(p.normals[:1], n, 0), p.normals, np.repeat(p.normals[-1:], n, 0)]
+        ),
         np.concatenate([off, p.on_surface, off]),
     )
 
@@ -324,7 +328,9 @@ def plan_raster_detailed(mesh, cfg: RasterConfig | None = None) -> RasterPlan:  
             }
         )
         log.debug("side %s: %d passes, %d strokes", side.name, n_pass, len(strokes) - n_before)
-    faces = "two-sided" if two_sided else ("outward" if sign > 0 else "outward (mesh was inside out)")
+    faces = (
+        "two-sided" if two_sided else ("outward" if sign > 0 else "outward (mesh was inside out)")
+    )
     return RasterPlan(Program.from_strokes(strokes), axes, report, faces)
 
 
@@ -337,8 +343,9 @@ def _directions(piece: Piece, side: Side, cfg: RasterConfig) -> np.ndarray:
 def plan_raster(mesh, cfg: RasterConfig | None = None) -> Program:  # noqa: ANN001
     """Plan a raster program for ``mesh`` (mm): strokes of poses (deposit point, unit direction).
 
-    Deterministic. Deposit points lie on the surface except across joined gaps and pass links;
-    the nozzle (``standoff_mm`` behind each point) and the ray behind it are clear of the part.
+    Deterministic. Deposit points lie on the surface except across joined gaps, pass links and
+    run-outs (``extend_mm``); the nozzle (``standoff_mm`` behind each point) and the ray behind
+    it are clear of the part.
     """
     return plan_raster_detailed(mesh, cfg).program
 

@@ -31,12 +31,16 @@ def test_cli_writes_trajectory_and_plan(tmp_path, box_path, capsys):
     assert plan["num_poses"] == prog.num_poses
     assert plan["config"]["spacing_mm"] == 80.0 and plan["pass_spacing_mm"] == 80.0
     np.testing.assert_allclose(plan["duration_s"], prog.num_poses * 0.004)
-    np.testing.assert_allclose(plan["path_length_mm"], prog.stroke_path_lengths_mm().sum(), rtol=1e-9)
+    np.testing.assert_allclose(
+        plan["path_length_mm"], prog.stroke_path_lengths_mm().sum(), rtol=1e-9
+    )
     assert [s["passes"] for s in plan["sides"]] == [4, 4, 4, 4, 5, 5]
     np.testing.assert_allclose(np.linalg.norm(prog.poses[:, 3:], axis=1), 1.0, atol=1e-9)
     assert "6 strokes" in capsys.readouterr().out
     # run twice: same result, files replaced atomically
-    assert main(["plan-raster", "--mesh", str(box_path), "--out", str(out), "--spacing-mm", "80"]) == 0
+    assert (
+        main(["plan-raster", "--mesh", str(box_path), "--out", str(out), "--spacing-mm", "80"]) == 0
+    )
     np.testing.assert_allclose(read_trajectory(out / "trajectory.txt").poses, prog.poses)
 
 
@@ -71,6 +75,8 @@ def test_cli_bad_mesh_exits_2(tmp_path, capsys, name, content):
 
 
 def test_cli_bad_parameter_exits_2(tmp_path, box_path, capsys):
-    rc = main(["plan-raster", "--mesh", str(box_path), "--out", str(tmp_path / "o"), "--overlap", "1.5"])
+    rc = main(
+        ["plan-raster", "--mesh", str(box_path), "--out", str(tmp_path / "o"), "--overlap", "1.5"]
+    )
     assert rc == 2
     assert "overlap" in capsys.readouterr().err

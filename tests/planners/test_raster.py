@@ -88,7 +88,9 @@ def test_pass_spacing_on_a_flat_face_matches_config():
 
 def test_spacing_derived_from_footprint_and_overlap():
     assert RasterConfig().pass_spacing_mm == pytest.approx(100.0)
-    assert RasterConfig(overlap=0.25, footprint_radius_mm=80.0).pass_spacing_mm == pytest.approx(120.0)
+    assert RasterConfig(overlap=0.25, footprint_radius_mm=80.0).pass_spacing_mm == pytest.approx(
+        120.0
+    )
     assert RasterConfig(spacing_mm=42.0, overlap=0.9).pass_spacing_mm == 42.0
 
 
@@ -182,7 +184,11 @@ def test_pocket_floor_painted_walls_not():
     poses = plan.program.poses
     _check_general(mesh, poses)
     p = poses[:, :3]
-    inside = (np.abs(p[:, 0]) < 100 - 1e-6) & (np.abs(p[:, 1]) < 80 - 1e-6) & (np.abs(p[:, 2]) < 160 - 1e-6)
+    inside = (
+        (np.abs(p[:, 0]) < 100 - 1e-6)
+        & (np.abs(p[:, 1]) < 80 - 1e-6)
+        & (np.abs(p[:, 2]) < 160 - 1e-6)
+    )
     assert inside.any(), "the pocket floor is seen from +z and should get passes"
     np.testing.assert_allclose(p[inside, 2], -40.0, atol=1e-6)
     depth = (p[:, 2] > -40 + 1e-6) & (p[:, 2] < 160 - 1e-6)
@@ -262,10 +268,14 @@ def test_two_sided_ignores_winding_and_paints_open_sheets():
     flipped = trimesh.Trimesh(box.vertices, box.faces[:, ::-1], process=False)
     a = plan_raster(box)
     for mode in ("auto", "two-sided"):  # auto: closed and inside out -> turned outwards
-        np.testing.assert_allclose(plan_raster(flipped, RasterConfig(face_sides=mode)).poses, a.poses, atol=1e-9)
+        np.testing.assert_allclose(
+            plan_raster(flipped, RasterConfig(face_sides=mode)).poses, a.poses, atol=1e-9
+        )
     assert plan_raster(flipped, RasterConfig(face_sides="as-wound")).num_poses == 0
     # a closed box with one face wound the wrong way is no longer consistent: two-sided
-    bad = trimesh.Trimesh(box.vertices, np.concatenate([box.faces[:1, ::-1], box.faces[1:]]), process=False)
+    bad = trimesh.Trimesh(
+        box.vertices, np.concatenate([box.faces[:1, ::-1], box.faces[1:]]), process=False
+    )
     np.testing.assert_allclose(plan_raster(bad).poses, a.poses, atol=1e-9)
     # an open sheet (one square, no thickness) is painted from both of its sides
     sheet = trimesh.Trimesh(
@@ -282,11 +292,15 @@ def test_extend_runs_passes_past_the_edges():
     base = plan_raster_detailed(mesh, RasterConfig(link_passes=False))
     ext = plan_raster_detailed(mesh, RasterConfig(link_passes=False, extend_mm=60.0))
     assert [s["strokes"] for s in ext.sides] == [s["strokes"] for s in base.sides]
-    for a, b, axis in zip(base.program.strokes(), ext.program.strokes(), _stroke_sides(base), strict=True):
+    for a, b, axis in zip(
+        base.program.strokes(), ext.program.strokes(), _stroke_sides(base), strict=True
+    ):
         travel = b[-1, :3] - b[0, :3]
         travel /= np.linalg.norm(travel)
         # 60 mm more at each end, along the pass, in the same plane as the pass
-        assert np.ptp(b[:, :3] @ travel) == pytest.approx(np.ptp(a[:, :3] @ travel) + 120.0, abs=2 * STEP_MM)
+        assert np.ptp(b[:, :3] @ travel) == pytest.approx(
+            np.ptp(a[:, :3] @ travel) + 120.0, abs=2 * STEP_MM
+        )
         np.testing.assert_allclose(b[:, :3] @ axis, a[0, :3] @ axis, atol=1e-6)
     poses = ext.program.poses
     assert (np.abs(poses[:, :3]) > BOX_MM / 2 + 1.0).any()
