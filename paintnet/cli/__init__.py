@@ -31,6 +31,7 @@ COMMANDS: dict[str, str] = {
     "train": "train",
     "evaluate": "evaluate",
     "predict": "predict",
+    "experiment": "experiment",
 }
 
 EXIT_INPUT_ERROR = 2

@@ -46,9 +46,10 @@ class Budget:
     """Train parts used per category (first N of the split); ``None`` = the whole split."""
     max_test: int | None = None
     """Test parts evaluated per category; ``None`` = the whole split."""
-    generate_train: int = 240
-    """Train parts per category when the synthetic data set is generated for the study."""
-    generate_test: int = 60
+    generate_train: int | None = None
+    """Train parts per category when the synthetic data set is generated for the study;
+    ``None`` = the real PaintNet's counts (300 / 145 / 312 / 88 samples, split 80/20)."""
+    generate_test: int = 4
     repetitions: int = 12
     """Repetitions (seeds) of the few-shot and convergence studies (the paper's 12)."""
     few_shot_fractions: tuple[float, ...] = (0.05, 0.1, 0.25, 0.5)
@@ -69,6 +70,12 @@ class Budget:
     """Also train attraction-only and overlap-only models in the concatenation study."""
     multipath_strokes: int = 6
     """Strokes of the multi-path regression baseline (the paper's 6 × 333 on cuboids)."""
+    sim_max_edge_mm: float | None = None
+    """Evaluation-surface edge of the simulator (``None``: its default, 20 mm)."""
+    sim_step_mm: float | None = None
+    """Arc-length integration step of the simulator (``None``: its default, 10 mm). PC is
+    relative to the expert simulated the same way; 40 mm / 20 mm moved PC by < 1 point on
+    cuboids and halved the simulation time."""
     num_threads: int = 0
     """torch threads per run (0: torch's default). On a shared 2-core machine 1 is much faster
     than 2: two threads contending with other jobs made a training step 20× slower."""
@@ -93,6 +100,17 @@ class Budget:
         base = category.split("-")[0]
         return int(self.traj_points.get(category, self.traj_points.get(base, self.joint_traj_points)))
 
+    def spray_params(self):  # noqa: ANN201
+        """The simulator parameters of this budget (:class:`paintnet.sim.SprayParams`)."""
+        from paintnet.sim import SprayParams
+
+        kw = {}
+        if self.sim_max_edge_mm is not None:
+            kw["max_edge_mm"] = float(self.sim_max_edge_mm)
+        if self.sim_step_mm is not None:
+            kw["step_mm"] = float(self.sim_step_mm)
+        return SprayParams(**kw)
+
     def short_epochs(self) -> int:
         return max(1, round(self.epochs * self.convergence_factor))
 
@@ -111,7 +129,7 @@ class Budget:
         return cls(**d)
 
 
-_SMALL_LAMBDA_GRID = ((1, 0), (2, 0), (4, 0), (8, 0), (2, 1), (4, 1), (8, 1), (4, 2), (8, 2))
+_SMALL_LAMBDA_GRID = ((1, 0), (2, 0), (4, 0), (8, 0), (2, 1), (4, 1), (8, 1))
 
 BUDGETS: dict[str, Budget] = {
     "paper": Budget(name="paper", epochs=1200),
@@ -129,11 +147,14 @@ BUDGETS: dict[str, Budget] = {
         generate_train=24,
         generate_test=4,
         repetitions=2,
-        few_shot_fractions=(0.1, 0.25, 0.5),
+        few_shot_fractions=(0.125, 0.25, 0.5),
         convergence_fractions=(0.5, 1.0),
         few_shot_epoch_factors=(1.0,),
         lambda_grid=_SMALL_LAMBDA_GRID,
         taus=(0.02, 0.05, 0.15, 0.5),
+        concat_ablation=False,
+        sim_max_edge_mm=40.0,
+        sim_step_mm=20.0,
         num_threads=1,
     ),
     "tiny": Budget(
@@ -157,6 +178,8 @@ BUDGETS: dict[str, Budget] = {
         taus=(0.15,),
         multipath_strokes=2,
         concat_ablation=False,
+        sim_max_edge_mm=40.0,
+        sim_step_mm=20.0,
         num_threads=1,
     ),
 }

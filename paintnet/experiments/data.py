@@ -130,24 +130,28 @@ def limited_view(
 
 
 def generate_synthetic(
-    out_root: Path, categories: Sequence[str], n_train: int, n_test: int, seed: int
+    out_root: Path, categories: Sequence[str], n_train: int | None, n_test: int, seed: int
 ) -> Path:
     """Generate the synthetic data set (PaintNet layout) unless it is already complete.
 
     The generator splits 80/20, so enough samples are made for ``n_train`` train parts and at
     least ``n_test`` test parts; :func:`limited_view` trims the splits to the budget afterwards.
+    ``n_train=None`` generates the real PaintNet's sample counts.
     """
     from paintnet.synth.generate import TRAIN_FRACTION, generate_dataset
 
     out_root = Path(out_root)
-    num = max(math.ceil(n_train / TRAIN_FRACTION), n_train + n_test)
-    while num - round(TRAIN_FRACTION * num) < n_test:
-        num += 1
+    num = None
+    if n_train is not None:
+        num = max(math.ceil(n_train / TRAIN_FRACTION), n_train + n_test)
+        while num - round(TRAIN_FRACTION * num) < n_test:
+            num += 1
     for cat in categories:
         done = out_root / cat / ".complete"
         if done.is_file():
             continue
-        log.info("generating %d synthetic %s parts into %s", num, cat, out_root)
+        log.info("generating %s synthetic %s parts into %s", num or "the paper's count of",
+                 cat, out_root)
         stats = generate_dataset(out_root, cat, num_samples=num, seed=seed, overwrite=True)
         atomic_write_text(done, json.dumps({"num_samples": num, "seed": seed,
                                             "stats": stats.to_dict()}) + "\n")

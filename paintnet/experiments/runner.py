@@ -160,9 +160,9 @@ class Experiment:
         key = (category, name)
         if key not in self._judges:
             from paintnet.io.mesh import load_mesh
-            from paintnet.sim import SprayParams, prepare_surface, simulate_thickness
+            from paintnet.sim import prepare_surface, simulate_thickness
 
-            params = SprayParams()
+            params = self.budget.spray_params()
             sp = sample_paths(self.data_root, self.folder(category), name)
             surface = prepare_surface(load_mesh(sp.mesh, check_scale=False), params)
             ref = simulate_thickness(surface, self.expert_program(category, name), params)

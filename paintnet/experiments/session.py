@@ -61,8 +61,39 @@ def run_studies(exp: Experiment, names: Sequence[str]) -> dict[str, Any]:
         results[name] = mod.run(exp)
         wall = time.perf_counter() - t0
         timings = json.loads(path.read_text(encoding="utf-8")) if path.is_file() else {}
-        timings[name] = {"wall_s": wall, "budget": exp.budget.name,
+        prev = timings.get(name, {})
+        # Summed over invocations: an interrupted study resumed later counts both parts, and a
+        # rerun that only reuses finished runs adds little.
+        timings[name] = {"wall_s": wall + float(prev.get("wall_s", 0.0)),
+                         "last_wall_s": wall, "invocations": int(prev.get("invocations", 0)) + 1,
+                         "budget": exp.budget.name,
                          "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
         atomic_write_text(path, json.dumps(timings, indent=2) + "\n")
         log.info("study %s finished in %.0f s -> %s", name, wall, exp.out_dir / name)
+    write_summary(exp)
     return results
+
+
+def write_summary(exp: Experiment) -> Path:
+    """``OUT/RESULTS.md``: every finished study's table, its plots and the wall times."""
+    from paintnet.experiments.results import machine_description
+
+    path = exp.out_dir / "timings.json"
+    timings = json.loads(path.read_text(encoding="utf-8")) if path.is_file() else {}
+    parts = [f"# paintnet experiments — budget `{exp.budget.name}`\n",
+             f"Machine: {machine_description()}. Data: `{exp.data_root}` "
+             f"({', '.join(f'{k}={v}' for k, v in exp.folders.items())}).\n",
+             "| study | wall time (s) | finished (UTC) |", "|---|---|---|"]
+    for name in STUDIES:
+        if name in timings:
+            t = timings[name]
+            parts.append(f"| {name} | {t['wall_s']:.0f} | {t['finished_utc']} |")
+    parts.append("")
+    for name in STUDIES:
+        md = exp.out_dir / name / "results.md"
+        if md.is_file():
+            text = md.read_text(encoding="utf-8")
+            parts.append(text.replace("](", f"]({name}/").replace(f"]({name}/http", "](http"))
+    out = exp.out_dir / "RESULTS.md"
+    atomic_write_text(out, "\n".join(parts) + "\n")
+    return out
