@@ -41,7 +41,7 @@ def test_simulate_writes_report_thickness_ply_and_png(inputs, tmp_path, capsys):
             "--out",
             str(out),
             "--max-edge-mm",
-            "40",
+            "80",
         ]
     )
     assert rc == 0
@@ -49,7 +49,7 @@ def test_simulate_writes_report_thickness_ply_and_png(inputs, tmp_path, capsys):
     for key in ("pc_percent", "pc_area_percent", "mean_film_um", "film_cv", "overspray_percent"):
         assert report[key] is not None
     assert 0 < report["pc_percent"] < 100
-    assert report["params"]["max_edge_mm"] == 40.0
+    assert report["params"]["max_edge_mm"] == 80.0
     mesh = trimesh.load(inputs / "part.obj", process=False, force="mesh")
     t = np.load(out / "thickness.npy")
     assert t.shape == (len(mesh.vertices),)

@@ -78,7 +78,7 @@ def test_resampling_a_path_ten_times_coarser_changes_the_film_by_under_2_percent
 
 def test_single_pass_peak_matches_the_documented_flux_scale():
     params = SprayParams(max_edge_mm=1e6)
-    surf = prepare_surface(plate(500, 5), params)
+    surf = prepare_surface(plate(300, 5, half_y_mm=120), params)
     film = simulate_thickness(surf, Program.from_strokes([line_stroke(-450, 450, 0, 10)]), params)
     # peak_rate · (4R/3) / v = 60 · 133.3 / 400 = 20 µm on the pass's centre line
     centre = (np.abs(surf.vertices[:, 1]) < 1e-9) & (np.abs(surf.vertices[:, 0]) < 200)
