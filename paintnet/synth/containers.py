@@ -8,9 +8,10 @@ own 2-D normal by ``e`` (so offsets of a rounded rectangle stay rounded rectangl
 pattern: corrugations (on both faces, constant thickness), vertical ribs or horizontal rib bands
 (outer face). Parts are z-up with the bottom at z=0.
 
-Expert strokes (3 + loops, 11–21 in all, the paper's 16 ± 5): a spiral on the floor, one loop
+Expert strokes (4 + loops, 11–21 in all, the paper's 16 ± 5): a spiral on the floor, one loop
 per height station on the inner walls (gun leaning down into the bin), one around the rim, one
-loop per station on the outer walls, and a raster under the bottom. Loops follow the wall
+loop per station on the outer walls, one around the rounded bottom edge and a raster under the
+bottom. Loops follow the wall
 pattern with the gun on the nominal wall normal, as a programmer would not chase every rib.
 """
 
@@ -21,7 +22,7 @@ import numpy as np
 from paintnet.conventions import PASS_SPACING_MM
 from paintnet.synth.meshes import loft_rings
 from paintnet.synth.part import SynthPart, spacing, uniform
-from paintnet.synth.paths import Waypoints, tilted
+from paintnet.synth.paths import Waypoints, pass_offsets, tilted
 
 STROKE_RANGE = (11, 21)
 PATTERNS = ("plain", "wavy", "ribs", "bands")
@@ -66,7 +67,7 @@ class Bin:
     """Design of one container and its surface function ``(e_offset, z) -> ring``."""
 
     def __init__(self, rng: np.random.Generator) -> None:
-        self.a = uniform(rng, 350.0, 800.0)
+        self.a = uniform(rng, 420.0, 900.0)
         self.b = uniform(rng, 260.0, self.a)
         self.t = uniform(rng, 8.0, 22.0)  # wall thickness
         self.tf = uniform(rng, 10.0, 30.0)  # floor thickness
@@ -174,10 +175,10 @@ def wall_range(bn: Bin, inner: bool) -> tuple[float, float]:
 
 
 def stations(bn: Bin, inner: bool, s: float) -> np.ndarray:
-    """Loop heights on a wall: centres of equal bands no wider (along the slope) than ``s``."""
+    """Loop heights on a wall: passes across its slant height (:func:`pass_offsets`)."""
     z_lo, _ = wall_range(bn, inner)
-    n = max(1, int(np.ceil((bn.height - z_lo) / np.cos(bn.alpha) / s - 1e-9)))
-    return z_lo + (np.arange(n) + 0.5) * (bn.height - z_lo) / n
+    slant = (bn.height - z_lo) / np.cos(bn.alpha)
+    return z_lo + pass_offsets(slant, s) * np.cos(bn.alpha)
 
 
 def loops(bn: Bin, inner: bool, s: float, tilt: float) -> list[Waypoints]:
@@ -218,13 +219,25 @@ def floor_spiral(bn: Bin, s: float) -> Waypoints:
     return wp
 
 
+def bottom_edge_loop(bn: Bin) -> Waypoints:
+    """A loop around the rounded bottom edge, the gun square to the fillet's middle (45° when
+    the wall is vertical): the band where the bottom raster and the wall loops both thin out."""
+    fe, fz = bn.fillet(0.0, 0.0, bn.r_out)
+    ring = bn.ring(float(fe[2]), float(fz[2]))  # a ring of the mesh (fillet rings are)
+    phi = 0.5 * (-np.pi / 2 - bn.alpha)  # the middle of the fillet arc
+    normal = np.concatenate(
+        [np.cos(phi) * bn.base_n, np.full((len(bn.base_n), 1), np.sin(phi))], axis=1
+    )
+    idx = np.concatenate([np.arange(len(ring)), np.arange(len(ring) // 12 + 1)])
+    return Waypoints.new().add(ring[idx], -normal[idx])
+
+
 def bottom_raster(bn: Bin, s: float) -> Waypoints:
     """Raster under the flat bottom, passes along x, gun pointing up."""
     fe, _ = bn.fillet(0.0, 0.0, bn.r_out)
     a, b, rc = bn.a + fe[0] - 10.0, bn.b + fe[0] - 10.0, max(bn.rc + fe[0] - 10.0, 0.0)
-    n = max(1, int(np.ceil(2 * b / s - 1e-9)))
     pts = []
-    for k, y in enumerate(-b + (np.arange(n) + 0.5) * 2 * b / n):
+    for k, y in enumerate(pass_offsets(2 * b, s) - b):
         dy = abs(y) - (b - rc)
         x = a if dy <= 0 else (a - rc) + np.sqrt(max(rc * rc - dy * dy, 0.0))
         xs = (x, -x) if k % 2 == 0 else (-x, x)
@@ -243,7 +256,7 @@ def build(rng: np.random.Generator) -> SynthPart:
             zs = np.linspace(0.3, 0.85, n_b) * bn.height
             bn.bands = [(float(z), uniform(rng, 10.0, 20.0)) for z in zs]
         inner, outer = loops(bn, True, s, tilt), loops(bn, False, s, tilt)
-        if STROKE_RANGE[0] <= 3 + len(inner) + len(outer) <= STROKE_RANGE[1]:
+        if STROKE_RANGE[0] <= 4 + len(inner) + len(outer) <= STROKE_RANGE[1]:
             break
     mesh = build_mesh(bn, stations(bn, False, s), stations(bn, True, s))
     strokes = [floor_spiral(bn, s), *inner]
@@ -258,7 +271,7 @@ def build(rng: np.random.Generator) -> SynthPart:
             + bn.ring(float(bn.e_in(bn.height)), bn.height)
         )
     strokes.append(Waypoints.new().add(np.vstack([rim, rim[: len(rim) // 12 + 1]]), -EZ))
-    strokes += [*outer, bottom_raster(bn, s)]
+    strokes += [*outer, bottom_edge_loop(bn), bottom_raster(bn, s)]
     name = f"bin_{bn.pattern}_a{round(2 * bn.a)}_b{round(2 * bn.b)}_h{round(bn.height)}"
     params = {
         "pattern": bn.pattern,

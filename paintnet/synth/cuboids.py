@@ -14,7 +14,7 @@ from paintnet.synth.meshes import grid_solid
 from paintnet.synth.part import SynthPart, spacing, uniform
 from paintnet.synth.paths import Waypoints, raster_rect
 
-SIZE_RANGES_MM = {"width": (400.0, 1800.0), "depth": (300.0, 1500.0), "height": (400.0, 1800.0)}
+SIZE_RANGES_MM = {"width": (400.0, 1750.0), "depth": (300.0, 1400.0), "height": (400.0, 1750.0)}
 MAX_CELL_MM = 150.0
 
 

@@ -58,6 +58,21 @@ def sweep(point: np.ndarray, d_from: np.ndarray, d_to: np.ndarray, steps: int = 
     return unit((1 - t) * np.asarray(d_from) + t * np.asarray(d_to))
 
 
+EDGE_PASS_MM = 30.0
+"""Outermost passes run this far inside a face's edges: with a 100 mm parabolic footprint a
+single pass leaves >= 3/4 of its peak film only within ~40 mm of its line, so an edge band
+wider than that would stay thin."""
+
+
+def pass_offsets(width_mm: float, spacing_mm: float, edge_mm: float = EDGE_PASS_MM) -> np.ndarray:
+    """Offsets of parallel passes across a band ``width_mm`` wide: one in the middle of a narrow
+    band, else evenly from ``edge_mm`` to ``width - edge_mm`` at most ``spacing_mm`` apart."""
+    if width_mm <= 2 * edge_mm + 20.0:
+        return np.array([width_mm / 2])
+    n = int(np.ceil((width_mm - 2 * edge_mm) / spacing_mm - 1e-9)) + 1
+    return np.linspace(edge_mm, width_mm - edge_mm, n)
+
+
 def raster_rect(
     origin: np.ndarray,
     u_axis: np.ndarray,
@@ -69,13 +84,11 @@ def raster_rect(
 ) -> np.ndarray:
     """Boustrophedon waypoints over the rectangle ``origin + [0,Lu]·u + [0,Lv]·v``.
 
-    Passes run along ``u``; their count is ``ceil(Lv / spacing)`` and they sit at the centres of
-    equal bands, so the real spacing is at most ``spacing_mm`` and the outermost passes are at
-    most half a spacing from the edges (the footprint reaches over the edge). Consecutive passes
-    are joined along the rectangle's ``u`` ends, which lie on the face.
+    Passes run along ``u`` at :func:`pass_offsets` across ``v`` (at most ``spacing_mm`` apart,
+    the outermost ones ``EDGE_PASS_MM`` inside the edges); consecutive passes are joined along
+    the rectangle's ``u`` ends, which lie on the face.
     """
-    n = max(1, int(np.ceil(length_v_mm / spacing_mm - 1e-9)))
-    vs = (np.arange(n) + 0.5) * length_v_mm / n
+    vs = pass_offsets(length_v_mm, spacing_mm)
     u0, u1 = margin_u_mm, length_u_mm - margin_u_mm
     pts = []
     for k, v in enumerate(vs):

@@ -11,8 +11,9 @@ Expert strokes:
   panels' front edges), and per row with dividers one stroke snaking over the dividers' front
   edges;
 * one stroke per cell, reached through the open front: loops around the cell (floor, side
-  wall, ceiling, side wall) at depth stations from the front to the back, the gun tilted 30–45°
-  towards the back and swung into the inner edges, then a raster of the cell's back panel.
+  wall, ceiling, side wall) at depth stations from the front to the back, the gun tilted 20–35°
+  towards the back and swung into the inner edges, then a raster of the cell's back panel (a
+  stroke of its own in cells larger than 0.12 m²).
 
 Rows and dividers are drawn so that the program has 6–34 strokes (the paper's 20 ± 14).
 """
@@ -25,15 +26,16 @@ from paintnet.conventions import PASS_SPACING_MM
 from paintnet.synth.cuboids import box_faces, face_raster
 from paintnet.synth.meshes import grid_solid
 from paintnet.synth.part import SynthPart, spacing, uniform
-from paintnet.synth.paths import Waypoints, corner_loop, raster_rect, tilted, unit
+from paintnet.synth.paths import Waypoints, corner_loop, pass_offsets, raster_rect, tilted, unit
 
 STROKE_RANGE = (6, 34)
 EXTERIOR_STROKES = 6
-MIN_CELL_W_MM = 260.0
-MIN_CELL_H_MM = 240.0
+MIN_CELL_W_MM = 230.0
+MIN_CELL_H_MM = 210.0
 MAX_CELL_MM = 200.0
 BACK_MARGIN_MM = 30.0
 BLEND_MM = 80.0
+BIG_CELL_MM2 = 0.12e6
 EX, EY, EZ = np.eye(3)
 
 
@@ -42,25 +44,30 @@ def draw_layout(rng: np.random.Generator, width: float, height: float, t: float)
     max_rows = max(1, int((height - t) // (MIN_CELL_H_MM + t)))
     max_cols = max(1, int((width - t) // (MIN_CELL_W_MM + t)))
     while True:
-        rows = int(rng.integers(1, min(max_rows, 6) + 1))
-        cells = [int(rng.integers(1, min(max_cols, 5) + 1)) for _ in range(rows)]
-        n = EXTERIOR_STROKES + sum(cells) + sum(c > 1 for c in cells)
+        rows = int(rng.integers(1, min(max_rows, 7) + 1))
+        cells = [int(rng.integers(1, min(max_cols, 6) + 1)) for _ in range(rows)]
+        h_cell = (height - (rows + 1) * t) / rows
+        n = EXTERIOR_STROKES + sum(c > 1 for c in cells)
+        n += sum(c * strokes_per_cell((width - (c + 1) * t) / c, h_cell) for c in cells)
         if STROKE_RANGE[0] <= n <= STROKE_RANGE[1]:
             return cells
 
 
-def cell_stroke(
+def strokes_per_cell(w_cell: float, h_cell: float) -> int:
+    """A large cell's back panel is rastered as a stroke of its own."""
+    return 2 if w_cell * h_cell > BIG_CELL_MM2 else 1
+
+
+def cell_strokes(
     box: tuple[float, float, float, float], depth_in: float, s: float, tilt: float
-) -> Waypoints:
+) -> list[Waypoints]:
     """Paint one cell ``(x0, x1, z0, z1)`` open at y=0 with its back at ``depth_in``."""
     x0, x1, z0, z1 = box
     normals = [EZ, -EX, -EZ, EX]  # floor, right wall, ceiling, left wall (pointing into the cell)
     face_dirs = [tilted(-n, EY, tilt) for n in normals]
     corner_dirs = [tilted(unit(-(normals[k - 1] + normals[k])), EY, tilt) for k in range(4)]
-    n_st = max(1, int(np.ceil(depth_in / s - 1e-9)))
     wp = Waypoints.new()
-    for k in range(n_st):
-        y = (k + 0.5) * depth_in / n_st
+    for y in pass_offsets(depth_in, s):
         c = [
             np.array([x0, y, z0]),
             np.array([x1, y, z0]),
@@ -72,10 +79,12 @@ def cell_stroke(
         wp.dirs += loop.dirs
     # The back panel of the cell: a raster, gun straight at it.
     corner = np.array([x0, depth_in, z0])
-    wp.add(corner, corner_dirs[0])
     pts = raster_rect(corner, EX, EZ, x1 - x0, z1 - z0, s, margin_u_mm=BACK_MARGIN_MM)
+    if strokes_per_cell(x1 - x0, z1 - z0) == 2:
+        return [wp, Waypoints.new().add(pts, EY)]
+    wp.add(corner, corner_dirs[0])
     wp.add(pts[0], EY).add(pts, EY)
-    return wp
+    return [wp]
 
 
 def build(rng: np.random.Generator) -> SynthPart:
@@ -128,8 +137,8 @@ def build(rng: np.random.Generator) -> SynthPart:
             a, b = (hi, lo) if j % 2 == 0 else (lo, hi)
             wp.add(np.array([[x + t / 2, 0.0, a], [x + t / 2, 0.0, b]]), EY)
         strokes.append(wp)
-    tilt = np.deg2rad(uniform(rng, 30.0, 45.0))
-    strokes += [cell_stroke(b, depth - tb, s, tilt) for b in boxes]
+    tilt = np.deg2rad(uniform(rng, 20.0, 35.0))
+    strokes += [w for b in boxes for w in cell_strokes(b, depth - tb, s, tilt)]
     name = f"shelf_{rows}r{sum(cells)}c_w{round(width)}_h{round(height)}_d{round(depth)}"
     params = {
         "cells_per_row": cells,

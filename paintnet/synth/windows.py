@@ -9,8 +9,11 @@ Expert strokes follow the members, the way a programmer teaches a frame:
 * one loop around the outer sides (gun normal, swinging around the corners);
 * one loop along the outer frame's front face and one along its back face;
 * one front and one back stroke per mullion and per transom;
-* one loop around each opening's reveal (the inner edges) with the gun tilted 30–45° in from
-  the front, and a second one from the back where a rebate splits the reveal in two.
+* two loops around each opening's reveal (the inner edges), the gun tilted 25–40° in from the
+  front and from the back (with a rebate, one per part of the stepped reveal, at 15°, and a
+  third one on the step).
+
+Members and sides wider than a single pass paints get two or more passes in the same stroke.
 
 The configurations (mullions, transoms, rebate) are drawn among those that give 5–15 strokes,
 the paper's 10 ± 5.
@@ -22,20 +25,22 @@ from itertools import product
 
 import numpy as np
 
+from paintnet.conventions import PASS_SPACING_MM
 from paintnet.synth.meshes import grid_solid
-from paintnet.synth.part import SynthPart, uniform
-from paintnet.synth.paths import Waypoints, corner_loop, tilted, unit
+from paintnet.synth.part import SynthPart, spacing, uniform
+from paintnet.synth.paths import Waypoints, corner_loop, pass_offsets, tilted, unit
 
 STROKE_RANGE = (5, 15)
 MIN_OPENING_MM = 260.0
 MAX_CELL_MM = 160.0
 BLEND_MM = 80.0
+REBATE_TILT = np.deg2rad(15.0)
 EX, EY, EZ = np.eye(3)
 
 
 def stroke_count(mullions: int, transoms: int, rebate: bool) -> int:
     openings = (mullions + 1) * (transoms + 1)
-    return 1 + 2 * (1 + mullions + transoms) + openings * (2 if rebate else 1)
+    return 1 + 2 * (1 + mullions + transoms) + (3 if rebate else 2) * openings
 
 
 CONFIGS = [
@@ -79,6 +84,81 @@ def reveal_loop(
     return corner_loop(corners, face_dirs, corner_dirs, overlap_mm=100.0, blend_mm=BLEND_MM)
 
 
+def joined(loops: list[Waypoints]) -> Waypoints:
+    """Several passes as one stroke (the gun stays on while it moves to the next one)."""
+    wp = Waypoints.new()
+    for lp in loops:
+        wp.points += lp.points
+        wp.dirs += lp.dirs
+    return wp
+
+
+def side_loops(width: float, height: float, depth: float, s: float) -> Waypoints:
+    """Loops around the outer sides (bottom, right, top, left), as many as the depth needs."""
+    side_n = [-EZ, EX, EZ, -EX]
+    face_dirs = [-n for n in side_n]
+    corner_dirs = [unit(-(side_n[k - 1] + side_n[k])) for k in range(4)]
+    loops = []
+    for y in pass_offsets(depth, s):
+        c = [
+            np.array([0, y, 0]),
+            np.array([width, y, 0]),
+            np.array([width, y, height]),
+            np.array([0, y, height]),
+        ]
+        loops.append(corner_loop(c, face_dirs, corner_dirs, 100.0))
+    return joined(loops)
+
+
+def frame_loops(
+    frame: dict[str, float],
+    narrow: float,
+    width: float,
+    height: float,
+    y: float,
+    d: np.ndarray,
+    s: float,
+) -> Waypoints:
+    """Loops along the outer frame's front (or back) face, one per pass across the members;
+    ``narrow``: how much a rebate takes off the members' inner side on this face."""
+    widths = {k: v - narrow for k, v in frame.items()}
+    n = max(len(pass_offsets(w, s)) for w in widths.values())
+    inset = {
+        k: (np.array([w / 2]) if n == 1 else np.linspace(min(30.0, w / 2), w - min(30.0, w / 2), n))
+        for k, w in widths.items()
+    }
+    loops = []
+    for j in range(n):
+        hl, hr, hb, ht = (inset[k][j] for k in ("left", "right", "bottom", "top"))
+        c = [
+            np.array([hl, y, hb]),
+            np.array([width - hr, y, hb]),
+            np.array([width - hr, y, height - ht]),
+            np.array([hl, y, height - ht]),
+        ]
+        loops.append(corner_loop(c, [d] * 4, [d] * 4, 100.0))
+    return joined(loops)
+
+
+def bar_passes(
+    lo: np.ndarray,
+    hi: np.ndarray,
+    across: np.ndarray,
+    bar: float,
+    narrow: float,
+    d: np.ndarray,
+    s: float,
+) -> Waypoints:
+    """Passes along a mullion or transom face from ``lo`` to ``hi`` (its centreline, running into
+    the frame), spread across its width ``bar - 2*narrow``; up and down in one stroke."""
+    w = bar - 2 * narrow
+    pts = []
+    for k, off in enumerate(pass_offsets(w, s) - w / 2):
+        a, b = (lo, hi) if k % 2 == 0 else (hi, lo)
+        pts += [a + off * across, b + off * across]
+    return Waypoints.new().add(np.array(pts), d)
+
+
 def build(rng: np.random.Generator) -> SynthPart:
     mullions, transoms, rebate = CONFIGS[int(rng.integers(len(CONFIGS)))]
     f = uniform(rng, 55.0, 110.0)  # frame member width
@@ -116,53 +196,46 @@ def build(rng: np.random.Generator) -> SynthPart:
             occ[:, iy, :] &= ~inside
     mesh = grid_solid(xs, ys, zs, occ, MAX_CELL_MM)
 
-    strokes = []
-    # 1. outer sides, at mid-depth: bottom, right, top, left.
-    c = [
-        np.array([0, depth / 2, 0]),
-        np.array([width, depth / 2, 0]),
-        np.array([width, depth / 2, height]),
-        np.array([0, depth / 2, height]),
-    ]
-    side_n = [-EZ, EX, EZ, -EX]
-    strokes.append(
-        corner_loop(
-            c, [-n for n in side_n], [unit(-(side_n[k - 1] + side_n[k])) for k in range(4)], 100.0
-        )
-    )
-    # 2. outer frame, front and back, along the members' centrelines.
+    s = spacing(rng, PASS_SPACING_MM)
+    strokes = [side_loops(width, height, depth, s)]
     for y, d in ((0.0, EY), (depth, -EY)):
         narrow = r if rebate and (y == 0.0) == rebate_front else 0.0
-        hl, hr = (frame["left"] - narrow) / 2, (frame["right"] - narrow) / 2
-        hb, ht = (frame["bottom"] - narrow) / 2, (frame["top"] - narrow) / 2
-        c = [
-            np.array([hl, y, hb]),
-            np.array([width - hr, y, hb]),
-            np.array([width - hr, y, height - ht]),
-            np.array([hl, y, height - ht]),
-        ]
-        strokes.append(corner_loop(c, [d] * 4, [d] * 4, 100.0))
-    # 3. mullions and transoms, front and back (each runs into the frame by half a member).
+        strokes.append(frame_loops(frame, narrow, width, height, y, d, s))
     for y, d in ((0.0, EY), (depth, -EY)):
+        narrow = r if rebate and (y == 0.0) == rebate_front else 0.0
         for x in mx:
-            a = np.array([x + bar / 2, y, frame["bottom"] / 2])
-            strokes.append(
-                Waypoints.new().add(np.stack([a, a + (height - frame["top"] / 2 - a[2]) * EZ]), d)
+            lo, hi = (
+                np.array([x, y, frame["bottom"] / 2]),
+                np.array([x, y, height - frame["top"] / 2]),
             )
+            strokes.append(bar_passes(lo, hi, EX, bar, narrow, d, s))
         for z in tz:
-            a = np.array([frame["left"] / 2, y, z + bar / 2])
-            strokes.append(
-                Waypoints.new().add(np.stack([a, a + (width - frame["right"] / 2 - a[0]) * EX]), d)
+            lo, hi = (
+                np.array([frame["left"] / 2, y, z]),
+                np.array([width - frame["right"] / 2, y, z]),
             )
-    # 4. reveals of each opening, from the front and (with a rebate) from the back.
-    tilt = np.deg2rad(uniform(rng, 30.0, 45.0))
+            strokes.append(bar_passes(lo, hi, EZ, bar, narrow, d, s))
+    tilt = np.deg2rad(uniform(rng, 25.0, 40.0))
     for o, ow in zip(openings, wide, strict=True):
         if not rebate:
-            strokes.append(reveal_loop(o, depth / 2, +1.0, tilt))
+            strokes.append(reveal_loop(o, 0.4 * depth, +1.0, tilt))
+            strokes.append(reveal_loop(o, 0.6 * depth, -1.0, tilt))
             continue
         front_box, back_box = (ow, o) if rebate_front else (o, ow)
-        strokes.append(reveal_loop(front_box, y_step / 2, +1.0, tilt))
-        strokes.append(reveal_loop(back_box, (y_step + depth) / 2, -1.0, tilt))
+        # One loop per part of the stepped reveal, nearly square to it (each part gets only one).
+        strokes.append(reveal_loop(front_box, y_step / 2, +1.0, REBATE_TILT))
+        strokes.append(reveal_loop(back_box, (y_step + depth) / 2, -1.0, REBATE_TILT))
+        # The step itself, square on from the open (wide) side.
+        x0, x1, z0, z1 = o
+        h = r / 2
+        c = [
+            np.array([x0 - h, y_step, z0 - h]),
+            np.array([x1 + h, y_step, z0 - h]),
+            np.array([x1 + h, y_step, z1 + h]),
+            np.array([x0 - h, y_step, z1 + h]),
+        ]
+        d_step = EY if rebate_front else -EY
+        strokes.append(corner_loop(c, [d_step] * 4, [d_step] * 4, 100.0))
     name = f"window_{mullions}m{transoms}t{'r' if rebate else ''}_w{round(width)}_h{round(height)}"
     params = {
         "mullions": mullions,
