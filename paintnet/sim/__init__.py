@@ -25,6 +25,18 @@ Public API::
     prog = segments_program(segments)                        # (S, L, 6) -> one stroke each
     write_report(out_dir, res, mesh_path=...)                # report.json, thickness.npy, PLY, PNG
 
+Programs must be in millimetres in the part's frame: convert model-space predictions back with
+``Normalization.poses_from_model`` first. Predicted segments (unordered) are run as one stroke
+each via :func:`segments_program`. Preparing the surface (subdivision, normals, Embree scene)
+costs more than one program on small parts, so build it once per part and pass the
+:class:`Surface` wherever a mesh is accepted. :func:`simulate_many` is a plain loop (each part
+already uses every core in the numba kernel; Embree scenes do not pickle).
+
+Outputs per vertex refer to the evaluation surface; the part's own vertices, in file order, are
+the first ``surface.num_original`` entries. The absolute metrics and the PC definition are in
+:mod:`paintnet.sim.coverage`; the flux scale (≈ 20 µm peak for one pass at 400 mm/s) in
+:mod:`paintnet.sim.params`.
+
 ``paintnet simulate`` wraps :func:`simulate_part` and :func:`write_report`.
 """
 
