@@ -97,11 +97,13 @@ def draw_program(
             ax.scatter(*np.array(single).T, s=4, c="k")
     allp = np.concatenate(pts) if pts else np.zeros((1, 3))
     lo, hi = allp.min(axis=0), allp.max(axis=0)
-    mid, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 1e-6)
-    ax.set_xlim(mid[0] - half, mid[0] + half)
-    ax.set_ylim(mid[1] - half, mid[1] + half)
-    ax.set_zlim(mid[2] - half, mid[2] + half)
-    ax.set_box_aspect((1, 1, 1))
+    # Equal scales on all axes: the box takes the data's proportions (flat sides kept visible).
+    rng = np.maximum(hi - lo, 0.05 * max(float((hi - lo).max()), 1e-6))
+    mid = (lo + hi) / 2
+    ax.set_xlim(mid[0] - rng[0] / 2, mid[0] + rng[0] / 2)
+    ax.set_ylim(mid[1] - rng[1] / 2, mid[1] + rng[1] / 2)
+    ax.set_zlim(mid[2] - rng[2] / 2, mid[2] + rng[2] / 2)
+    ax.set_box_aspect(tuple(rng), zoom=0.9)
     ax.view_init(elev=view[0], azim=view[1])
     ax.set_axis_off()
 
@@ -129,7 +131,9 @@ def render_panels(
                 ax.set_title(f"{caption} ({vname})" if caption else vname, fontsize=10)
         if title:
             fig.suptitle(title, fontsize=12)
-        fig.tight_layout()
+        fig.subplots_adjust(
+            left=0, right=1, bottom=0, top=0.9 if title else 0.96, wspace=0, hspace=0.08
+        )
         buf = io.BytesIO()
         fig.savefig(buf, format="png", dpi=dpi)
     finally:
