@@ -50,9 +50,33 @@ class Surface:
 
 def vertex_areas_mm2(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """One third of the adjacent face areas per vertex."""
+    return areas_and_normals(vertices, faces)[0]
+
+
+def areas_and_normals(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Vertex areas (⅓ of adjacent face areas) and angle-weighted unit vertex normals.
+
+    Weighting each face normal by the corner angle keeps a vertex on an edge between two flat
+    sides at the bisector however the sides are triangulated. The normal follows the faces'
+    winding; a vertex of only degenerate faces gets a zero normal (and hence no paint).
+    """
     tri = vertices[faces]
-    a = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
-    return np.bincount(faces.ravel(), weights=np.repeat(a / 3.0, 3), minlength=len(vertices))
+    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])  # 2·area·unit normal
+    double_area = np.linalg.norm(cross, axis=1)
+    unit = cross / np.where(double_area > 0, double_area, 1.0)[:, None]
+    n = len(vertices)
+    areas = np.bincount(faces.ravel(), weights=np.repeat(double_area / 6.0, 3), minlength=n)
+    normals = np.zeros((n, 3))
+    for c in range(3):
+        e1 = tri[:, (c + 1) % 3] - tri[:, c]
+        e2 = tri[:, (c + 2) % 3] - tri[:, c]
+        l1, l2 = np.linalg.norm(e1, axis=1), np.linalg.norm(e2, axis=1)
+        cos = np.einsum("ij,ij->i", e1, e2) / np.where(l1 * l2 > 0, l1 * l2, 1.0)
+        angle = np.arccos(np.clip(cos, -1.0, 1.0))
+        for i in range(3):
+            normals[:, i] += np.bincount(faces[:, c], weights=unit[:, i] * angle, minlength=n)
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    return areas, normals / np.where(length > 0, length, 1.0)
 
 
 def _as_arrays(mesh: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -77,7 +101,10 @@ def prepare_surface(mesh: Any, params: SprayParams | None = None) -> Surface:
 
     params = params or SprayParams()
     v0, f0 = _as_arrays(mesh)
-    area = float(vertex_areas_mm2(v0, f0).sum())
+    tri0 = v0[f0]
+    area = 0.5 * float(
+        np.linalg.norm(np.cross(tri0[:, 1] - tri0[:, 0], tri0[:, 2] - tri0[:, 0]), axis=1).sum()
+    )
     estimate = len(v0) + 4.0 * area / params.max_edge_mm**2
     if estimate > MAX_EVAL_VERTICES:
         raise InputError(
@@ -95,13 +122,12 @@ def prepare_surface(mesh: Any, params: SprayParams | None = None) -> Surface:
         ) from None
     if not np.array_equal(v[: len(v0)], v0):  # the property the per-vertex outputs rely on
         raise RuntimeError("subdivision reordered the original vertices")
-    fine = trimesh.Trimesh(v, f, process=False)
-    normals = np.asarray(fine.vertex_normals, dtype=np.float64)
+    areas, normals = areas_and_normals(v, f)
     return Surface(
         vertices=v,
         faces=f,
         normals=normals,
-        vertex_areas=vertex_areas_mm2(v, f),
+        vertex_areas=areas,
         num_original=len(v0),
         max_edge_mm=params.max_edge_mm,
         original_faces=f0,
