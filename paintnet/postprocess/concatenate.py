@@ -77,19 +77,26 @@ def _check_segments(segments: np.ndarray) -> np.ndarray:
 
 
 class _Chains:
-    """Union-find over segments plus the head (first segment) of each set's chain."""
+    """Union-find over segments plus the head (first segment) of each set's chain.
+
+    Plain Python lists: the greedy loop touches single elements, where lists beat numpy.
+    """
 
     def __init__(self, n: int) -> None:
-        self.parent = np.arange(n)
-        self.head = np.arange(n)
+        self.parent = list(range(n))
+        self.head = list(range(n))
 
     def find(self, a: int) -> int:
+        parent = self.parent
         root = a
-        while self.parent[root] != root:
-            root = self.parent[root]
-        while self.parent[a] != root:
-            self.parent[a], a = root, self.parent[a]
-        return int(root)
+        while parent[root] != root:
+            root = parent[root]
+        while parent[a] != root:
+            parent[a], a = root, parent[a]
+        return root
+
+    def chain_head(self, k: int) -> int:
+        return self.head[self.find(k)]
 
     def would_cycle(self, k: int, j: int) -> bool:
         """``k → j`` closes a cycle iff ``j`` heads the chain ``k`` ends."""
@@ -97,9 +104,7 @@ class _Chains:
 
     def link(self, k: int, j: int) -> None:
         rk, rj = self.find(k), self.find(j)
-        head = self.head[rk]
-        self.parent[rj] = rk
-        self.head[rk] = head
+        self.parent[rj] = rk  # the merged chain keeps k's head
 
 
 class _Candidates:
@@ -124,34 +129,38 @@ class _Candidates:
         cost[cost >= tau] = np.inf
         order = np.lexsort((idx, cost), axis=1)
         cost = np.take_along_axis(cost, order, axis=1)
-        self.j: list[np.ndarray] = list(np.take_along_axis(idx, order, axis=1))
-        self.c: list[np.ndarray] = list(cost)
-        self.count = np.isfinite(cost).sum(axis=1)
-        self.ptr = np.zeros(n, dtype=np.int64)
-        self.limit = np.full(n, np.inf)
+        count = np.isfinite(cost).sum(axis=1)
+        jj = np.take_along_axis(idx, order, axis=1).tolist()
+        cc = cost.tolist()
+        self.j: list[list[int]] = [row[:c] for row, c in zip(jj, count.tolist())]
+        self.c: list[list[float]] = [row[:c] for row, c in zip(cc, count.tolist())]
+        self.ptr = [0] * n
+        limit = np.full(n, np.inf)
         full = np.isfinite(dist[:, -1])
-        self.limit[full] = dist[full, -1] ** 2 * (1.0 - 1e-9) - 1e-12
+        limit[full] = dist[full, -1] ** 2 * (1.0 - 1e-9) - 1e-12
+        self.limit: list[float] = limit.tolist()
 
-    def best(self, k: int, has_in: np.ndarray, head: int) -> tuple[float, int] | None:
+    def best(self, k: int, has_in: list[bool], head: int) -> tuple[float, int] | None:
         """Cheapest target ``j`` of ``k`` with no incoming edge, ``j ≠ k``, ``j ≠ head``."""
         while True:
-            js, cs, p, stop = self.j[k], self.c[k], int(self.ptr[k]), int(self.count[k])
+            js, cs, p = self.j[k], self.c[k], self.ptr[k]
+            stop = len(js)
             while p < stop and (has_in[js[p]] or js[p] == head):
                 p += 1
             self.ptr[k] = p
             if p < stop and cs[p] < self.limit[k]:
-                return float(cs[p]), int(js[p])
-            if not np.isfinite(self.limit[k]):
+                return cs[p], js[p]
+            if self.limit[k] == np.inf:
                 return None
             # The list was cut and is used up: recompute the row exactly over all free targets.
-            free = ~has_in
+            free = ~np.asarray(has_in, dtype=bool)
             free[[k, head]] = False
-            js = np.flatnonzero(free)
-            cs = link_costs(self.end[k], self.start[js])
-            keep = cs < self.tau
-            js, cs = js[keep], cs[keep]
-            order = np.lexsort((js, cs))
-            self.j[k], self.c[k], self.ptr[k], self.count[k] = js[order], cs[order], 0, len(js)
+            jn = np.flatnonzero(free)
+            cn = link_costs(self.end[k], self.start[jn])
+            keep = cn < self.tau
+            jn, cn = jn[keep], cn[keep]
+            order = np.lexsort((jn, cn))
+            self.j[k], self.c[k], self.ptr[k] = jn[order].tolist(), cn[order].tolist(), 0
             self.limit[k] = np.inf
 
 
@@ -166,11 +175,11 @@ def link_segments(
     """
     end, start = link_features(segments)
     n = len(end)
-    nxt = np.full(n, -1, dtype=np.int64)
+    nxt = [-1] * n
     if n < 2:
-        return nxt
+        return np.asarray(nxt, dtype=np.int64)
     cand = _Candidates(end, start, float(tau), max(1, int(candidates)))
-    has_in = np.zeros(n, dtype=bool)
+    has_in = [False] * n
     chains = _Chains(n)
     heap = []
     for k in range(n):
@@ -182,15 +191,14 @@ def link_segments(
         c, k, j = heapq.heappop(heap)
         if has_in[j] or chains.would_cycle(k, j):
             # Stale: k's best target was taken (or now closes a cycle); re-evaluate and push back.
-            head = int(chains.head[chains.find(k)])
-            b = cand.best(k, has_in, head)
+            b = cand.best(k, has_in, chains.chain_head(k))
             if b is not None:
                 heapq.heappush(heap, (b[0], k, b[1]))
             continue
         nxt[k] = j
         has_in[j] = True
         chains.link(k, j)
-    return nxt
+    return np.asarray(nxt, dtype=np.int64)
 
 
 def link_segments_slow(segments: np.ndarray, tau: float = DEFAULT_TAU) -> np.ndarray:
@@ -207,7 +215,7 @@ def link_segments_slow(segments: np.ndarray, tau: float = DEFAULT_TAU) -> np.nda
         masked[:, has_in] = np.inf  # j already has an incoming edge
         np.fill_diagonal(masked, np.inf)
         for k in range(n):  # k -> head of k's own chain would close a cycle
-            masked[k, chains.head[chains.find(k)]] = np.inf
+            masked[k, chains.chain_head(k)] = np.inf
         k, j = np.unravel_index(int(np.argmin(masked)), masked.shape)  # ties: smallest k, then j
         if not masked[k, j] < tau:
             break
