@@ -69,11 +69,19 @@ def sample_rng(category: str, seed: int, index: int) -> np.random.Generator:
 
 
 def round_positions(poses: np.ndarray) -> np.ndarray:
-    """Round xyz to ``POSITION_DECIMALS`` through the decimal text, so that writing with ``repr``
-    and reading back returns exactly these floats."""
+    """Round xyz to ``POSITION_DECIMALS``. ``rint(x·10^k) / 10^k`` is the double nearest to the
+    decimal, so ``repr`` writes the short decimal and reading it back gives the same float."""
     out = poses.copy()
-    out[:, :3] = np.char.mod(f"%.{POSITION_DECIMALS}f", poses[:, :3]).astype(np.float64)
+    scale = 10.0**POSITION_DECIMALS
+    out[:, :3] = np.rint(poses[:, :3] * scale) / scale
     return out
+
+
+def build_part(category: str, seed: int, index: int) -> tuple[SynthPart, np.random.Generator]:
+    """The part and taught strokes of one sample (before timing), and its generator, which
+    :func:`generate_sample` goes on drawing the gun speeds from."""
+    rng = sample_rng(category, seed, index)
+    return BUILDERS[category](rng).centred(), rng
 
 
 def generate_sample(
@@ -86,15 +94,14 @@ def generate_sample(
 
     if dt_s <= 0:
         raise InputError(f"--dt-s must be positive, got {dt_s}")
-    rng = sample_rng(category, seed, index)
-    part = BUILDERS[category](rng).centred()
+    part, rng = build_part(category, seed, index)
     speeds = rng.uniform(*SPEED_RANGE_MM_S, size=len(part.strokes))
     strokes = [
         execute(*w.arrays(), speed_mm_s=float(v), dt_s=dt_s, standoff_mm=STANDOFF_MM)
         for w, v in zip(part.strokes, speeds, strict=True)
     ]
     program = Program.from_strokes([round_positions(s) for s in strokes])
-    vertices = np.char.mod("%.6f", part.mesh.vertices).astype(np.float64)
+    vertices = np.rint(part.mesh.vertices * 1e6) / 1e6  # what the OBJ's 6 decimals hold
     mesh = trimesh.Trimesh(vertices, part.mesh.faces, process=False)
     return mesh, program, f"{index:04d}_{part.name}"
 
@@ -209,6 +216,8 @@ def generate_dataset(
     n = PAPER_COUNTS[category] if num_samples is None else int(num_samples)
     if n < 1:
         raise InputError(f"--num-samples must be at least 1, got {n}")
+    if not dt_s > 0:
+        raise InputError(f"--dt-s must be positive, got {dt_s}")
     cat_dir = prepare_category_dir(Path(out_root), category, overwrite)
     names, strokes, poses, faces, dist, nbytes = [], [], [], [], [], 0
     for i in range(n):

@@ -155,12 +155,12 @@ def corner_loop(
         if blend_mm > 0:
             wp.add(c, corner_dirs[k % n])
             return
-        dirs = np.concatenate(
-            [
-                sweep(c, face_dirs[k - 1], corner_dirs[k % n], 2),
-                sweep(c, corner_dirs[k % n], face_dirs[k % n], 2)[1:],
-            ]
+        into = (
+            sweep(c, face_dirs[k - 1], corner_dirs[k % n], 2)
+            if k > 0
+            else np.atleast_2d(corner_dirs[0])
         )
+        dirs = np.concatenate([into, sweep(c, corner_dirs[k % n], face_dirs[k % n], 2)[1:]])
         wp.add(np.repeat(c[None], len(dirs), 0), dirs)
 
     for k in range(n):

@@ -203,13 +203,13 @@ def build(rng: np.random.Generator) -> SynthPart:
         strokes.append(frame_loops(frame, narrow, width, height, y, d, s))
     for y, d in ((0.0, EY), (depth, -EY)):
         narrow = r if rebate and (y == 0.0) == rebate_front else 0.0
-        for x in mx:
+        for x in (v + bar / 2 for v in mx):
             lo, hi = (
                 np.array([x, y, frame["bottom"] / 2]),
                 np.array([x, y, height - frame["top"] / 2]),
             )
             strokes.append(bar_passes(lo, hi, EX, bar, narrow, d, s))
-        for z in tz:
+        for z in (v + bar / 2 for v in tz):
             lo, hi = (
                 np.array([frame["left"] / 2, y, z]),
                 np.array([width - frame["right"] / 2, y, z]),

@@ -1,0 +1,34 @@
+"""The expert programs paint the paintable surface, as the open simulator sees it.
+
+Paintable and covered are defined in :mod:`paintnet.synth.coverage` (outward-normal segment of
+standoff length free of the part; film >= the simulator's default ``target_film_um``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from paintnet.conventions import CATEGORIES
+from paintnet.synth import generate_sample
+from paintnet.synth.coverage import expert_coverage
+from paintnet.synth.generate import build_part
+
+pytest.importorskip("embreex")
+
+PARTS_PER_CATEGORY = 2
+
+
+def smallest(category: str, seed: int, candidates: int = 10) -> list[int]:
+    """The smallest parts among the first candidates (keeps the simulation short)."""
+    areas = [build_part(category, seed, i)[0].mesh.area for i in range(candidates)]
+    return [int(i) for i in np.argsort(areas)[:PARTS_PER_CATEGORY]]
+
+
+@pytest.mark.parametrize("category", CATEGORIES)
+def test_expert_covers_98_percent_of_the_paintable_surface(category):
+    for i in smallest(category, 21):
+        mesh, program, name = generate_sample(category, 21, i)
+        cov = expert_coverage(mesh, program)
+        assert cov["paintable_area_percent"] > 90.0, name
+        assert cov["coverage_percent"] >= 98.0, (name, cov)
