@@ -22,6 +22,7 @@ __all__ = [
     "SAGroups",
     "SALevel",
     "build_model",
+    "compile_model",
     "compute_groups",
     "load_modelnet_encoder",
 ]
@@ -37,3 +38,19 @@ def build_model(cfg: ModelConfig, seed: int | None = None) -> PaintNetPlanner:
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(seed)
         return PaintNetPlanner(cfg)
+
+
+def compile_model(model: PaintNetPlanner, **compile_kwargs) -> PaintNetPlanner:
+    """``torch.compile`` the dense parts in place (SA MLPs and head), never FPS / ball query.
+
+    Compiling the FPS loop is slow to build and runs slower (CPU_FEASIBILITY §2), so only the
+    modules after the neighbourhood search are compiled; the model's ``forward`` stays eager and
+    calls them. The first step pays the compile (tens of seconds on 2 CPU cores); changing the
+    batch size recompiles, so use ``drop_last`` batches. Returns the same model object.
+    """
+    compile_kwargs.setdefault("dynamic", False)
+    encoder = model.encoder
+    for i in range(len(encoder.config.levels) + 1):
+        getattr(encoder, f"sa{i + 1}").compile(**compile_kwargs)
+    model.head.compile(**compile_kwargs)
+    return model

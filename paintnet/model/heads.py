@@ -7,8 +7,9 @@ reference's two output layers (positions, directions) are one ``Linear`` here wh
 — the same function family, one GEMM instead of two.
 
 The normalisation is ``v / sqrt(|v|² + eps²)``: unit length for any non-negligible ``v`` and, unlike
-``F.normalize``, a bounded gradient at the zero vector (reference §9). It and the ``tanh`` run in
-float32 even under bf16 autocast, so outputs are always float32.
+``F.normalize``, a bounded gradient at the zero vector (reference §9). The output layer, the
+``tanh`` and the normalisation run in float32 even under bf16 autocast, so outputs are always
+float32.
 """
 
 from __future__ import annotations
@@ -49,7 +50,11 @@ class PoseSequenceHead(nn.Module):
         self.out = nn.Linear(c, items * poses_per_item * 6)
 
     def forward(self, feat: torch.Tensor) -> torch.Tensor:
-        raw = self.out(self.mlp(feat)).float()
+        hidden = self.mlp(feat)
+        # the output layer holds most of the weights (16 M at K* = 666): under CPU autocast,
+        # casting them to bf16 every step costs more than the tiny fp32 GEMM (M = batch size)
+        with torch.autocast(device_type=feat.device.type, enabled=False):
+            raw = self.out(hidden.float())
         raw = raw.view(feat.shape[0], self.items, self.poses_per_item, 6)
         pos = raw[..., :3]
         dirs = normalize_directions(torch.tanh(raw[..., 3:]), self.weight_orient, self.eps)

@@ -1,6 +1,7 @@
 """A tiny planner overfits two synthetic parts: PCD falls by 10x within a few hundred CPU steps."""
 
 import numpy as np
+import pytest
 import torch
 
 from paintnet.data.segments import make_segments
@@ -24,7 +25,16 @@ def _part(rng, height):
     return pts.astype(np.float32), segs.astype(np.float32), poses.astype(np.float32)
 
 
-def test_tiny_model_overfits_two_parts():
+@pytest.fixture
+def one_thread():
+    """Many tiny ops: one thread is faster and robust to a loaded machine (no spin barriers)."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
+def test_tiny_model_overfits_two_parts(one_thread):
     torch.manual_seed(0)
     rng = np.random.default_rng(0)
     parts = [_part(rng, 1.0), _part(rng, 0.5)]
@@ -44,7 +54,7 @@ def test_tiny_model_overfits_two_parts():
             return 1e4 * pose_chamfer(pred, poses, pose_len, reduction="none")
 
     before = pcd()
-    for _ in range(200):
+    for _ in range(120):
         loss, _ = paintnet_loss(model(points, groups=groups), segs, seg_len, alpha=0.5)
         opt.zero_grad()
         loss.backward()
