@@ -37,11 +37,19 @@ from paintnet.io.trajectory import write_trajectory  # noqa: E402
 from paintnet.postprocess.concatenate import (  # noqa: E402
     chains_from_links,
     join_program,
+    link_costs,
+    link_features,
     link_segments,
     link_segments_slow,
 )
 
 CASES = {"cuboids": (2000, "cuboids-v1"), "shelves": (4000, "shelves-v1")}
+ALL = {
+    "cuboids": (2000, "cuboids-v1"),
+    "windows": (500, "windows-v1"),
+    "shelves": (4000, "shelves-v1"),
+    "containers": (1000, "containers-v2"),
+}
 
 
 def expert(category: str, index: int, traj_points: int, scale_key: str):
@@ -136,6 +144,34 @@ def noise_sweep(sigmas: list[float], samples: int, coverage: bool) -> None:
                 print(row, flush=True)
 
 
+def category_table(samples: int) -> None:
+    """Noise-free expert segments of every category: what the paper's rule rebuilds at τ=0.15."""
+    print(
+        "| category | sample | expert strokes | joined strokes | in-stroke links found "
+        "| cross-stroke links | max in-stroke cost | min cross-stroke cost |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    for cat, (tp, key) in ALL.items():
+        for index in range(samples):
+            _, _, ss, ref = expert(cat, index, tp, key)
+            perm = np.random.default_rng(index).permutation(ss.num_segments)
+            chains = [perm[c] for c in chains_from_links(link_segments(ss.segments[perm]))]
+            same = ss.stroke_index[:-1] == ss.stroke_index[1:]
+            true_links = {(int(i), int(i) + 1) for i in np.flatnonzero(same)}
+            found = {(int(c[i]), int(c[i + 1])) for c in chains for i in range(len(c) - 1)}
+            end, start = link_features(ss.segments)
+            ks = np.flatnonzero(same)
+            in_max = float(link_costs(end[ks], start[ks + 1]).max())
+            cross = link_costs(end[:, None], start[None])
+            cross[ss.stroke_index[:, None] == ss.stroke_index[None, :]] = np.inf
+            print(
+                f"| {cat} | {index} | {ref.num_strokes} | {len(chains)} "
+                f"| {len(found & true_links)}/{len(true_links)} | {len(found - true_links)} "
+                f"| {in_max:.4f} | {float(cross.min()):.4f} |",
+                flush=True,
+            )
+
+
 def write_example(out_dir: Path, category: str, sigma: float, index: int = 0) -> None:
     """Files for the README picture when no trained model exists: a part, its expert program and
     its noisy shuffled expert segments (one stroke each, as predict writes them)."""
@@ -157,6 +193,7 @@ def main() -> None:
     ap.add_argument("--samples", type=int, default=2, help="parts per category in the noise sweep")
     ap.add_argument("--sigmas", default="0,0.005,0.01,0.02,0.04,0.08")
     ap.add_argument("--no-coverage", action="store_true")
+    ap.add_argument("--category-samples", type=int, default=4, help="parts per category, no noise")
     ap.add_argument("--skip-timing", action="store_true")
     ap.add_argument("--example", type=Path, help="only write example files (see write_example)")
     ap.add_argument("--example-sigma", type=float, default=0.01)
@@ -167,6 +204,8 @@ def main() -> None:
     if not args.skip_timing:
         timing(args.repeats)
         print()
+    category_table(args.category_samples)
+    print()
     noise_sweep([float(s) for s in args.sigmas.split(",")], args.samples, not args.no_coverage)
 
 
