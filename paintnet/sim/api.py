@@ -80,7 +80,8 @@ def simulate_part(
     ref_film = None
     if reference_program is not None:
         ref_samples = gun_samples(reference_program, params)
-        ref = simulate_film(surface, ref_samples, params)
+        same = reference_program is program  # e.g. scoring the expert against itself
+        ref = film if same else simulate_film(surface, ref_samples, params)
         ref_film = ref.thickness_um
         metrics.update(
             paint_coverage(film.thickness_um, ref_film, surface.vertex_areas, params.pc_percentile)

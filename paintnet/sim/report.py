@@ -117,7 +117,10 @@ def render_png(
         eye = np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
         keep = normals @ eye > 0 if closed else np.ones(len(tris), dtype=bool)
         ax.add_collection3d(
-            Poly3DCollection(tris[keep], facecolors=colors[keep], edgecolors="none", linewidths=0)
+            # edges in the face colour hide the anti-aliasing seams between small triangles
+            Poly3DCollection(
+                tris[keep], facecolors=colors[keep], edgecolors=colors[keep], linewidths=0.3
+            )
         )
         ax.set_xlim(lo[0], hi[0])
         ax.set_ylim(lo[1], hi[1])
@@ -202,17 +205,25 @@ def write_report(
 
 
 def _plot_mesh(surface: Any, film_um: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The mesh to draw: the evaluation mesh, or a lighter one when it has too many faces.
+    """The mesh to draw: the evaluation mesh, or a coarser subdivision when it has too many faces.
 
-    Lighter = the part's own faces (their vertices are the first evaluation vertices) when they
-    are few enough, else a seeded random subset of evaluation faces.
+    The coarser mesh subdivides the part with edges a power of two longer than the evaluation
+    edge (so its vertices are evaluation vertices, up to rounding) and takes each vertex's film
+    from the nearest evaluation vertex.
     """
+    import trimesh
+    from scipy.spatial import cKDTree
+
     faces = surface.faces
     if len(faces) <= MAX_PLOT_FACES:
         return surface.vertices, faces, film_um
-    orig = surface.original_faces
-    if len(orig) <= MAX_PLOT_FACES:
-        return surface.vertices, orig, film_um
-    rng = np.random.default_rng(0)
-    keep = np.sort(rng.choice(len(faces), MAX_PLOT_FACES, replace=False))
-    return surface.vertices, faces[keep], film_um
+    n0 = surface.num_original
+    v0, f0 = surface.vertices[:n0], surface.original_faces
+    factor = 2.0 ** np.ceil(np.log2(np.sqrt(len(faces) / MAX_PLOT_FACES)))
+    while True:
+        v, f = trimesh.remesh.subdivide_to_size(v0, f0, surface.max_edge_mm * factor, max_iter=40)
+        if len(f) <= MAX_PLOT_FACES or len(f) <= len(f0):
+            break
+        factor *= 2
+    _, nearest = cKDTree(surface.vertices).query(v)
+    return v, f, film_um[nearest]
