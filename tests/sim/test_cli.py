@@ -58,6 +58,10 @@ def test_simulate_writes_report_thickness_ply_and_png(inputs, tmp_path, capsys):
     ply = trimesh.load(out / "coverage.ply", process=False)
     assert len(ply.vertices) == len(t_eval)
     np.testing.assert_allclose(ply.vertices[: len(t)], mesh.vertices, atol=1e-3)
+    stored = ply.metadata["_ply_raw"]["vertex"]["data"]["thickness_um"]
+    np.testing.assert_allclose(stored, t_eval, rtol=1e-6, atol=1e-5)
+    painted = t_eval > 1e-8
+    assert (ply.visual.vertex_colors[painted, 0] < ply.visual.vertex_colors[painted, 1]).any()
     assert (out / "coverage.png").stat().st_size > 10_000
     assert json.loads(capsys.readouterr().out)["pc_percent"] == report["pc_percent"]
 
