@@ -84,7 +84,13 @@ def simulate_part(
         ref = film if same else simulate_film(surface, ref_samples, params)
         ref_film = ref.thickness_um
         metrics.update(
-            paint_coverage(film.thickness_um, ref_film, surface.vertex_areas, params.pc_percentile)
+            paint_coverage(
+                film.thickness_um,
+                ref_film,
+                surface.vertex_areas,
+                params.pc_percentile,
+                surface.faces,
+            )  # fmt: skip
         )
         ref_metrics = film_metrics(
             ref_film, surface.vertex_areas, ref.emitted_um_mm2, params.target_film_um

@@ -5,7 +5,8 @@ PC (paper §V, reference §5.3). Per part: ``thr`` = the ``percentile``-th (10th
 is the share of that set whose predicted film is also ≥ thr. It is relative to the expert and
 independent of the flux scale. ``pc_percent`` counts vertices as the paper does;
 ``pc_area_percent`` weighs vertices by their area and takes the threshold as an area-weighted
-percentile, so it does not depend on how the surface is triangulated.
+percentile, so it does not depend on how the surface is triangulated; ``pc_face_percent`` is
+MaskPlanner's per-face variant (face film = mean of its corners, faces counted).
 
 Absolute metrics (no reference needed), all area-weighted over the evaluation surface:
 
@@ -41,16 +42,28 @@ def weighted_percentile(values: np.ndarray, weights: np.ndarray, q: float) -> fl
     return float(v[min(k, len(v) - 1)])
 
 
+def face_pc_percent(
+    pred_um: np.ndarray, ref_um: np.ndarray, faces: np.ndarray, percentile: float = 10.0
+) -> float:
+    """PC per face as MaskPlanner's script computes it: face film = mean of its 3 corners."""
+    return paint_coverage(
+        np.asarray(pred_um)[faces].mean(axis=1), np.asarray(ref_um)[faces].mean(axis=1),
+        percentile=percentile,
+    )["pc_percent"]  # fmt: skip
+
+
 def paint_coverage(
     pred_um: np.ndarray,
     ref_um: np.ndarray,
     vertex_areas: np.ndarray | None = None,
     percentile: float = 10.0,
+    faces: np.ndarray | None = None,
 ) -> dict[str, float]:
     """PC of a predicted film against a reference film on the same vertices.
 
-    Returns ``pc_percent``, ``pc_area_percent`` (only with ``vertex_areas``), the thresholds and
-    the size of the covered reference set. NaN when the reference deposits nothing.
+    Returns ``pc_percent``, ``pc_area_percent`` (only with ``vertex_areas``), ``pc_face_percent``
+    (only with ``faces``: per face, as MaskPlanner), the thresholds and the size of the covered
+    reference set. NaN when the reference deposits nothing.
     """
     pred = np.asarray(pred_um, dtype=np.float64)
     ref = np.asarray(ref_um, dtype=np.float64)
@@ -64,6 +77,8 @@ def paint_coverage(
     }
     if vertex_areas is not None:
         out.update(pc_area_percent=math.nan, pc_area_threshold_um=math.nan)
+    if faces is not None:
+        out["pc_face_percent"] = face_pc_percent(pred, ref, faces, percentile)
     if not nz.any():
         return out
     thr = float(np.percentile(ref[nz], percentile))

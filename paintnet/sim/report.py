@@ -162,6 +162,7 @@ def write_report(
             for k in (
                 "pc_percent",
                 "pc_area_percent",
+                "pc_face_percent",
                 "mean_film_um",
                 "film_cv",
                 "overspray_percent",

@@ -36,6 +36,9 @@ def test_pc_matches_the_definition_on_random_films():
         pred = ref * rng.uniform(0.3, 1.5, 300) * (rng.random(300) < 0.9)
         out = paint_coverage(pred, ref)
         assert out["pc_percent"] == pytest.approx(_slow_pc(pred, ref))
+        faces = rng.integers(0, 300, (200, 3))
+        face_pc = paint_coverage(pred, ref, faces=faces)["pc_face_percent"]
+        assert face_pc == pytest.approx(_slow_pc(pred[faces].mean(1), ref[faces].mean(1)))
         # PC does not depend on the flux scale
         assert paint_coverage(3 * pred, 3 * ref)["pc_percent"] == pytest.approx(out["pc_percent"])
 
@@ -62,6 +65,7 @@ def test_pc_of_a_program_against_itself_is_100_and_of_nothing_is_0(part):
     expert = Program.from_strokes([s1, s2])
     m = evaluate_coverage(surf, expert, expert, params)
     assert m["pc_percent"] == 100.0 and m["pc_area_percent"] == 100.0
+    assert m["pc_face_percent"] == 100.0
     e = evaluate_coverage(surf, Program.empty(), expert, params)
     assert e["pc_percent"] == 0.0 and e["pc_area_percent"] == 0.0
     assert math.isnan(e["mean_film_um"]) and e["painted_area_percent"] == 0.0
