@@ -59,6 +59,8 @@ def train_config(exp: Experiment, spec: RunSpec, init: Path | None = None):  # n
         "overlap": spec.overlap,
         "encoder": b.encoder,
         "hidden": tuple(b.hidden),
+        "dropout": b.dropout,
+        "precision": b.precision,
         "epochs": spec.epochs,
         "lr_step_size": max(1, round(spec.epochs / 3)),
         "batch_size": b.batch_size,
@@ -108,12 +110,16 @@ def evaluate(exp: Experiment, spec: RunSpec, run_dir: Path, category: str,
     from paintnet.train.data import load_samples
     from paintnet.train.device import autocast
 
-    run = load_run(run_dir, device=exp.device)
+    run = load_run(run_dir, device=exp.device, precision=exp.budget.precision)
     cfg = run.config
     ds = PaintNetDataset(exp.data_root, [exp.folder(category)], "test", cfg.data,
                          cfg.dataset_scale_mm)
     n = len(ds) if exp.budget.max_test is None else min(len(ds), exp.budget.max_test)
     samples = load_samples(ds, list(range(n)), cfg.model)
+    # PCD in the category's own per-dataset normalisation as well, so that models trained with
+    # another scale (joint, fine-tuned) are compared on one ruler: positions scale by s_run/s_ref.
+    ratio = (cfg.dataset_scale_mm / exp.category_scale_mm(category)
+             if cfg.data.normalization == "per-dataset" and cfg.dataset_scale_mm else 1.0)
     parts: list[dict[str, Any]] = []
     preds: list[Prediction] = []
     with torch.no_grad():
@@ -123,6 +129,9 @@ def evaluate(exp: Experiment, spec: RunSpec, run_dir: Path, category: str,
             with autocast(run.device, run.precision):
                 out = run.model(batch["points"], groups=batch["groups"])
             pcd = batch_pcd(out, batch["poses"], batch["num_poses"]).cpu().tolist()
+            xyz = torch.tensor([ratio] * 3 + [1.0] * 3)
+            pcd_c = batch_pcd(out.float() * xyz, batch["poses"] * xyz,
+                              batch["num_poses"]).cpu().tolist()
             arr = out.float().cpu().numpy()
             for j, i in enumerate(idx):
                 item = samples.items[i]
@@ -130,11 +139,14 @@ def evaluate(exp: Experiment, spec: RunSpec, run_dir: Path, category: str,
                 preds.append(Prediction(item["name"], arr[j], norm))
                 program = segments_program(norm.poses_from_model(arr[j].astype(np.float64)))
                 parts.append({"name": item["name"], "pcd": float(pcd[j]),
+                              "pcd_common": float(pcd_c[j]),
                               "pc_percent": exp.coverage(category, item["name"], program)})
     _save_predictions(out_dir / "segments.npz", preds)
     return {
         "pcd": float(np.mean([p["pcd"] for p in parts])) if parts else None,
+        "pcd_common": float(np.mean([p["pcd_common"] for p in parts])) if parts else None,
         "pc_percent": float(np.mean([p["pc_percent"] for p in parts])) if parts else None,
+        "common_scale_mm": cfg.dataset_scale_mm / ratio if cfg.dataset_scale_mm else None,
         "parts": parts, "checkpoint": run.checkpoint, "epoch": run.epoch,
         "dataset_scale_mm": cfg.dataset_scale_mm, "k_star": cfg.model.output_shape[0],
         "poses_per_item": cfg.model.output_shape[1], "train_parts": _train_parts(run_dir),

@@ -42,6 +42,10 @@ class Budget:
     encoder: str = "paper"
     """Encoder preset of :class:`paintnet.model.config.EncoderConfig` (paper / small / tiny)."""
     hidden: tuple[int, ...] = (1024, 1024)
+    dropout: float = 0.3
+    precision: str = "auto"
+    """``auto`` (bf16 where the hardware has it), ``fp32`` or ``bf16``. On a loaded 2-core CPU
+    the tiny CPU model ran 35 % faster in fp32 than under bf16 autocast."""
     max_train: int | None = None
     """Train parts used per category (first N of the split); ``None`` = the whole split."""
     max_test: int | None = None
@@ -111,6 +115,22 @@ class Budget:
             kw["step_mm"] = float(self.sim_step_mm)
         return SprayParams(**kw)
 
+    def fingerprint(self) -> str:
+        """Hash of the fields that change what a run learns or how it is scored.
+
+        Study-level lists (repetitions, fractions, λ grid, τ values) are left out, so growing a
+        study reuses the runs already trained; epochs are part of each run's own key.
+        """
+        import hashlib
+        import json
+
+        study_level = {"name", "epochs", "repetitions", "few_shot_fractions",
+                       "convergence_fractions", "convergence_factor", "few_shot_epoch_factors",
+                       "lambda_grid", "lambda_category", "taus", "concat_ablation",
+                       "multipath_strokes", "generate_train", "generate_test", "num_threads"}
+        d = {k: v for k, v in self.to_dict().items() if k not in study_level}
+        return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:8]
+
     def short_epochs(self) -> int:
         return max(1, round(self.epochs * self.convergence_factor))
 
@@ -129,19 +149,22 @@ class Budget:
         return cls(**d)
 
 
-_SMALL_LAMBDA_GRID = ((1, 0), (2, 0), (4, 0), (8, 0), (2, 1), (4, 1), (8, 1))
+_SMALL_LAMBDA_GRID = ((2, 0), (4, 0), (8, 0), (2, 1), (4, 1), (8, 1))
 
 BUDGETS: dict[str, Budget] = {
     "paper": Budget(name="paper", epochs=1200),
     "cpu": Budget(
         name="cpu",
-        epochs=30,
-        batch_size=8,
+        epochs=80,
+        batch_size=4,
+        lr=3e-3,
         pc_points=1024,
         traj_points=dict.fromkeys(CATEGORIES, 600),
         joint_traj_points=600,
         encoder="tiny",
         hidden=(256, 256),
+        dropout=0.0,
+        precision="fp32",
         max_train=24,
         max_test=4,
         generate_train=24,
@@ -166,6 +189,8 @@ BUDGETS: dict[str, Budget] = {
         joint_traj_points=96,
         encoder="tiny",
         hidden=(32,),
+        dropout=0.0,
+        precision="fp32",
         max_train=4,
         max_test=2,
         generate_train=4,

@@ -71,7 +71,8 @@ def run(exp: Experiment) -> dict[str, Any]:
     for cat in cats:
         for key, label, kw in variants:
             spec = exp.spec(cat, lambda_points=4, **kw)
-            cache = exp.run_dir(spec) / f"concat-{exp.folder(cat)}.json"
+            taus = "_".join(f"{t:g}" for t in sorted({*exp.budget.taus, PAPER_TAU}))
+            cache = exp.run_dir(spec) / f"concat-{exp.folder(cat)}-tau{taus}.json"
             if cache.is_file():
                 parts = json.loads(cache.read_text(encoding="utf-8"))
             else:

@@ -36,6 +36,7 @@ def run(exp: Experiment) -> dict[str, Any]:
         m = exp.evaluate(spec, TARGET)
         ref = paper.JOINT_CONTAINERS[key]
         rows.append({"model": key, "label": label, "category": TARGET, "pcd": m["pcd"],
+                     "pcd_common": m.get("pcd_common"), "scale_mm": m.get("dataset_scale_mm"),
                      "pc_percent": m["pc_percent"], "paper_pcd": ref["pcd"],
                      "paper_pc_percent": ref["pc_percent"], "n_test": len(m.get("parts", [])),
                      "train_wall_s": exp.train_wall_s(spec), "run": spec.key()})
@@ -49,11 +50,14 @@ def run(exp: Experiment) -> dict[str, Any]:
     md = "\n".join([
         f"## {TITLE}\n",
         f"Budget `{exp.budget.name}`; L = {traj}; study wall time {wall:.0f} s. Containers test "
-        "split. Each model's PCD is in its own normalisation (the joint model's scale is the "
-        "mean over all four categories' train parts), as in the paper.\n",
-        markdown_table(rows, ["label", "pcd", "pc_percent", "paper_pcd", "paper_pc_percent",
-                              "train_wall_s"],
-                       ["model", "PCD ×10⁴", "PC %", "paper PCD", "paper PC %", "train s"]),
+        "split. \"PCD own\" is in each model's own normalisation, as the paper reports it (the "
+        "joint model divides by the mean size over all four categories, which alone lowers its "
+        "PCD by (s_containers/s_joint)²); \"PCD common\" rescales both to the containers' "
+        "own per-dataset scale, the fair comparison.\n",
+        markdown_table(rows, ["label", "pcd", "pcd_common", "pc_percent", "paper_pcd",
+                              "paper_pc_percent", "scale_mm", "train_wall_s"],
+                       ["model", "PCD own ×10⁴", "PCD common ×10⁴", "PC %", "paper PCD",
+                        "paper PC %", "scale mm", "train s"]),
         "\nThe joint model on the other categories:\n",
         markdown_table(others, ["category", "pcd", "pc_percent", "n_test"],
                        ["category", "PCD ×10⁴", "PC %", "test parts"]),

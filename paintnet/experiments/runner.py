@@ -47,11 +47,12 @@ class Experiment:
     """Paper category name -> dataset folder (``cuboids`` -> ``cuboids`` or ``cuboids-v1``)."""
     device: str = "auto"
     timings: dict[str, float] = field(default_factory=dict)
-    _judges: dict[tuple[str, str], Any] = field(default_factory=dict)
+    _judges: dict[Any, Any] = field(default_factory=dict)
 
     @property
     def runs_dir(self) -> Path:
-        return self.out_dir / "runs"
+        """``OUT/runs/<budget>-<fingerprint>``: runs of another budget are never reused."""
+        return self.out_dir / "runs" / f"{self.budget.name}-{self.budget.fingerprint()}"
 
     def run_dir(self, spec: RunSpec) -> Path:
         return self.runs_dir / spec.key()
@@ -93,6 +94,16 @@ class Experiment:
             }
         tag = f"f{spec.train_fraction:g}-r{spec.subset_seed}-" + "+".join(spec.categories)
         return make_view(self.out_dir / "views" / tag, self.data_root, splits)
+
+    def category_scale_mm(self, category: str) -> float:
+        """The per-dataset scale of ``category`` alone (its train split; paper constants for the
+        real PaintNet folders): the common ruler of PCD across models."""
+        key = f"scale:{category}"
+        if key not in self._judges:
+            from paintnet.data.dataset import dataset_scale_mm
+
+            self._judges[key] = dataset_scale_mm(self.data_root, [self.folder(category)])
+        return float(self._judges[key])
 
     def test_names(self, category: str) -> list[str]:
         return read_split(self.data_root, self.folder(category), "test")
