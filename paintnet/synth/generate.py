@@ -65,7 +65,11 @@ def check_category(category: str) -> None:
 def sample_rng(category: str, seed: int, index: int) -> np.random.Generator:
     """The generator of one sample: independent of every other sample."""
     check_category(category)
-    return np.random.default_rng(np.random.SeedSequence([seed, CATEGORY_CODES[category], index]))
+    if int(seed) < 0 or int(index) < 0:
+        raise InputError(f"seed and index must be non-negative integers, got {seed}, {index}")
+    return np.random.default_rng(
+        np.random.SeedSequence([int(seed), CATEGORY_CODES[category], int(index)])
+    )
 
 
 def round_positions(poses: np.ndarray) -> np.ndarray:
@@ -213,6 +217,7 @@ def generate_dataset(
     """Generate ``num_samples`` (default: the paper's count) samples of ``category`` into
     ``out_root/<category>/`` in the PaintNet layout. ``progress(1)`` is called per sample."""
     check_category(category)
+    sample_rng(category, seed, 0)  # validates the seed before anything is written
     n = PAPER_COUNTS[category] if num_samples is None else int(num_samples)
     if n < 1:
         raise InputError(f"--num-samples must be at least 1, got {n}")
