@@ -56,12 +56,12 @@ def test_decimation_reduces_faces_and_keeps_the_shape():
     assert same[1].shape == m.faces.shape
 
 
-def _run_chromium(tmp_path, page) -> tuple[str, str]:
+def _run_chromium(tmp_path, page, extra: tuple[str, ...] = ()) -> tuple[str, str]:
     cmd = [
         CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
         "--disable-component-update", "--disable-sync", "--no-first-run",
         f"--user-data-dir={tmp_path / 'profile'}", "--enable-logging=stderr", "--v=0",
-        "--window-size=800,600", "--dump-dom", page.resolve().as_uri(),
+        "--window-size=800,600", *extra, "--dump-dom", page.resolve().as_uri(),
     ]  # fmt: skip
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     status = re.search(r'data-status="([^"]*)"', res.stdout)
@@ -100,3 +100,37 @@ def test_browser_check_catches_a_broken_page(tmp_path):
     page.write_text(text.replace('"faces": "', '"faces": "!!', 1))
     status, console = _run_chromium(tmp_path, page)
     assert status.startswith("error:") and "Uncaught" in console
+
+
+_INTERACT = """<script>
+setTimeout(function () {
+  var cv = document.querySelector("canvas");
+  cv.dispatchEvent(new MouseEvent("mousedown", {clientX: 100, clientY: 100, bubbles: true}));
+  window.dispatchEvent(new MouseEvent("mousemove", {clientX: 180, clientY: 140}));
+  window.dispatchEvent(new MouseEvent("mouseup", {}));
+  cv.dispatchEvent(new MouseEvent("mousedown", {clientX: 100, clientY: 100, shiftKey: true}));
+  window.dispatchEvent(new MouseEvent("mousemove", {clientX: 120, clientY: 90}));
+  window.dispatchEvent(new MouseEvent("mouseup", {}));
+  cv.dispatchEvent(new WheelEvent("wheel", {deltaY: -200, bubbles: true, cancelable: true}));
+  var box = document.getElementById("show-arrows");
+  box.checked = false;
+  box.dispatchEvent(new Event("change"));
+  window.dispatchEvent(new KeyboardEvent("keydown", {key: "r"}));
+  setTimeout(function () {
+    if (document.title.indexOf("error") < 0) document.title = "interacted:" + document.title;
+    document.body.setAttribute("data-status", document.title);
+  }, 300);
+}, 50);
+</script>
+</body>"""
+
+
+@needs_chromium
+def test_orbit_pan_zoom_toggle_and_reset_run_without_errors(tmp_path):
+    m = _mesh()
+    page = tmp_path / "interact.html"
+    text = format_html([Scene("a", _program()), Scene("b", _program())], m.vertices, m.faces)
+    page.write_text(text.replace("</body>", _INTERACT))
+    status, console = _run_chromium(tmp_path, page, ("--virtual-time-budget=5000",))
+    assert console == ""
+    assert status == f"interacted:ok:{2 * len(m.faces)}"
