@@ -14,12 +14,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--trajectory", required=True, help="trajectory.txt to draw")
     p.add_argument("--thickness", help="per-vertex film thickness .npy (paintnet simulate)")
     p.add_argument("--before", help="trajectory.txt to show beside it (e.g. the raw segments)")
+    p.add_argument("--title", help="picture title")
     p.add_argument("--out", required=True, help="FILE.png or FILE.html")
 
 
 def run(args: argparse.Namespace) -> int:
     from paintnet.viz.view import render_view
 
-    out = render_view(args.out, args.trajectory, args.mesh, args.thickness, args.before)
+    out = render_view(
+        args.out, args.trajectory, args.mesh, args.thickness, args.before, title=args.title
+    )
     print(out)
     return 0

@@ -121,19 +121,23 @@ def render_panels(
     import io
 
     plt = _pyplot()
+    import textwrap
+
     rows, cols = len(panels), len(views)
-    fig = plt.figure(figsize=(4.2 * cols, 4.0 * rows + (0.4 if title else 0)))
+    lines = textwrap.wrap(title, width=int(38 * cols)) if title else []
+    head_in = 0.3 + 0.25 * len(lines)  # room for the title and the first row's captions
+    height = 4.0 * rows + head_in
+    fig = plt.figure(figsize=(4.2 * cols, height))
     try:
         for r, (caption, prog, th) in enumerate(panels):
             for c, (vname, el, az) in enumerate(views):
                 ax = fig.add_subplot(rows, cols, r * cols + c + 1, projection="3d")
                 draw_program(ax, prog, vertices, faces, th, (el, az))
                 ax.set_title(f"{caption} ({vname})" if caption else vname, fontsize=10)
-        if title:
-            fig.suptitle(title, fontsize=12)
-        fig.subplots_adjust(
-            left=0, right=1, bottom=0, top=0.9 if title else 0.96, wspace=0, hspace=0.08
-        )
+        if lines:
+            fig.suptitle("\n".join(lines), fontsize=12, y=1 - 0.1 / height, va="top")
+        top = 1 - head_in / height
+        fig.subplots_adjust(left=0, right=1, bottom=0, top=top, wspace=0, hspace=0.08)
         buf = io.BytesIO()
         fig.savefig(buf, format="png", dpi=dpi)
     finally:

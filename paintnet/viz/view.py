@@ -35,6 +35,7 @@ def render_view(
     mesh_path: str | Path | None = None,
     thickness_path: str | Path | None = None,
     before_path: str | Path | None = None,
+    title: str | None = None,
 ) -> Path:
     """Write a PNG or HTML (by ``out``'s suffix) of a trajectory on its part.
 
@@ -61,12 +62,21 @@ def render_view(
         from paintnet.viz.compare import compare_html, compare_png
 
         before = read_trajectory(before_path)
-        fn = compare_html if html else compare_png
-        return fn(out, before, program, vertices, faces, thickness)
+        if html:
+            return compare_html(
+                out,
+                before,
+                program,
+                vertices,
+                faces,
+                thickness,
+                title=title or "paintnet: before / after concatenation",
+            )
+        return compare_png(out, before, program, vertices, faces, thickness, title=title)
     if html:
         from paintnet.viz.html import write_html
 
-        return write_html(out, program, vertices, faces, thickness)
+        return write_html(out, program, vertices, faces, thickness, title=title)
     from paintnet.viz.png import render_png
 
-    return render_png(out, program, vertices, faces, thickness)
+    return render_png(out, program, vertices, faces, thickness, title=title)
