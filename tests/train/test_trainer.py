@@ -88,7 +88,7 @@ def test_two_process_ddp_on_cpu(box_root, tmp_path):
     assert res.returncode == 0, res.stderr[-3000:]
     summary = json.loads((run / "summary.json").read_text())
     assert summary["world_size"] == 2
-    assert summary["steps"] == 2  # 6 train samples, global batch 4 = 2 per rank: 1 step/epoch
+    assert summary["steps"] == 2  # 7 train samples: 3 per rank, batch 2 per rank, 1 step/epoch
     assert load_checkpoint(run / "last.pt")["epoch"] == 2
 
 
@@ -96,3 +96,32 @@ def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+def test_baselines_train_through_the_same_trainer(box_root, tmp_path):
+    """Point-wise (λ = 1, no attraction term) and multi-path regression runs train and validate."""
+    for name, kw in {
+        "pointwise": {"lambda_points": 1},
+        "multipath": {"kind": "multipath", "num_strokes": 3},
+    }.items():
+        summary = train(_tiny(epochs=1, **kw), box_root, tmp_path / name)
+        assert summary["best_epoch"] == 1 and summary["best_val_pcd"] > 0
+    cfg = TrainConfig.from_dict(json.loads((tmp_path / "multipath" / "config.json").read_text()))
+    assert cfg.model.output_shape == (3, 120 // 3)
+
+
+def test_fine_tuning_from_a_run_with_a_train_fraction(box_root, tmp_path):
+    from paintnet.model.build import build_model
+    from paintnet.train.loop import _init_weights
+
+    src = tmp_path / "src"
+    train(_tiny(epochs=1), box_root, src)
+    cfg = _tiny(epochs=1, init_from=str(src), train_fraction=0.5)
+    model = build_model(cfg.model, seed=123)
+    _init_weights(model, cfg)
+    best = load_checkpoint(src)["model"]
+    assert all(torch.equal(v, best[k]) for k, v in model.state_dict().items())
+    summary = train(cfg, box_root, tmp_path / "ft")
+    assert summary["train_samples"] == 4  # round(0.5 * 7): 8 train minus 1 validation
+    src_scale = json.loads((src / "config.json").read_text())["dataset_scale_mm"]
+    assert summary["dataset_scale_mm"] == src_scale
