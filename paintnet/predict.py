@@ -25,6 +25,7 @@ import torch
 from torch import nn
 
 from paintnet.data.program import Program
+from paintnet.errors import InputError
 from paintnet.geometry.normalize import Normalization, make_normalization, max_vertex_distance_mm
 from paintnet.io.atomic import atomic_save_npy, atomic_write_text
 from paintnet.io.trajectory import write_trajectory
@@ -167,7 +168,10 @@ def joined_program(pred: Prediction, run: LoadedRun, tau: float) -> Program:
     from paintnet.postprocess import join_segments
 
     if run.config.model.kind != "segments" or pred.segments.shape[1] < 2:
-        raise ValueError("joining needs segment predictions with λ >= 2")
+        raise InputError(
+            "--join needs a segment model with λ >= 2 (this run predicts "
+            f"{run.config.model.kind}, {pred.segments.shape[1]} poses each)"
+        )
     strokes = join_segments(
         pred.segments.astype(np.float64),
         tau,

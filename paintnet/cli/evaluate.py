@@ -25,7 +25,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--no-coverage", dest="coverage", action="store_false", help="PCD only (much faster)"
     )
     p.add_argument("--max-parts", type=int, default=None, help="evaluate at most N parts")
-    p.add_argument("--device", default="cpu", help="cpu, cuda, auto")
+    p.add_argument("--device", default="auto", help="auto (CUDA when available), cpu, cuda")
     p.add_argument("--precision", default="auto", help="auto, fp32 or bf16")
 
 

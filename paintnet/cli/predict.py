@@ -24,7 +24,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         default=None,
         help="also export the (joined) program: comma list of paintnet,csv,json,rapid,krl",
     )
-    p.add_argument("--device", default="cpu", help="cpu, cuda, auto")
+    p.add_argument("--device", default="auto", help="auto (CUDA when available), cpu, cuda")
     p.add_argument("--precision", default="auto", help="auto, fp32 or bf16")
 
 
