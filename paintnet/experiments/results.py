@@ -205,3 +205,38 @@ def _save(fig: Any, plt: Any, path: str | Path) -> Path:
     plt.close(fig)
     tmp.replace(path)
     return path
+
+
+def poses_plot(
+    path: str | Path,
+    panels: list[tuple[str, Any]],
+    title: str,
+) -> Path | None:
+    """Side-by-side 3-D scatter plots of pose positions: ``panels = [(label, (N, ≥3) array)]``.
+
+    The qualitative view of Table I (left): predicted poses of each method next to the expert's,
+    all in the same axes limits. Returns the PNG path or ``None`` without matplotlib.
+    """
+    import numpy as np
+
+    plt = _pyplot()
+    if plt is None or not panels:
+        return None
+    allp = np.concatenate([np.asarray(p)[:, :3] for _, p in panels])
+    lo, hi = np.percentile(allp, 1, axis=0), np.percentile(allp, 99, axis=0)
+    fig = plt.figure(figsize=(2.6 * len(panels), 2.8))
+    for k, (label, pts) in enumerate(panels):
+        ax = fig.add_subplot(1, len(panels), k + 1, projection="3d")
+        p = np.asarray(pts)[:, :3]
+        ax.scatter(p[:, 0], p[:, 1], p[:, 2], s=1.5, c=p[:, 2], cmap="viridis")
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_zlim(lo[2], hi[2])
+        ax.set_box_aspect(np.maximum(hi - lo, 1e-6))
+        ax.set_title(label, fontsize=8)
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_zticks([])
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    return _save(fig, plt, path)

@@ -89,9 +89,36 @@ def run(exp: Experiment) -> dict[str, Any]:
                      "pcd": None, "pc_percent": r["pc_percent"], "n_test": len(r["parts"])})
     wall = time.perf_counter() - t0
     md = render(rows, cats, exp, wall)
+    for cat in cats:
+        plot = qualitative_plot(exp, cat)
+        if plot is not None:
+            md += f"\n![{plot.name}]({plot.name})\n"
     write_results(exp.out_dir / NAME, NAME,
                   {"budget": exp.budget.to_dict(), "rows": rows, "wall_s": wall}, md)
     return {"rows": rows, "wall_s": wall}
+
+
+def qualitative_plot(exp: Experiment, category: str):  # noqa: ANN201
+    """Predicted pose positions (mm) of every method on the first test part, and the expert's."""
+    from paintnet.experiments.backend import load_predictions
+    from paintnet.experiments.results import poses_plot
+
+    name = exp.test_names(category)[0]
+    panels = []
+    for key, label, _ in METHODS:
+        if key == "multipath" and category not in MULTIPATH_CATEGORIES:
+            continue
+        path = exp.run_dir(method_spec(exp, key, category)) / f"eval-{exp.folder(category)}"
+        path = path / "segments.npz"
+        if not path.is_file():
+            continue
+        pred = next((p for p in load_predictions(path) if p.name == name), None)
+        if pred is not None:
+            mm = pred.normalization.poses_from_model(pred.segments.reshape(-1, 6).astype(float))
+            panels.append((label.replace(" prediction", ""), mm))
+    panels.append(("expert", exp.expert_program(category, name).poses[::20]))
+    return poses_plot(exp.out_dir / NAME / f"poses_{category}.png", panels,
+                      f"{category} test part {name}: pose positions (mm)")
 
 
 def _cell(v: Any, ref: Any, fmt: str) -> str:

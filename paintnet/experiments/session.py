@@ -74,26 +74,50 @@ def run_studies(exp: Experiment, names: Sequence[str]) -> dict[str, Any]:
     return results
 
 
-def write_summary(exp: Experiment) -> Path:
-    """``OUT/RESULTS.md``: every finished study's table, its plots and the wall times."""
+def write_summary(
+    exp: Experiment, path: str | Path | None = None, images_dir: str | Path | None = None
+) -> Path:
+    """Every finished study's table and plots plus the wall times, as one Markdown file.
+
+    Default: ``OUT/RESULTS.md`` linking the plots in place. With ``images_dir`` the plots are
+    copied there as ``results_<study>_<plot>.png`` and linked relative to ``path`` (how
+    ``docs/RESULTS.md`` is assembled).
+    """
+    import os
+    import re
+    import shutil
+
     from paintnet.experiments.results import machine_description
 
-    path = exp.out_dir / "timings.json"
-    timings = json.loads(path.read_text(encoding="utf-8")) if path.is_file() else {}
-    parts = [f"# paintnet experiments — budget `{exp.budget.name}`\n",
-             f"Machine: {machine_description()}. Data: `{exp.data_root}` "
+    out = Path(path) if path is not None else exp.out_dir / "RESULTS.md"
+    tpath = exp.out_dir / "timings.json"
+    timings = json.loads(tpath.read_text(encoding="utf-8")) if tpath.is_file() else {}
+    parts = [f"Machine: {machine_description()}. Data: `{exp.data_root}` "
              f"({', '.join(f'{k}={v}' for k, v in exp.folders.items())}).\n",
-             "| study | wall time (s) | finished (UTC) |", "|---|---|---|"]
+             "| study | wall time (s) | invocations | finished (UTC) |", "|---|---|---|---|"]
     for name in STUDIES:
         if name in timings:
             t = timings[name]
-            parts.append(f"| {name} | {t['wall_s']:.0f} | {t['finished_utc']} |")
+            parts.append(f"| {name} | {t['wall_s']:.0f} | {t.get('invocations', 1)} | "
+                         f"{t['finished_utc']} |")
     parts.append("")
     for name in STUDIES:
         md = exp.out_dir / name / "results.md"
-        if md.is_file():
-            text = md.read_text(encoding="utf-8")
-            parts.append(text.replace("](", f"]({name}/").replace(f"]({name}/http", "](http"))
-    out = exp.out_dir / "RESULTS.md"
+        if not md.is_file():
+            continue
+        text = md.read_text(encoding="utf-8")
+
+        def link(m: re.Match, name: str = name) -> str:
+            src = exp.out_dir / name / m.group(2)
+            if images_dir is None:
+                target = src
+            else:
+                target = Path(images_dir) / f"results_{name.replace('-', '_')}_{m.group(2)}"
+                target.parent.mkdir(parents=True, exist_ok=True)
+                if src.is_file():
+                    shutil.copyfile(src, target)
+            return f"![{m.group(1)}]({os.path.relpath(target, out.parent)})"
+
+        parts.append(re.sub(r"!\[([^\]]*)\]\(([^)/]+\.png)\)", link, text))
     atomic_write_text(out, "\n".join(parts) + "\n")
     return out

@@ -81,6 +81,8 @@ def test_every_study_runs_and_writes_results(tiny_experiment):
         assert (exp.out_dir / name / "results.md").read_text().startswith("## ")
     timings = json.loads((exp.out_dir / "timings.json").read_text())
     assert set(timings) == set(STUDIES)
+    summary = (exp.out_dir / "RESULTS.md").read_text()
+    assert all(f"| {name} |" in summary for name in STUDIES)
 
 
 def test_segments_table_covers_methods_and_categories(tiny_experiment):
@@ -91,6 +93,7 @@ def test_segments_table_covers_methods_and_categories(tiny_experiment):
         for m in ("pointwise", "lambda10", "lambda4", "raster"):
             assert (m, cat) in methods
     assert ("multipath", "cuboids") in methods and ("multipath", "windows") not in methods
+    assert (exp.out_dir / "segments" / "poses_cuboids.png").is_file()
     for r in rows:
         assert 0.0 <= r["pc_percent"] <= 100.0
         if r["method"] != "raster":
@@ -133,6 +136,16 @@ def test_few_shot_fine_tunes_from_the_pretrained_run(tiny_experiment):
     ft = next(r for r in rows if r["method"] == "fine-tuned")
     cfg = json.loads((exp.runs_dir / ft["run"] / "config.json").read_text())
     assert cfg["init_from"] and "cuboids+windows+shelves" in cfg["init_from"]
+
+
+def test_summary_copies_plots_next_to_the_document(tiny_experiment, tmp_path):
+    from paintnet.experiments.session import write_summary
+
+    exp, _ = tiny_experiment
+    doc = write_summary(exp, tmp_path / "docs" / "RESULTS.md", tmp_path / "docs" / "images")
+    text = doc.read_text()
+    assert "](images/results_lambda_lambda_pcd.png)" in text
+    assert (tmp_path / "docs" / "images" / "results_lambda_lambda_pcd.png").is_file()
 
 
 def test_budgets_validate_and_round_trip():
