@@ -4,8 +4,9 @@ Neither op carries a gradient, and for a fixed input cloud both give fixed indic
 computes them once per sample (:func:`paintnet.model.groups.compute_groups`) and reuses them every
 epoch. Two backends give *identical* indices:
 
-* ``numba``: compiled loops, parallel over the batch, with an early exit in the ball query. On a
-  CPU this is 10–30× faster than any torch formulation (no dense ``(B, S, N)`` tensors).
+* ``numba``: compiled loops, parallel over the batch (serial for a single cloud, where waking a
+  thread pool costs more than it gains), with an early exit in the ball query. On a CPU this is
+  10–30× faster than any torch formulation (no dense ``(B, S, N)`` tensors).
 * ``torch``: vectorised over the batch, runs on any device (the GPU path).
 
 Semantics (reference §3.1, made deterministic):
@@ -33,72 +34,78 @@ log = logging.getLogger(__name__)
 BACKENDS = ("auto", "numba", "torch")
 
 
-@numba.njit(parallel=True, cache=True)
-def _fps_numba(points: np.ndarray, npoint: int, start: int) -> np.ndarray:  # pragma: no cover
-    batch, n, _ = points.shape
-    out = np.empty((batch, npoint), dtype=np.int64)
-    for b in numba.prange(batch):
-        p = points[b]
-        dist = np.full(n, np.inf, dtype=points.dtype)
-        far = start
-        for i in range(npoint):
-            out[b, i] = far
-            cx = p[far, 0]
-            cy = p[far, 1]
-            cz = p[far, 2]
-            best = -1.0
-            best_j = 0
-            for j in range(n):
-                dx = p[j, 0] - cx
-                dy = p[j, 1] - cy
-                dz = p[j, 2] - cz
-                d = dx * dx + dy * dy + dz * dz
-                if d < dist[j]:
-                    dist[j] = d
-                dj = dist[j]
-                if dj > best:
-                    best = dj
-                    best_j = j
-            far = best_j
-    return out
+@numba.njit(cache=True)
+def _fps_one(p: np.ndarray, npoint: int, start: int, out: np.ndarray) -> None:  # pragma: no cover
+    n = p.shape[0]
+    dist = np.full(n, np.inf, dtype=p.dtype)
+    far = start
+    for i in range(npoint):
+        out[i] = far
+        cx = p[far, 0]
+        cy = p[far, 1]
+        cz = p[far, 2]
+        best = -1.0
+        best_j = 0
+        for j in range(n):
+            dx = p[j, 0] - cx
+            dy = p[j, 1] - cy
+            dz = p[j, 2] - cz
+            d = dx * dx + dy * dy + dz * dz
+            if d < dist[j]:
+                dist[j] = d
+            dj = dist[j]
+            if dj > best:
+                best = dj
+                best_j = j
+        far = best_j
 
 
 @numba.njit(parallel=True, cache=True)
-def _ball_query_numba(
-    points: np.ndarray, centers: np.ndarray, radius_sq: np.floating, nsample: int
-) -> np.ndarray:  # pragma: no cover
-    batch, n, _ = points.shape
-    s = centers.shape[1]
-    out = np.empty((batch, s, nsample), dtype=np.int64)
-    r2 = radius_sq
-    for b in numba.prange(batch):
-        p = points[b]
-        for c in range(s):
-            cx = centers[b, c, 0]
-            cy = centers[b, c, 1]
-            cz = centers[b, c, 2]
-            cnt = 0
-            nearest = 0
-            nearest_d = np.inf
-            for j in range(n):
-                dx = p[j, 0] - cx
-                dy = p[j, 1] - cy
-                dz = p[j, 2] - cz
-                d = dx * dx + dy * dy + dz * dz
-                if d <= r2:
-                    out[b, c, cnt] = j
-                    cnt += 1
-                    if cnt == nsample:
-                        break
-                elif d < nearest_d:
-                    nearest_d = d
-                    nearest = j
-            if cnt == 0:
-                out[b, c, 0] = nearest
-                cnt = 1
-            for k in range(cnt, nsample):
-                out[b, c, k] = out[b, c, 0]
-    return out
+def _fps_batch(
+    points: np.ndarray, npoint: int, start: int, out: np.ndarray
+) -> None:  # pragma: no cover
+    for b in numba.prange(points.shape[0]):
+        _fps_one(points[b], npoint, start, out[b])
+
+
+@numba.njit(cache=True)
+def _ball_query_one(
+    p: np.ndarray, centers: np.ndarray, radius_sq: np.floating, nsample: int, out: np.ndarray
+) -> None:  # pragma: no cover
+    n = p.shape[0]
+    for c in range(centers.shape[0]):
+        cx = centers[c, 0]
+        cy = centers[c, 1]
+        cz = centers[c, 2]
+        cnt = 0
+        nearest = 0
+        nearest_d = np.inf
+        for j in range(n):
+            dx = p[j, 0] - cx
+            dy = p[j, 1] - cy
+            dz = p[j, 2] - cz
+            d = dx * dx + dy * dy + dz * dz
+            if d <= radius_sq:
+                out[c, cnt] = j
+                cnt += 1
+                if cnt == nsample:
+                    break
+            elif d < nearest_d:
+                nearest_d = d
+                nearest = j
+        if cnt == 0:
+            out[c, 0] = nearest
+            cnt = 1
+        for k in range(cnt, nsample):
+            out[c, k] = out[c, 0]
+
+
+@numba.njit(parallel=True, cache=True)
+def _ball_query_batch(
+    points: np.ndarray, centers: np.ndarray, radius_sq: np.floating, nsample: int, out: np.ndarray
+) -> None:  # pragma: no cover
+    for b in numba.prange(points.shape[0]):
+        _ball_query_one(points[b], centers[b], radius_sq, nsample, out[b])
 
 
 def _as_batched_numpy(points: np.ndarray | torch.Tensor) -> tuple[np.ndarray, bool]:
@@ -119,7 +126,11 @@ def fps_numba(points: np.ndarray, npoint: int, start: int = 0) -> np.ndarray:
     """Farthest point sampling of ``(B, N, 3)`` or ``(N, 3)`` points → int64 indices ``(B, npoint)``."""
     arr, batched = _as_batched_numpy(points)
     _check_fps(arr.shape[1], npoint, start)
-    out = _fps_numba(arr, int(npoint), int(start))
+    out = np.empty((arr.shape[0], int(npoint)), dtype=np.int64)
+    if arr.shape[0] == 1:  # a parallel region costs more than it gains for one cloud
+        _fps_one(arr[0], int(npoint), int(start), out[0])
+    else:
+        _fps_batch(arr, int(npoint), int(start), out)
     return out if batched else out[0]
 
 
@@ -131,7 +142,14 @@ def ball_query_numba(
     ctr, _ = _as_batched_numpy(centers)
     ctr = ctr.astype(arr.dtype, copy=False)
     _check_bq(arr.shape[1], nsample)
-    out = _ball_query_numba(arr, ctr, arr.dtype.type(float(radius) ** 2), int(nsample))
+    if ctr.shape[0] != arr.shape[0]:
+        raise ValueError(f"points and centers batch sizes differ: {arr.shape[0]} vs {ctr.shape[0]}")
+    r2 = arr.dtype.type(float(radius) ** 2)
+    out = np.empty((arr.shape[0], ctr.shape[1], int(nsample)), dtype=np.int64)
+    if arr.shape[0] == 1:
+        _ball_query_one(arr[0], ctr[0], r2, int(nsample), out[0])
+    else:
+        _ball_query_batch(arr, ctr, r2, int(nsample), out)
     return out if batched else out[0]
 
 

@@ -21,15 +21,33 @@ from paintnet.model.groups import SAGroups, compute_groups
 
 
 class LinearBNReLU(nn.Module):
-    """``Linear → BatchNorm1d → ReLU`` on 2-D ``(rows, C)`` input."""
+    """``Linear → BatchNorm1d → ReLU`` on 2-D ``(rows, C)`` input.
+
+    In eval mode the BatchNorm is an affine map and is folded into the Linear on the fly
+    (``W' = W·γ/σ``, ``b' = (b − μ)·γ/σ + β``), saving a pass over the activations at inference.
+    """
 
     def __init__(self, c_in: int, c_out: int):
         super().__init__()
         self.linear = nn.Linear(c_in, c_out)
         self.bn = nn.BatchNorm1d(c_out)
 
+    def pre_activation(self, x: torch.Tensor) -> torch.Tensor:
+        """``BN(Linear(x))`` without the ReLU."""
+        bn = self.bn
+        if self.training or bn.running_mean is None or bn.running_var is None:
+            return bn(self.linear(x))
+        scale = bn.running_var.add(bn.eps).rsqrt()
+        if bn.weight is not None:
+            scale = scale * bn.weight
+        bias = (self.linear.bias - bn.running_mean) * scale
+        if bn.bias is not None:
+            bias = bias + bn.bias
+        return F.linear(x, self.linear.weight * scale[:, None], bias)
+
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return torch.relu(self.bn(self.linear(x)))
+        # in place: BatchNorm's backward needs its input, not its output
+        return torch.relu_(self.pre_activation(x))
 
 
 class SharedMLP(nn.Module):
@@ -49,18 +67,24 @@ class SharedMLP(nn.Module):
         ``first_applied``: ``x`` already holds the first layer's *linear* output (see
         :class:`SetAbstraction`). Pooling happens before the last ReLU — ``relu`` is monotonic,
         so ``max ∘ relu = relu ∘ max`` — which saves one pass over the largest tensor.
-        ``max`` with indices has a 2–3× cheaper backward than ``amax`` (one scatter).
         """
         lead = x.shape[:-1]
         y = x.reshape(-1, x.shape[-1])
         last = len(self.layers) - 1
         for i, layer in enumerate(self.layers):
-            z = y if (i == 0 and first_applied) else layer.linear(y)
-            z = layer.bn(z)
+            z = layer.bn(y) if (i == 0 and first_applied) else layer.pre_activation(y)
             if i == last and pool_dim is not None:
-                return torch.relu(z.reshape(*lead, z.shape[-1]).max(dim=pool_dim).values)
-            y = torch.relu(z)
+                return torch.relu_(_max_pool(z.reshape(*lead, z.shape[-1]), pool_dim))
+            y = torch.relu_(z)
         return y.reshape(*lead, y.shape[-1])
+
+
+def _max_pool(x: torch.Tensor, dim: int) -> torch.Tensor:
+    """Max over ``dim``: ``amax`` (4–8× faster forward) without autograd, ``max`` with indices
+    (a single-scatter backward, 2–3× cheaper than ``amax``'s) when a gradient is needed."""
+    if torch.is_grad_enabled() and x.requires_grad:
+        return x.max(dim=dim).values
+    return x.amax(dim=dim)
 
 
 def _gather_rows(x: torch.Tensor, idx: torch.Tensor) -> torch.Tensor:
@@ -146,6 +170,8 @@ class PointNet2Encoder(nn.Module):
         if groups is None:
             groups = self.groups(points)
         else:
+            if not groups.batched:  # one sample's groups with a batch of one cloud
+                groups = SAGroups.stack([groups])
             groups.check(self.config, points.shape[0])
         groups = groups.to_torch(points.device)
         xyz, feats = points, None

@@ -84,6 +84,7 @@ def test_cached_groups_equal_uncached_forward(backend):
     torch.testing.assert_close(model(x, groups=restored), model(x), rtol=0, atol=0)
     with pytest.raises(ValueError):
         model(x[:2], groups=groups)
+    torch.testing.assert_close(model(x[:1], groups=per_sample[0]), model(x[:1]), rtol=0, atol=0)
 
 
 def test_backends_give_the_same_groups():
@@ -151,3 +152,8 @@ def test_set_abstraction_equals_plain_layout(with_feats):
     grads_ref = torch.autograd.grad((ref * w).sum(), list(sa.parameters()))
     for g, r in zip(grads, grads_ref):
         torch.testing.assert_close(g, r)
+    sa.eval()  # BatchNorm folded into the Linear, amax pooling
+    with torch.no_grad():
+        out = sa(xyz, feats, centers, neighbors)[1]
+        ref = _plain_sa(sa, xyz, feats, centers, neighbors)[1]
+    torch.testing.assert_close(out, ref)
