@@ -114,16 +114,28 @@ def read_trajectory(path: str | Path) -> Program:
     return Program(np.concatenate([data[:, :3], d], axis=1), stroke_index, run_ids)
 
 
+POSITION_DECIMALS = 6
+"""Decimals written for positions in mm: rounding error ≤ 5e-7 mm."""
+ANGLE_DECIMALS = 10
+"""Decimals written for angles in degrees: rounding error ≤ 5e-11° (≈ 1e-12 rad)."""
+
+
 def format_trajectory(program: Program) -> str:
-    """The text of ``trajectory.txt`` for ``program`` (full float precision)."""
+    """The text of ``trajectory.txt`` for ``program``.
+
+    Fixed decimals keep every pose within 1e-6 mm and 1e-9 rad of the program after reading it
+    back, and let one ``%``-format per row do the work (several times faster than ``repr``).
+    """
     if program.num_poses == 0:
         raise ValueError("cannot write an empty program")
     abc = np.rad2deg(direction_to_euler(program.poses[:, 3:6]))
+    abc[abc == 0.0] = 0.0  # no "-0.0000000000" in files
     ids = program.stroke_ids[program.stroke_index]
-    out = [HEADER]
-    for p, e, i in zip(program.poses[:, :3], abc, ids, strict=True):
-        out.append(";".join([*(repr(float(v)) for v in p), *(repr(float(v)) for v in e), str(i)]))
-    return "\n".join(out) + "\n"
+    p, a = f"%.{POSITION_DECIMALS}f", f"%.{ANGLE_DECIMALS}f"
+    row = ";".join([p, p, p, a, a, a, "%d"])
+    xyz = program.poses[:, :3] + 0.0  # turn -0.0 into 0.0
+    cols = zip(*xyz.T.tolist(), *abc.T.tolist(), ids.tolist(), strict=True)
+    return HEADER + "\n" + "\n".join(row % r for r in cols) + "\n"
 
 
 def write_trajectory(path: str | Path, program: Program) -> None:

@@ -36,7 +36,9 @@ def test_written_file_is_paintnet_format(tmp_path):
     write_trajectory(tmp_path / "t.txt", prog)
     lines = (tmp_path / "t.txt").read_text().splitlines()
     assert lines[0] == "X;Y;Z;A;B;C;strokeId"
-    assert lines[1].split(";") == ["1.0", "2.0", "3.0", "0.0", "0.0", "0.0", "4"]
+    assert lines[1].split(";") == [
+        "1.000000", "2.000000", "3.000000", "0.0000000000", "0.0000000000", "0.0000000000", "4"
+    ]
 
 
 @pytest.mark.parametrize(
