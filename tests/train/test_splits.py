@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from paintnet.io.layout import read_split
 from paintnet.train.config import build_config
 from paintnet.train.data import carve_validation, make_splits, take_fraction
@@ -34,3 +36,25 @@ def test_run_splits_never_overlap_test(box_root):
     assert not set(sp.val) & set(sp.train)
     assert not (set(sp.val) | set(sp.train)) & test
     assert len(sp.val) == 2
+
+
+def test_joint_training_splits_per_category_and_one_scale_over_the_union(tmp_path):
+    import numpy as np
+
+    from paintnet.geometry.normalize import max_vertex_distance_mm
+    from paintnet.io.mesh import load_mesh
+    from paintnet.train.loop import _resolve_scale
+    from tests.helpers.tiny_dataset import write_box_dataset
+
+    root = write_box_dataset(tmp_path, "boxes", n_train=6, n_test=1, seed=1)
+    write_box_dataset(tmp_path, "crates", n_train=4, n_test=1, seed=2)
+    cfg = build_config("tiny", categories="boxes,crates")
+    sp = make_splits(root, cfg)
+    assert {s.split("/")[0] for s in sp.val} == {"boxes", "crates"}  # >= 1 per category
+    assert len(sp.train) + len(sp.val) == 10
+    scale = _resolve_scale(cfg, root).dataset_scale_mm
+    meshes = [
+        root / c / n / f"{n}.obj" for c in ("boxes", "crates") for n in read_split(root, c, "train")
+    ]
+    expected = np.mean([max_vertex_distance_mm(load_mesh(m).vertices) for m in meshes])
+    assert scale == pytest.approx(expected)
