@@ -219,6 +219,38 @@ def worker(name: str, batch: int, points: int, k: int, lam: int, steps: int, war
     return result
 
 
+def bf16_agreement(batch: int = 4, points: int = 5120, k: int = 666, lam: int = 4) -> dict:
+    """How far bf16 autocast moves the outputs, the loss and the gradient from fp32."""
+    torch.manual_seed(0)
+    pts, gt, lengths = _data(batch, points, k, lam, seed=1)
+    # distinct parts (random box proportions): with identical clouds the head's BatchNorm would
+    # divide by a near-zero batch std and amplify any rounding difference
+    pts = pts * (0.3 + 0.7 * torch.rand(batch, 1, 3, generator=torch.Generator().manual_seed(2)))
+    cfg = ModelConfig(num_segments=k, lambda_points=lam, dropout=0.0)
+    model = build_model(cfg, seed=0).train()
+    groups = compute_groups(pts.numpy(), cfg).to_torch()
+    res = {}
+    for bf16 in (False, True):
+        model.zero_grad(set_to_none=True)
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+            with torch.no_grad():
+                feat = model.encoder(pts, groups).float()
+            out = model(pts, groups=groups)
+        loss = paintnet_loss(out, gt, lengths)[0]
+        loss.backward()
+        grad = torch.cat([p.grad.flatten() for p in model.parameters()])
+        res[bf16] = (out.detach(), loss.item(), grad, feat)
+    (o32, l32, g32, f32), (o16, l16, g16, f16) = res[False], res[True]
+    return {
+        "batch": batch,
+        "encoder_rel_diff": float((f16 - f32).norm() / f32.norm()),
+        "output_rel_diff": float((o16 - o32).norm() / o32.norm()),
+        "loss_fp32": l32,
+        "loss_bf16": l16,
+        "grad_cosine": float(F.cosine_similarity(g16, g32, dim=0)),
+    }
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--configs", default=",".join(ALL_CONFIGS))
@@ -230,7 +262,13 @@ def main() -> int:
     ap.add_argument("--warmup", type=int, default=1)
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--json", default=None, help="also write all results to this JSON file")
+    ap.add_argument(
+        "--agreement", action="store_true", help="only compare bf16 with fp32 (B=4) and exit"
+    )
     args = ap.parse_args()
+    if args.agreement:
+        print(json.dumps(bf16_agreement(8, points=args.points, k=args.k, lam=args.lam)))
+        return 0
     if args.worker:
         res = worker(
             args.worker, args.batch, args.points, args.k, args.lam, args.steps, args.warmup

@@ -7,7 +7,7 @@ reference's two output layers (positions, directions) are one ``Linear`` here wh
 — the same function family, one GEMM instead of two.
 
 The normalisation is ``v / sqrt(|v|² + eps²)``: unit length for any non-negligible ``v`` and, unlike
-``F.normalize``, a bounded gradient at the zero vector (reference §9). The output layer, the
+``F.normalize``, a bounded gradient at the zero vector (reference §9). The whole head, the
 ``tanh`` and the normalisation run in float32 even under bf16 autocast, so outputs are always
 float32.
 """
@@ -50,11 +50,11 @@ class PoseSequenceHead(nn.Module):
         self.out = nn.Linear(c, items * poses_per_item * 6)
 
     def forward(self, feat: torch.Tensor) -> torch.Tensor:
-        hidden = self.mlp(feat)
-        # the output layer holds most of the weights (16 M at K* = 666): under CPU autocast,
-        # casting them to bf16 every step costs more than the tiny fp32 GEMM (M = batch size)
+        # The head runs in float32 even under autocast: its GEMMs have M = batch size, so bf16
+        # saves nothing, while casting the output layer's 16 M weights (K* = 666) every step
+        # costs time, and its BatchNorms centre over the batch, amplifying rounding errors.
         with torch.autocast(device_type=feat.device.type, enabled=False):
-            raw = self.out(hidden.float())
+            raw = self.out(self.mlp(feat.float()))
         raw = raw.view(feat.shape[0], self.items, self.poses_per_item, 6)
         pos = raw[..., :3]
         dirs = normalize_directions(torch.tanh(raw[..., 3:]), self.weight_orient, self.eps)
