@@ -55,14 +55,16 @@ def draw_program(
     """Draw the part, strokes and arrows into a 3-D axes, with equal axis scales."""
     from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
 
+    # Draw in zorder (part, then strokes, then arrows): the faded back side stands in for depth.
+    ax.computed_zorder = False
     pts = [program.poses[:, :3]] if program.num_poses else []
+    el, az = np.deg2rad(view)
+    eye = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
     if vertices is not None and faces is not None and len(faces):
         v, f, (th,) = decimate_for_display(vertices, faces, max_faces, [thickness])
         tri = v[f]
         n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
         n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
-        el, az = np.deg2rad(view)
-        eye = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
         shade = 0.4 + 0.6 * np.abs(n @ eye)
         if th is not None:
             import matplotlib  # noqa: TID251
@@ -71,30 +73,46 @@ def draw_program(
         else:
             base = np.tile([0.80, 0.81, 0.84], (len(f), 1))
         ax.add_collection3d(
-            Poly3DCollection(tri, facecolors=base * shade[:, None], edgecolors="none", alpha=0.55)
+            Poly3DCollection(
+                tri, facecolors=base * shade[:, None], edgecolors="none", alpha=0.55, zorder=1
+            )
         )
         pts.append(v)
     colours = stroke_colours(program.num_strokes)
     strokes = program.strokes()
-    lines = [s[:, :3] for s in strokes if len(s) > 1]
-    line_cols = [colours[k] for k, s in enumerate(strokes) if len(s) > 1]
-    if lines:
-        ax.add_collection3d(Line3DCollection(lines, colors=line_cols, linewidths=1.6))
+    # mplot3d has no depth test: poses sprayed away from the viewer (gun behind the part as seen
+    # from here) are faded so the visible side reads clearly.
+    segs, seg_rgba = [], []
+    for k, s in enumerate(strokes):
+        if len(s) < 2:
+            continue
+        # d points from the gun to the surface: the gun is on our side when d points away from us.
+        facing = ((s[:-1, 3:6] + s[1:, 3:6]) @ eye) < 0.0
+        segs.append(np.stack([s[:-1, :3], s[1:, :3]], axis=1))
+        rgba = np.tile([*colours[k], 1.0], (len(s) - 1, 1))
+        rgba[~facing, 3] = 0.15
+        seg_rgba.append(rgba)
+    if segs:
+        ax.add_collection3d(
+            Line3DCollection(
+                np.concatenate(segs), colors=np.concatenate(seg_rgba), linewidths=1.6, zorder=2
+            )
+        )
     if program.num_poses:
         step = max(1, int(np.ceil(program.num_poses / max_arrows)))
         idx = np.arange(0, program.num_poses, step)
         p = program.poses[idx]
         tails = p[:, :3] - arrow_mm * p[:, 3:6]
+        rgba = np.column_stack([colours[program.stroke_index[idx]], np.ones(len(idx))])
+        rgba[p[:, 3:6] @ eye >= 0.0, 3] = 0.15
         ax.add_collection3d(
             Line3DCollection(
-                np.stack([tails, p[:, :3]], axis=1),
-                colors=colours[program.stroke_index[idx]],
-                linewidths=0.7,
+                np.stack([tails, p[:, :3]], axis=1), colors=rgba, linewidths=0.7, zorder=3
             )
         )
         single = [s[0, :3] for s in strokes if len(s) == 1]
         if single:
-            ax.scatter(*np.array(single).T, s=4, c="k")
+            ax.scatter(*np.array(single).T, s=4, c="k", zorder=3)
     allp = np.concatenate(pts) if pts else np.zeros((1, 3))
     lo, hi = allp.min(axis=0), allp.max(axis=0)
     # Equal scales on all axes: the box takes the data's proportions (flat sides kept visible).
