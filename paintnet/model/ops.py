@@ -108,6 +108,22 @@ def _ball_query_batch(
         _ball_query_one(points[b], centers[b], radius_sq, nsample, out[b])
 
 
+def _run_parallel(kernel, *args) -> None:
+    """Run a ``parallel=True`` kernel with torch's thread budget, and keep that budget.
+
+    Numba's OpenMP layer resets the process-wide OpenMP thread count when it starts, which would
+    silently undo ``torch.set_num_threads`` (e.g. 1 thread per DDP worker); the count is
+    restored afterwards, and numba uses no more threads than torch is allowed.
+    """
+    threads = torch.get_num_threads()
+    numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
+    try:
+        kernel(*args)
+    finally:
+        if torch.get_num_threads() != threads:
+            torch.set_num_threads(threads)
+
+
 def _as_batched_numpy(points: np.ndarray | torch.Tensor) -> tuple[np.ndarray, bool]:
     if isinstance(points, torch.Tensor):
         points = points.detach().cpu().numpy()
@@ -130,7 +146,7 @@ def fps_numba(points: np.ndarray, npoint: int, start: int = 0) -> np.ndarray:
     if arr.shape[0] == 1:  # a parallel region costs more than it gains for one cloud
         _fps_one(arr[0], int(npoint), int(start), out[0])
     else:
-        _fps_batch(arr, int(npoint), int(start), out)
+        _run_parallel(_fps_batch, arr, int(npoint), int(start), out)
     return out if batched else out[0]
 
 
@@ -149,7 +165,7 @@ def ball_query_numba(
     if arr.shape[0] == 1:
         _ball_query_one(arr[0], ctr[0], r2, int(nsample), out[0])
     else:
-        _ball_query_batch(arr, ctr, r2, int(nsample), out)
+        _run_parallel(_ball_query_batch, arr, ctr, r2, int(nsample), out)
     return out if batched else out[0]
 
 

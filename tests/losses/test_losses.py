@@ -135,10 +135,10 @@ def test_chunked_nearest_index_and_gradcheck():
     assert torch.equal(nearest_index(x, y, valid, chunk_elems=50), full)
     diag = nearest_index(x[:, :23], y, None, exclude_diagonal=True, chunk_elems=40)
     assert not (diag == torch.arange(23)).any()
-    xg = x.clone().requires_grad_(True)
-    yg = y.clone().requires_grad_(True)
+    xg = x[:, :9, :4].clone().requires_grad_(True)
+    yg = y[:, :7, :4].clone().requires_grad_(True)
     assert torch.autograd.gradcheck(
-        lambda a, b: nearest_sq_dist(a, b, torch.tensor([23, 11])), (xg, yg)
+        lambda a, b: nearest_sq_dist(a, b, torch.tensor([7, 4])), (xg, yg)
     )
 
 

@@ -68,3 +68,15 @@ def test_backend_resolution():
     assert resolve_backend("auto", "cuda") == "torch"
     with pytest.raises(ValueError):
         resolve_backend("cuda-magic")
+
+
+def test_numba_keeps_torch_thread_budget(cloud):
+    """Numba's OpenMP start-up must not undo torch.set_num_threads (one thread per DDP rank)."""
+    before = torch.get_num_threads()
+    try:
+        torch.set_num_threads(1)
+        idx = fps_numba(cloud, 16)
+        ball_query_numba(cloud, np.take_along_axis(cloud, idx[..., None], 1), 0.2, 4)
+        assert torch.get_num_threads() == 1
+    finally:
+        torch.set_num_threads(before)
