@@ -129,7 +129,7 @@ def _plots(exp: Experiment, sweep: list[dict[str, Any]], cats: list[str]) -> lis
 def render(rows: list[dict[str, Any]], sweep: list[dict[str, Any]], exp: Experiment,
            wall_s: float, plots: list[str]) -> str:
     out = [f"## {TITLE}\n",
-           f"Budget `{exp.budget.name}`; study wall time {wall_s:.0f} s; λ = 4; τ = {PAPER_TAU} "
+           f"Budget `{exp.budget.name}`; λ = 4; τ = {PAPER_TAU} "
            "(normalised units). PC before: every segment executed as its own stroke. Paper values "
            "(single examples, not test means) in the last two columns.\n",
            markdown_table(rows, ["category", "label", "segments", "strokes_after",

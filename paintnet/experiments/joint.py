@@ -49,7 +49,7 @@ def run(exp: Experiment) -> dict[str, Any]:
     wall = time.perf_counter() - t0
     md = "\n".join([
         f"## {TITLE}\n",
-        f"Budget `{exp.budget.name}`; L = {traj}; study wall time {wall:.0f} s. Containers test "
+        f"Budget `{exp.budget.name}`; L = {traj}. Containers test "
         "split. \"PCD own\" is in each model's own normalisation, as the paper reports it (the "
         "joint model divides by the mean size over all four categories, which alone lowers its "
         "PCD by (s_containers/s_joint)²); \"PCD common\" rescales both to the containers' "

@@ -22,16 +22,19 @@ log = logging.getLogger(__name__)
 
 
 def machine_description() -> str:
-    """One line naming the machine the numbers were measured on."""
+    """One line naming the machine the numbers were measured on (CPU model, cores, GPU)."""
     import os
 
     import torch
 
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            cpu = next(ln.split(":", 1)[1].strip() for ln in f if ln.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
     gpu = torch.cuda.get_device_name(0) if torch.cuda.is_available() else "no GPU"
-    return (
-        f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPU cores, {gpu}, "
-        f"torch {torch.__version__}, torch threads {torch.get_num_threads()}"
-    )
+    return f"{cpu}, {os.cpu_count()} CPU cores, {gpu}, torch {torch.__version__}"
 
 
 def format_value(v: Any, digits: int = 2) -> str:

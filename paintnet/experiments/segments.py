@@ -138,7 +138,7 @@ def render(rows: list[dict[str, Any]], cats: list[str], exp: Experiment, wall_s:
         if r["label"] not in labels:
             labels.append(r["label"])
     by = {(r["label"], r["category"]): r for r in rows}
-    out = [f"## {TITLE}\n", f"Budget `{exp.budget.name}`; study wall time {wall_s:.0f} s. "
+    out = [f"## {TITLE}\n", f"Budget `{exp.budget.name}`. "
            "Cells: ours (paper). PCD ×10⁴ in normalised units, lower is better; PC (%) of the "
            "disconnected segments in the open simulator, higher is better.\n"]
     for metric, ref_key, fmt, title in (

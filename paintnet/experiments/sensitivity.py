@@ -44,8 +44,7 @@ def run(exp: Experiment) -> dict[str, Any]:
     wall = time.perf_counter() - t0
     md = "\n".join([
         f"## {TITLE}\n",
-        f"Budget `{exp.budget.name}`; category {cat}; about {poses} predicted poses per part; "
-        f"study wall time {wall:.0f} s.\n",
+        f"Budget `{exp.budget.name}`; category {cat}; about {poses} predicted poses per part.\n",
         markdown_table(rows, ["lambda", "overlap", "segments", "predicted_poses", "pcd",
                               "pc_percent", "train_wall_s"],
                        ["λ", "overlap", "K", "poses", "PCD ×10⁴", "PC %", "train s"]),

@@ -1,7 +1,7 @@
 """Setting up an experiment invocation: budget, data (given or generated), category folders.
 
 ``open_experiment`` is what the CLI calls; ``run_studies`` runs one or several studies in order
-and records each study's wall time in ``OUT/timings.json`` (merged over invocations).
+and records each study's wall time in ``OUT/<study>/timing.json`` (summed over invocations).
 """
 
 from __future__ import annotations
@@ -50,25 +50,32 @@ def open_experiment(
     return Experiment(out_dir=out, budget=budget, data_root=root, folders=folders, device=device)
 
 
+def study_timing(exp: Experiment, name: str) -> dict[str, Any] | None:
+    """The wall-time record of study ``name`` in ``exp`` (``OUT/<name>/timing.json``)."""
+    path = exp.out_dir / name / "timing.json"
+    return json.loads(path.read_text(encoding="utf-8")) if path.is_file() else None
+
+
 def run_studies(exp: Experiment, names: Sequence[str]) -> dict[str, Any]:
-    """Run ``names`` (``["all"]`` = every study) and record their wall times."""
+    """Run ``names`` (``["all"]`` = every study) and record their wall times.
+
+    Each study keeps its own ``OUT/<name>/timing.json``, so studies run by concurrent
+    invocations on one output folder never overwrite each other's record.
+    """
     todo = list(STUDIES) if list(names) == ["all"] else list(names)
     mods = [study_module(n) for n in todo]
     results: dict[str, Any] = {}
-    path = exp.out_dir / "timings.json"
     for name, mod in zip(todo, mods):
         t0 = time.perf_counter()
         results[name] = mod.run(exp)
         wall = time.perf_counter() - t0
-        timings = json.loads(path.read_text(encoding="utf-8")) if path.is_file() else {}
-        prev = timings.get(name, {})
+        prev = study_timing(exp, name) or {}
         # Summed over invocations: an interrupted study resumed later counts both parts, and a
         # rerun that only reuses finished runs adds little.
-        timings[name] = {"wall_s": wall + float(prev.get("wall_s", 0.0)),
-                         "last_wall_s": wall, "invocations": int(prev.get("invocations", 0)) + 1,
-                         "budget": exp.budget.name,
-                         "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
-        atomic_write_text(path, json.dumps(timings, indent=2) + "\n")
+        record = {"wall_s": wall + float(prev.get("wall_s", 0.0)), "last_wall_s": wall,
+                  "invocations": int(prev.get("invocations", 0)) + 1, "budget": exp.budget.name,
+                  "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+        atomic_write_text(exp.out_dir / name / "timing.json", json.dumps(record, indent=2) + "\n")
         log.info("study %s finished in %.0f s -> %s", name, wall, exp.out_dir / name)
     write_summary(exp)
     return results
@@ -90,10 +97,10 @@ def write_summary(
     from paintnet.experiments.results import machine_description
 
     out = Path(path) if path is not None else exp.out_dir / "RESULTS.md"
-    tpath = exp.out_dir / "timings.json"
-    timings = json.loads(tpath.read_text(encoding="utf-8")) if tpath.is_file() else {}
-    parts = [f"Machine: {machine_description()}. Data: `{exp.data_root}` "
-             f"({', '.join(f'{k}={v}' for k, v in exp.folders.items())}).\n",
+    timings = {n: t for n in STUDIES if (t := study_timing(exp, n)) is not None}
+    threads = exp.budget.num_threads or "default"
+    parts = [f"Machine: {machine_description()}; torch threads per run: {threads}. Data: "
+             f"`{exp.data_root}` ({', '.join(f'{k}={v}' for k, v in exp.folders.items())}).\n",
              "| study | wall time (s) | invocations | finished (UTC) |", "|---|---|---|---|"]
     for name in STUDIES:
         if name in timings:

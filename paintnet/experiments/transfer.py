@@ -75,8 +75,7 @@ def transfer_study(
         f"## {title}\n",
         f"Budget `{exp.budget.name}`; pre-trained on {'+'.join(pre.categories)} for {pre.epochs} "
         f"epochs (run `{pre.key()}`, {exp.train_wall_s(pre) or float('nan'):.0f} s); "
-        f"L = {traj}; {exp.budget.repetitions} repetitions (random training subsets); study wall "
-        f"time {wall:.0f} s. Median [min, max] over repetitions on the containers test split. "
+        f"L = {traj}; {exp.budget.repetitions} repetitions (random training subsets). Median [min, max] over repetitions on the containers test split. "
         "PCD common: in the containers' own normalisation for both models (the fine-tuned model "
         "keeps its pre-training scale, which alone would shrink its own-scale PCD); PCD own: "
         "each model's own normalisation.\n",

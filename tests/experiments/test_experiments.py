@@ -79,8 +79,9 @@ def test_every_study_runs_and_writes_results(tiny_experiment):
         doc = json.loads((exp.out_dir / name / "results.json").read_text())
         assert doc["study"] == name and doc["budget"]["name"] == "tiny"
         assert (exp.out_dir / name / "results.md").read_text().startswith("## ")
-    timings = json.loads((exp.out_dir / "timings.json").read_text())
-    assert set(timings) == set(STUDIES)
+    for name in STUDIES:
+        timing = json.loads((exp.out_dir / name / "timing.json").read_text())
+        assert timing["wall_s"] > 0 and timing["invocations"] == 1
     summary = (exp.out_dir / "RESULTS.md").read_text()
     assert all(f"| {name} |" in summary for name in STUDIES)
 
