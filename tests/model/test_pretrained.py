@@ -93,3 +93,28 @@ def test_unsafe_pickle_is_refused(tmp_path):
 
 class _Unsafe:
     pass
+
+
+def test_numpy1_pickled_scalars_load(tmp_path, monkeypatch):
+    """The public file was pickled under numpy 1.x: its scalars name numpy.core.multiarray.scalar."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        import numpy.core.multiarray as old_multiarray
+
+    def scalar(*args):  # stand-in whose pickled name is the numpy-1.x one
+        raise AssertionError("never called while saving")
+
+    scalar.__module__, scalar.__qualname__ = "numpy.core.multiarray", "scalar"
+    monkeypatch.setattr(old_multiarray, "scalar", scalar, raising=False)
+
+    class OldScalar:
+        def __reduce__(self):
+            return scalar, (np.dtype("float64"), np.float64(0.9253).tobytes())
+
+    path = tmp_path / "numpy1.pth"
+    torch.save({"model_state_dict": _yanx27_state(), "instance_acc": OldScalar()}, path)
+    monkeypatch.undo()
+    model = build_model(ModelConfig(num_segments=4, hidden=(32, 32)))
+    assert len(load_modelnet_encoder(model, path)) == 63
