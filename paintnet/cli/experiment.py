@@ -36,7 +36,13 @@ def run(args: argparse.Namespace) -> int:
     budget = get_budget(args.budget, epochs=args.epochs, repetitions=args.repetitions)
     exp = open_experiment(args.out, budget, args.data, cats, args.device)
     names = ["all"] if "all" in args.name else list(dict.fromkeys(args.name))
-    run_studies(exp, names)
-    for n in (list(STUDIES) if names == ["all"] else names):
-        print(f"{n}: {exp.out_dir / n / 'results.md'}")
-    return 0
+    results = run_studies(exp, names)
+    skipped = 0
+    for n, res in results.items():
+        if "skipped" in res:
+            skipped += 1
+            print(f"{n}: skipped ({res['skipped']})")
+        else:
+            print(f"{n}: {exp.out_dir / n / 'results.md'}")
+    print(f"summary: {exp.out_dir / 'RESULTS.md'}")
+    return 1 if skipped else 0

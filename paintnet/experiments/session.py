@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from paintnet.conventions import CATEGORIES
+from paintnet.errors import InputError
 from paintnet.experiments import STUDIES, study_module
 from paintnet.experiments.budget import Budget
 from paintnet.experiments.data import generate_synthetic, limited_view, resolve_categories
@@ -67,7 +68,15 @@ def run_studies(exp: Experiment, names: Sequence[str]) -> dict[str, Any]:
     results: dict[str, Any] = {}
     for name, mod in zip(todo, mods):
         t0 = time.perf_counter()
-        results[name] = mod.run(exp)
+        try:
+            results[name] = mod.run(exp)
+        except InputError as e:
+            if len(todo) == 1:
+                raise
+            # e.g. the joint study on data without containers: run the other studies anyway.
+            log.error("study %s skipped: %s", name, e)
+            results[name] = {"skipped": str(e)}
+            continue
         wall = time.perf_counter() - t0
         prev = study_timing(exp, name) or {}
         # Summed over invocations: an interrupted study resumed later counts both parts, and a

@@ -149,6 +149,20 @@ def test_summary_copies_plots_next_to_the_document(tiny_experiment, tmp_path):
     assert (tmp_path / "docs" / "images" / "results_lambda_lambda_pcd.png").is_file()
 
 
+def test_studies_that_lack_a_category_are_skipped_not_fatal(tmp_path):
+    from paintnet.errors import InputError
+    from paintnet.experiments.session import open_experiment, run_studies
+
+    data = write_tiny_dataset(tmp_path / "data", n_train=3, n_test=1)
+    exp = open_experiment(tmp_path / "out", get_budget("tiny"), data, ["windows"])
+    results = run_studies(exp, ["joint", "lambda"])  # need containers / cuboids
+    assert "containers" in results["joint"]["skipped"]
+    assert "cuboids" in results["lambda"]["skipped"]
+    assert not exp.runs_dir.exists()
+    with pytest.raises(InputError):
+        run_studies(exp, ["joint"])
+
+
 def test_budgets_validate_and_round_trip():
     for b in BUDGETS.values():
         assert Budget.from_dict(json.loads(json.dumps(b.to_dict()))) == b
