@@ -66,7 +66,7 @@ def train_config(exp: Experiment, spec: RunSpec, init: Path | None = None):  # n
         "batch_size": b.batch_size,
         "lr": b.lr,
         "alpha": 0.5 if spec.attraction else 0.0,
-        "eval_every": max(1, spec.epochs // 4),
+        "eval_every": max(1, min(100, spec.epochs // 4)),  # the authors validate every 100
         "seed": spec.seed,
         "device": exp.device,
         "num_threads": b.num_threads,
