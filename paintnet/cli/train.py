@@ -42,6 +42,7 @@ _OVERRIDES: tuple[tuple[str, str, type, str], ...] = (
     ("--num-threads", "num_threads", int, "torch CPU threads (0: default)"),
     ("--init-from", "init_from", str, "initialise from this run (fine-tuning)"),
     ("--encoder-init", "encoder_init", str, "ModelNet PointNet++ SSG checkpoint for the encoder"),
+    ("--head-init", "head_init", str, "output layer init: default (paper) or template"),
 )
 
 

@@ -56,6 +56,9 @@ class TrainConfig:
     """Run directory (or checkpoint) whose weights initialise this run (fine-tuning)."""
     encoder_init: str | None = None
     """Optional ModelNet PointNet++ SSG checkpoint for the encoder."""
+    head_init: str = "default"
+    """``default`` (the paper) or ``template``: output layer starts from the medoid training
+    program (:mod:`paintnet.train.template`); ignored when fine-tuning (``init_from``)."""
     num_threads: int = 0
     """torch intra-op threads (0: torch's default)."""
 
@@ -76,6 +79,10 @@ class TrainConfig:
             raise InputError(f"val_fraction must be in (0, 1), got {self.val_fraction}")
         if not 0.0 < self.train_fraction <= 1.0:
             raise InputError(f"train_fraction must be in (0, 1], got {self.train_fraction}")
+        if self.head_init not in ("default", "template"):
+            raise InputError(f"head_init must be default or template, got {self.head_init!r}")
+        if self.head_init == "template" and self.model.kind != "segments":
+            raise InputError("head_init=template needs a segment model (kind=segments)")
         if self.select_on not in ("val_pcd", "val_loss"):
             raise InputError(f"select_on must be val_pcd or val_loss, got {self.select_on!r}")
         if self.model.kind == "segments" and self.model.lambda_points != self.data.lambda_points:

@@ -216,6 +216,10 @@ def _train(
     model = build_model(cfg.model, seed=cfg.seed).to(device)
     if state is None:
         _init_weights(model, cfg)
+        if cfg.head_init == "template" and not cfg.init_from:
+            from paintnet.train.template import apply_head_init
+
+            apply_head_init(_module(model), train_set.items, cfg.seed)
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)
     sched = torch.optim.lr_scheduler.StepLR(opt, step_size=cfg.lr_step_size, gamma=cfg.lr_gamma)
     start_epoch, step = 0, 0
