@@ -70,6 +70,8 @@ class Budget:
     """(λ, overlap) pairs of the sensitivity study."""
     lambda_category: str = "cuboids"
     taus: tuple[float, ...] = (0.02, 0.05, 0.1, 0.15, 0.25, 0.5, 1.0)
+    pose_plots: int = 4
+    """Categories that get a qualitative pose plot in the segments study (3-D plots are slow)."""
     concat_ablation: bool = True
     """Also train attraction-only and overlap-only models in the concatenation study."""
     multipath_strokes: int = 6
@@ -127,7 +129,8 @@ class Budget:
         study_level = {"name", "epochs", "repetitions", "few_shot_fractions",
                        "convergence_fractions", "convergence_factor", "few_shot_epoch_factors",
                        "lambda_grid", "lambda_category", "taus", "concat_ablation",
-                       "multipath_strokes", "generate_train", "generate_test", "num_threads"}
+                       "multipath_strokes", "generate_train", "generate_test", "num_threads",
+                       "pose_plots"}
         d = {k: v for k, v in self.to_dict().items() if k not in study_level}
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:8]
 
@@ -203,6 +206,7 @@ BUDGETS: dict[str, Budget] = {
         taus=(0.15,),
         multipath_strokes=2,
         concat_ablation=False,
+        pose_plots=1,
         sim_max_edge_mm=40.0,
         sim_step_mm=20.0,
         num_threads=1,

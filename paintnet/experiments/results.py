@@ -200,11 +200,11 @@ def line_plot(
     return _save(fig, plt, path)
 
 
-def _save(fig: Any, plt: Any, path: str | Path) -> Path:
+def _save(fig: Any, plt: Any, path: str | Path, dpi: int = 110) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.stem + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
+    fig.savefig(tmp, dpi=dpi)
     plt.close(fig)
     tmp.replace(path)
     return path
@@ -231,6 +231,7 @@ def poses_plot(
     for k, (label, pts) in enumerate(panels):
         ax = fig.add_subplot(1, len(panels), k + 1, projection="3d")
         p = np.asarray(pts)[:, :3]
+        p = p[:: max(1, len(p) // 800)]  # enough to see the structure; rendering is O(points)
         ax.scatter(p[:, 0], p[:, 1], p[:, 2], s=1.5, c=p[:, 2], cmap="viridis")
         ax.set_xlim(lo[0], hi[0])
         ax.set_ylim(lo[1], hi[1])
@@ -242,4 +243,4 @@ def poses_plot(
         ax.set_zticks([])
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
-    return _save(fig, plt, path)
+    return _save(fig, plt, path, dpi=90)

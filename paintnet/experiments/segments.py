@@ -89,7 +89,7 @@ def run(exp: Experiment) -> dict[str, Any]:
                      "pcd": None, "pc_percent": r["pc_percent"], "n_test": len(r["parts"])})
     wall = time.perf_counter() - t0
     md = render(rows, cats, exp, wall)
-    for cat in cats:
+    for cat in cats[: exp.budget.pose_plots]:
         plot = qualitative_plot(exp, cat)
         if plot is not None:
             md += f"\n![{plot.name}]({plot.name})\n"
