@@ -25,7 +25,7 @@ log = logging.getLogger(__name__)
 
 BUDGETS: dict[str, dict[str, Any]] = {
     # ≤ 10 min on 2 CPU cores, end to end.
-    "default": {"num_samples": 40, "epochs": None, "preset": "quick", "test_parts": 6},
+    "default": {"num_samples": 120, "epochs": None, "preset": "quick", "test_parts": 6},
     # Seconds: the test suite runs the whole demo at this budget.
     "tiny": {"num_samples": 5, "epochs": 2, "preset": "tiny", "test_parts": 1},
 }

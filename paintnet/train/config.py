@@ -143,7 +143,11 @@ PRESETS: dict[str, dict[str, Any]] = {
     "paper-windows": {**_PAPER_COMMON, "categories": ("windows",), "traj_points": 500},
     "paper-shelves": {**_PAPER_COMMON, "categories": ("shelves",), "traj_points": 4000},
     "paper-containers": {**_PAPER_COMMON, "categories": ("containers",), "traj_points": 1000},
-    # A few minutes on 2 CPU cores: the "small" encoder, fewer points and poses, short schedule.
+    # A few minutes on 2 idle CPU cores (≈ 1.2 s per epoch on ~100 parts): the "small" encoder,
+    # fewer points and poses, a template-initialised head, lr 2e-3 and fp32 (bf16 autocast is
+    # only ~20 % faster for this model and its train-mode BatchNorm gradients are far from fp32's,
+    # docs/BENCHMARKS.md). On 120 synthetic cuboids the template head halved the test PCD at 30
+    # epochs (273 vs 467, docs/TRAINING.md).
     "quick": {
         "pc_points": 2048,
         "traj_points": 1000,
@@ -152,12 +156,14 @@ PRESETS: dict[str, dict[str, Any]] = {
         "normalization": "per-dataset",
         "encoder": "small",
         "hidden": (512, 512),
-        "epochs": 40,
-        "lr_step_size": 15,
+        "epochs": 200,
+        "lr_step_size": 60,
         "batch_size": 8,
-        "lr": 1e-3,
+        "lr": 2e-3,
         "alpha": 0.5,
-        "eval_every": 5,
+        "eval_every": 10,
+        "head_init": "template",
+        "precision": "fp32",
     },
     # For tests: a model of a few hundred thousand weights that trains in seconds.
     "tiny": {

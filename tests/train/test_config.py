@@ -48,7 +48,9 @@ def test_paper_presets_hold_the_papers_values(name, traj, k):
 def test_quick_preset_is_small():
     cfg = build_config("quick")
     assert cfg.data.pc_points <= 2048 and cfg.model.encoder.out_dim < 1024
-    assert cfg.epochs <= 100
+    # ~1.2 s per epoch on ~100 parts on 2 idle cores: a few minutes in all
+    assert cfg.epochs <= 200 and cfg.batch_size <= 8
+    assert cfg.head_init == "template" and cfg.precision == "fp32"
 
 
 def test_baselines_through_overrides():
