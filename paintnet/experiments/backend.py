@@ -71,6 +71,8 @@ def train_config(exp: Experiment, spec: RunSpec, init: Path | None = None):  # n
         "device": exp.device,
         "num_threads": b.num_threads,
         "init_from": str(init) if init is not None else None,
+        # Explicit, so that a preset gaining options never changes a budget's runs silently.
+        "head_init": b.head_init if spec.kind == "segments" else "default",
     }
     if spec.kind == "multipath":
         over["kind"] = "multipath"

@@ -43,6 +43,9 @@ class Budget:
     """Encoder preset of :class:`paintnet.model.config.EncoderConfig` (paper / small / tiny)."""
     hidden: tuple[int, ...] = (1024, 1024)
     dropout: float = 0.3
+    head_init: str = "default"
+    """Output-layer initialisation (``default`` or ``template``, see paintnet.train.template).
+    The results in docs/RESULTS.md used ``default``."""
     precision: str = "auto"
     """``auto`` (bf16 where the hardware has it), ``fp32`` or ``bf16``. On a loaded 2-core CPU
     the tiny CPU model ran 35 % faster in fp32 than under bf16 autocast."""
@@ -132,6 +135,9 @@ class Budget:
                        "multipath_strokes", "generate_train", "generate_test", "num_threads",
                        "pose_plots"}
         d = {k: v for k, v in self.to_dict().items() if k not in study_level}
+        for k, neutral in _NEUTRAL_LATER_FIELDS.items():  # keeps older run folders valid
+            if d.get(k) == neutral:
+                d.pop(k)
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:8]
 
     def short_epochs(self) -> int:
@@ -151,6 +157,9 @@ class Budget:
             raise InputError(f"unknown budget keys: {unknown}")
         return cls(**d)
 
+
+_NEUTRAL_LATER_FIELDS: dict[str, Any] = {"head_init": "default"}
+"""Fields added after runs were recorded: at this value they leave the fingerprint unchanged."""
 
 _SMALL_LAMBDA_GRID = ((2, 0), (4, 0), (8, 0), (2, 1), (4, 1), (8, 1))
 

@@ -10,10 +10,10 @@ import logging
 import time
 from typing import Any
 
-from paintnet.errors import InputError
 from paintnet.experiments import paper
 from paintnet.experiments.results import markdown_table, write_results
 from paintnet.experiments.runner import Experiment
+from paintnet.experiments.runs import StudyUnavailable
 
 log = logging.getLogger(__name__)
 
@@ -25,7 +25,7 @@ TARGET = "containers"
 def run(exp: Experiment) -> dict[str, Any]:
     t0 = time.perf_counter()
     if not exp.has(TARGET):
-        raise InputError(f"the joint study needs the {TARGET} category")
+        raise StudyUnavailable(f"the joint study needs the {TARGET} category")
     cats = [c for c in paper.CATEGORY_ORDER if exp.has(c)]
     traj = exp.budget.joint_traj_points
     single = exp.spec(TARGET, traj_points=traj)

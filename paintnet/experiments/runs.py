@@ -13,6 +13,12 @@ import json
 from dataclasses import asdict, dataclass, replace
 from typing import Any
 
+from paintnet.errors import InputError
+
+
+class StudyUnavailable(InputError):
+    """A study cannot run on this data (a category it needs is missing); ``all`` skips it."""
+
 
 @dataclass(frozen=True)
 class RunSpec:

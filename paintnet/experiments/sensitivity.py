@@ -12,9 +12,9 @@ import logging
 import time
 from typing import Any
 
-from paintnet.errors import InputError
 from paintnet.experiments.results import line_plot, markdown_table, write_results
 from paintnet.experiments.runner import Experiment
+from paintnet.experiments.runs import StudyUnavailable
 
 log = logging.getLogger(__name__)
 
@@ -26,7 +26,7 @@ def run(exp: Experiment) -> dict[str, Any]:
     t0 = time.perf_counter()
     cat = exp.budget.lambda_category
     if not exp.has(cat):
-        raise InputError(f"the lambda study runs on {cat!r}, which the data set lacks")
+        raise StudyUnavailable(f"the lambda study runs on {cat!r}, which the data set lacks")
     poses = exp.budget.traj_points_for(cat)
     rows = []
     for lam, ov in exp.budget.lambda_grid:

@@ -14,11 +14,11 @@ from pathlib import Path
 from typing import Any
 
 from paintnet.conventions import CATEGORIES
-from paintnet.errors import InputError
 from paintnet.experiments import STUDIES, study_module
 from paintnet.experiments.budget import Budget
 from paintnet.experiments.data import generate_synthetic, limited_view, resolve_categories
 from paintnet.experiments.runner import Experiment
+from paintnet.experiments.runs import StudyUnavailable
 from paintnet.io.atomic import atomic_write_text, ensure_outside
 from paintnet.io.layout import resolve_root
 
@@ -70,7 +70,7 @@ def run_studies(exp: Experiment, names: Sequence[str]) -> dict[str, Any]:
         t0 = time.perf_counter()
         try:
             results[name] = mod.run(exp)
-        except InputError as e:
+        except StudyUnavailable as e:
             if len(todo) == 1:
                 raise
             # e.g. the joint study on data without containers: run the other studies anyway.

@@ -15,10 +15,10 @@ from typing import Any
 
 import numpy as np
 
-from paintnet.errors import InputError
 from paintnet.experiments import paper
 from paintnet.experiments.results import box_plot, markdown_table, write_results
 from paintnet.experiments.runner import Experiment
+from paintnet.experiments.runs import StudyUnavailable
 
 log = logging.getLogger(__name__)
 
@@ -29,7 +29,7 @@ METHODS = ("scratch", "fine-tuned")
 def pretrain_spec(exp: Experiment):  # noqa: ANN201
     sources = [c for c in paper.CATEGORY_ORDER if c != TARGET and exp.has(c)]
     if not sources:
-        raise InputError("fine-tuning studies need at least one category besides containers")
+        raise StudyUnavailable("fine-tuning studies need at least one category besides containers")
     return exp.spec(sources, traj_points=exp.budget.joint_traj_points)
 
 
@@ -39,7 +39,7 @@ def transfer_study(
 ) -> dict[str, Any]:
     t0 = time.perf_counter()
     if not exp.has(TARGET):
-        raise InputError(f"the {name} study needs the {TARGET} category")
+        raise StudyUnavailable(f"the {name} study needs the {TARGET} category")
     pre = pretrain_spec(exp)
     traj = exp.budget.joint_traj_points
     rows: list[dict[str, Any]] = []
