@@ -23,6 +23,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--epochs", type=int, default=None, help="override the budget's epochs")
     p.add_argument("--repetitions", type=int, default=None,
                    help="override the budget's repetitions (few-shot, convergence)")
+    p.add_argument("--head-init", choices=["default", "template"], default=None,
+                   help="override the budget's output-layer initialisation (see paintnet train)")
     p.add_argument("--device", default="auto", help="auto | cpu | cuda[:N]")
 
 
@@ -33,7 +35,8 @@ def run(args: argparse.Namespace) -> int:
     cats = None
     if args.categories:
         cats = [c for item in args.categories for c in item.split(",") if c]
-    budget = get_budget(args.budget, epochs=args.epochs, repetitions=args.repetitions)
+    budget = get_budget(args.budget, epochs=args.epochs, repetitions=args.repetitions,
+                        head_init=args.head_init)
     exp = open_experiment(args.out, budget, args.data, cats, args.device)
     names = ["all"] if "all" in args.name else list(dict.fromkeys(args.name))
     results = run_studies(exp, names)
