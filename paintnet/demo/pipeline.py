@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from paintnet.demo.report import PartRow
 from paintnet.io.atomic import atomic_write_text
 
 log = logging.getLogger(__name__)
@@ -117,19 +118,6 @@ def stage_train(cfg: DemoConfig, data: Path, out: Path, say: Progress) -> Path:
     return run
 
 
-@dataclass
-class PartResult:
-    name: str
-    pcd: float
-    pc_segments: float
-    pc_joined: float
-    pc_raster: float
-    expert_strokes: int
-    predicted_segments: int
-    joined_strokes: int
-    raster_strokes: int
-
-
 def _part_pcd(segments_model: np.ndarray, item: dict[str, Any]) -> float:
     from paintnet.eval.pcd import part_pcd
 
@@ -138,7 +126,7 @@ def _part_pcd(segments_model: np.ndarray, item: dict[str, Any]) -> float:
 
 def stage_plan_and_score(
     cfg: DemoConfig, data: Path, run_dir: Path, out: Path, say: Progress
-) -> list[PartResult]:
+) -> list[PartRow]:
     """Predict, join and raster-plan each held-out part; simulate all against the expert."""
     from paintnet.data.dataset import PaintNetDataset
     from paintnet.io.layout import list_samples
@@ -155,6 +143,7 @@ def stage_plan_and_score(
     )
     from paintnet.sim import (
         SprayParams,
+        film_metrics,
         paint_coverage,
         prepare_surface,
         segments_program,
@@ -165,7 +154,7 @@ def stage_plan_and_score(
     done = _done(folder)
     if done:
         say("plan + simulate: already done")
-        return [PartResult(**r) for r in done["parts"]]
+        return [PartRow(**r) for r in done["parts"]]
     run = load_run(run_dir)
     samples = list_samples(data, cfg.category, "test")[: cfg.resolved()["test_parts"]]
     ds = PaintNetDataset(
@@ -177,7 +166,7 @@ def stage_plan_and_score(
         names=[s.name for s in samples],
     )
     params = SprayParams()
-    results: list[PartResult] = []
+    results: list[PartRow] = []
     for k, sp in enumerate(ds.samples):
         t0 = time.perf_counter()
         part_dir = folder / sp.name
@@ -204,12 +193,19 @@ def stage_plan_and_score(
         np.save(part_dir / "film_expert_um.npy", ref)
         for k2, f in films.items():
             np.save(part_dir / f"film_{k2}_um.npy", f)
-        res = PartResult(
+        absolute = {
+            k2: film_metrics(f, surface.vertex_areas, 0.0, params.target_film_um)
+            for k2, f in films.items()
+        }
+        res = PartRow(
             name=sp.name,
             pcd=_part_pcd(pred.segments, ds[k]),
             pc_segments=pcs["segments"],
             pc_joined=pcs["joined"],
             pc_raster=pcs["raster"],
+            painted_joined=absolute["joined"]["painted_area_percent"],
+            target_joined=absolute["joined"]["area_above_target_percent"],
+            target_raster=absolute["raster"]["area_above_target_percent"],
             expert_strokes=expert.num_strokes,
             predicted_segments=int(pred.segments.shape[0]),
             joined_strokes=joined.num_strokes,
@@ -218,14 +214,15 @@ def stage_plan_and_score(
         results.append(res)
         say(
             f"part {k + 1}/{len(ds)} {sp.name}: PCD {res.pcd:.1f}, PC segments {res.pc_segments:.1f} %, "
-            f"joined {res.pc_joined:.1f} % ({res.joined_strokes} strokes), raster {res.pc_raster:.1f} % "
+            f"joined {res.pc_joined:.1f} % ({res.joined_strokes} strokes, {res.painted_joined:.0f} % "
+            f"of the area painted), raster {res.pc_raster:.1f} % "
             f"[{time.perf_counter() - t0:.1f} s]"
         )
     _mark_done(folder, {"parts": [asdict(r) for r in results]})
     return results
 
 
-def stage_export(cfg: DemoConfig, out: Path, parts: list[PartResult], say: Progress) -> Path:
+def stage_export(cfg: DemoConfig, out: Path, parts: list[PartRow], say: Progress) -> Path:
     """Export the first held-out part's joined program in every format."""
     from paintnet.export import EXPORTERS, export_programs
     from paintnet.io.trajectory import read_trajectory
@@ -243,7 +240,7 @@ def stage_export(cfg: DemoConfig, out: Path, parts: list[PartResult], say: Progr
 
 
 def stage_figures(
-    cfg: DemoConfig, data: Path, out: Path, parts: list[PartResult], say: Progress
+    cfg: DemoConfig, data: Path, out: Path, parts: list[PartRow], say: Progress
 ) -> list[tuple[str, Path]]:
     """Pictures: predicted vs expert strokes, and coverage heatmaps, for a few parts."""
     from paintnet.io.layout import sample_paths
@@ -272,7 +269,9 @@ def stage_figures(
         f = f"{r.name}_strokes.png"
         panels = [(caption, prog, None) for caption, prog in progs.items()]
         title = f"{r.name}: expert vs predicted strokes"
-        render_panels(folder / f, panels, mesh.vertices, mesh.faces, DEFAULT_VIEWS[:2], title, dpi=70)
+        render_panels(
+            folder / f, panels, mesh.vertices, mesh.faces, DEFAULT_VIEWS[:2], title, dpi=70
+        )
         images.append(
             (f"{r.name}: expert, predicted segments, joined strokes and raster baseline", f)
         )
@@ -301,25 +300,13 @@ def stage_report(
     cfg: DemoConfig,
     out: Path,
     run_dir: Path,
-    parts: list[PartResult],
+    parts: list[PartRow],
     images: list[tuple[str, Path]],
 ) -> tuple[Path, Path]:
-    from paintnet.demo.report import PartRow, Report, write_report
+    from paintnet.demo.report import Report, write_report
+    from paintnet.sim import SprayParams
 
     summary = json.loads((run_dir / "summary.json").read_text())
-    rows = [
-        PartRow(
-            r.name,
-            r.pcd,
-            r.pc_segments,
-            r.pc_joined,
-            r.pc_raster,
-            r.expert_strokes,
-            r.predicted_segments,
-            r.joined_strokes,
-        )
-        for r in parts
-    ]
     b = cfg.resolved()
     mean_pc = float(np.mean([r.pc_joined for r in parts]))
     rep = Report(
@@ -327,16 +314,19 @@ def stage_report(
         summary=[
             f"{b['num_samples']} synthetic {cfg.category} parts (80/20 split), seed {cfg.seed}",
             f"model: PaintNet segments (λ=4, overlap 1), preset {b['preset']!r}, "
-            f"{summary.get('epochs', '?')} epochs, best epoch {summary.get('best', {}).get('epoch', '?')}, "
+            f"{summary.get('epochs', '?')} epochs, best epoch {summary.get('best_epoch', '?')}, "
             f"{summary.get('seconds', float('nan')):.0f} s of training on {summary.get('device', '?')} "
             f"({summary.get('precision', '?')})",
-            f"held-out parts: {len(parts)}; mean PC of the joined predicted strokes {mean_pc:.1f} % "
-            f"of the expert program's painted surface",
-            "PC: share of the surface the expert paints (≥ its 10th-percentile film) that the plan paints "
-            "as thickly; simulated with paintnet's open spray model, so it is not comparable to the "
-            "paper's proprietary simulator",
+            f"held-out parts: {len(parts)}; the joined predicted strokes paint "
+            f"{np.mean([r.painted_joined for r in parts]):.0f} % of each part's area on average "
+            f"({np.mean([r.target_joined for r in parts]):.0f} % at or above the {SprayParams().target_film_um:g} µm "
+            f"target film); mean PC {mean_pc:.1f} %",
+            "PC (paper §V): share of the surface the expert paints at or above the 10th percentile of "
+            "its film that the plan paints as thickly. The synthetic experts lay a very even film, so "
+            "that threshold is ~85 % of their mean film and PC is strict; all films come from "
+            "paintnet's open spray model, not the paper's proprietary simulator",
         ],
-        rows=rows,
+        rows=parts,
         images=images,
         commands=[
             f"paintnet inspect {out / 'data'}",

@@ -16,16 +16,22 @@ from paintnet.io.atomic import atomic_write_text
 
 @dataclass
 class PartRow:
-    """One held-out part's numbers."""
+    """One held-out part's numbers (PC in %, areas in % of the part's surface)."""
 
     name: str
     pcd: float
-    pc_percent: float
-    pc_joined_percent: float
-    raster_pc_percent: float
+    pc_segments: float
+    pc_joined: float
+    pc_raster: float
+    painted_joined: float
+    """Area share with any film, joined predicted strokes."""
+    target_joined: float
+    """Area share with film ≥ the simulator's target thickness, joined predicted strokes."""
+    target_raster: float
     expert_strokes: int
     predicted_segments: int
     joined_strokes: int
+    raster_strokes: int
 
 
 @dataclass
@@ -41,10 +47,13 @@ class Report:
 
 _COLUMNS = (
     ("part", "name", "{}"),
-    ("PCD ×10⁴ ↓", "pcd", "{:.2f}"),
-    ("PC segments %", "pc_percent", "{:.1f}"),
-    ("PC joined %", "pc_joined_percent", "{:.1f}"),
-    ("PC raster %", "raster_pc_percent", "{:.1f}"),
+    ("PCD ×10⁴ ↓", "pcd", "{:.1f}"),
+    ("PC segments %", "pc_segments", "{:.1f}"),
+    ("PC joined %", "pc_joined", "{:.1f}"),
+    ("PC raster %", "pc_raster", "{:.1f}"),
+    ("painted % (joined)", "painted_joined", "{:.1f}"),
+    ("≥ target % (joined)", "target_joined", "{:.1f}"),
+    ("≥ target % (raster)", "target_raster", "{:.1f}"),
     ("expert strokes", "expert_strokes", "{}"),
     ("pred. segments", "predicted_segments", "{}"),
     ("joined strokes", "joined_strokes", "{}"),
