@@ -7,6 +7,7 @@ per-vertex outputs (film thickness, ...) refer to. Every problem is an :class:`I
 from __future__ import annotations
 
 import logging
+import os
 from pathlib import Path
 
 import numpy as np
@@ -69,6 +70,21 @@ def validate_mesh(mesh, path: str | Path) -> None:  # mesh: trimesh.Trimesh
         raise InputError("mesh faces index vertices that do not exist", path)
     if float(mesh.area) <= 0:
         raise InputError("mesh has zero surface area (all faces degenerate)", path)
+    shared = non_manifold_edges(f)
+    if shared and os.environ.get("PAINTNET_ALLOW_NON_MANIFOLD") != "1":
+        raise InputError(
+            f"non-manifold mesh: {shared} edge(s) shared by more than two faces "
+            "(repair it, or set PAINTNET_ALLOW_NON_MANIFOLD=1 to use it anyway)",
+            path,
+        )
+
+
+def non_manifold_edges(faces: np.ndarray) -> int:
+    """Number of undirected edges used by more than two faces (0 for any 2-manifold)."""
+    f = np.asarray(faces, dtype=np.int64)
+    e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
+    _, counts = np.unique(e, axis=0, return_counts=True)
+    return int((counts > 2).sum())
 
 
 def mesh_report(mesh) -> dict[str, object]:

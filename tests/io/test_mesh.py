@@ -43,6 +43,18 @@ def test_bad_meshes(tmp_path, caplog):
     assert "millimetres" in caplog.text and "metres" in caplog.text
 
 
+def test_non_manifold_mesh_is_refused(tmp_path, monkeypatch):
+    # three triangles on one edge (0-1): a "book" that no surface can be
+    v = np.array([[0, 0, 0], [100, 0, 0], [50, 80, 0], [50, -80, 0], [50, 0, 80]], float)
+    f = np.array([[0, 1, 2], [1, 0, 3], [0, 1, 4]])
+    path = tmp_path / "book.obj"
+    trimesh.Trimesh(v, f, process=False).export(path)
+    with pytest.raises(InputError, match="non-manifold"):
+        load_mesh(path)
+    monkeypatch.setenv("PAINTNET_ALLOW_NON_MANIFOLD", "1")
+    assert len(load_mesh(path).faces) == 3
+
+
 def test_point_clouds(tmp_path):
     pts = np.random.default_rng(0).uniform(-500, 500, (100, 3))
     np.save(tmp_path / "c.npy", pts)
