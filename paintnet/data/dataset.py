@@ -12,12 +12,13 @@ import hashlib
 import json
 import logging
 import os
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from paintnet.config_keys import reject_unknown_keys
 from paintnet.conventions import (
     LAMBDA_POINTS,
     OVERLAP,
@@ -87,8 +88,8 @@ class PreprocessConfig:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> PreprocessConfig:
-        names = {f.name for f in fields(cls)}
-        return cls(**{k: v for k, v in d.items() if k in names})
+        reject_unknown_keys(cls, d, "preprocessing config")
+        return cls(**d)
 
 
 def sample_seed(seed: int, name: str) -> np.random.SeedSequence:

@@ -9,9 +9,10 @@ saved with every result so that a table always says what it was computed with.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
+from paintnet.config_keys import reject_unknown_keys
 from paintnet.conventions import CATEGORIES
 from paintnet.errors import InputError
 
@@ -151,10 +152,7 @@ class Budget:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> Budget:
-        names = {f.name for f in fields(cls)}
-        unknown = sorted(set(d) - names)
-        if unknown:
-            raise InputError(f"unknown budget keys: {unknown}")
+        reject_unknown_keys(cls, d, "budget")
         return cls(**d)
 
 

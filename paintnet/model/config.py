@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any
 
+from paintnet.config_keys import reject_unknown_keys
 from paintnet.conventions import LAMBDA_POINTS, OVERLAP, WEIGHT_ORIENT
 from paintnet.data.segments import k_star
 from paintnet.errors import InputError
@@ -162,10 +163,7 @@ class ModelConfig:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> ModelConfig:
         """Inverse of :meth:`to_dict`; unknown keys are an :class:`InputError`."""
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise InputError(f"unknown model config keys: {unknown}")
+        reject_unknown_keys(cls, data, "model config")
         data = dict(data)
         if "encoder" in data and isinstance(data["encoder"], dict):
             enc = dict(data["encoder"])

@@ -16,8 +16,9 @@ v = 400 mm/s) that is ``60 * (4R/3) / 400 = 20 µm`` — a realistic single coat
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 
+from paintnet.config_keys import reject_unknown_keys
 from paintnet.conventions import FOOTPRINT_RADIUS_MM, GUN_SPEED_MM_S, STANDOFF_MM
 from paintnet.errors import InputError
 
@@ -106,8 +107,5 @@ class SprayParams:
 
     @classmethod
     def from_dict(cls, d: dict[str, object]) -> SprayParams:
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(d) - known)
-        if unknown:
-            raise InputError(f"unknown spray parameters {unknown}")
+        reject_unknown_keys(cls, d, "spray parameter")
         return cls(**d)  # type: ignore[arg-type]

@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
+from paintnet.config_keys import reject_unknown_keys
 from paintnet.data.dataset import PreprocessConfig
 from paintnet.data.segments import k_star
 from paintnet.errors import InputError
@@ -106,10 +107,7 @@ class TrainConfig:
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> TrainConfig:
         """Inverse of :meth:`to_dict`; unknown keys are an :class:`InputError`."""
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(d) - known)
-        if unknown:
-            raise InputError(f"unknown training config keys: {unknown}")
+        reject_unknown_keys(cls, d, "training config")
         d = dict(d)
         d["data"] = PreprocessConfig.from_dict(d.get("data", {}))
         d["model"] = ModelConfig.from_dict(d.get("model", {}))
