@@ -148,8 +148,11 @@ def predict_mesh(run: LoadedRun, mesh_path: str | Path) -> Prediction:
     from paintnet.io.mesh import load_mesh
 
     path = Path(mesh_path)
-    mesh = load_mesh(path)
-    name = path.stem
+    return predict_loaded_mesh(run, load_mesh(path), path.stem)
+
+
+def predict_loaded_mesh(run: LoadedRun, mesh: Any, name: str) -> Prediction:
+    """Predict for a mesh already in memory (mm); ``name`` seeds its point sampling."""
     pts, norm = mesh_input(run.config, mesh, name)
     return Prediction(predict_normalized(run, pts), norm, "mesh", "mesh-vertex-mean", name)
 
@@ -213,8 +216,12 @@ def write_prediction(
     tau: float | None = None,
     formats: tuple[str, ...] = (),
     export_options: dict[str, Any] | None = None,
+    joined: Program | None = None,
 ) -> list[Path]:
-    """Write trajectory.txt, segments.npy and prediction.json (+ joined / exported programs)."""
+    """Write trajectory.txt, segments.npy and prediction.json (+ joined / exported programs).
+
+    ``joined`` passes strokes the caller already joined with ``tau``, so they are not joined again.
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written = [out / "trajectory.txt", out / "segments.npy", out / "prediction.json"]
@@ -227,7 +234,7 @@ def write_prediction(
         from paintnet.postprocess import DEFAULT_TAU
 
         t = DEFAULT_TAU if tau is None else float(tau)
-        final = joined_program(pred, run, t)
+        final = joined if joined is not None else joined_program(pred, run, t)
         write_trajectory(out / "trajectory_joined.txt", final)
         written.append(out / "trajectory_joined.txt")
         info["joined"] = {"tau": t, "strokes": final.num_strokes, "file": "trajectory_joined.txt"}

@@ -133,14 +133,7 @@ def stage_plan_and_score(
     from paintnet.io.mesh import load_mesh
     from paintnet.io.trajectory import read_trajectory, write_trajectory
     from paintnet.planners.raster import plan_raster
-    from paintnet.predict import (
-        Prediction,
-        joined_program,
-        load_run,
-        mesh_input,
-        predict_normalized,
-        write_prediction,
-    )
+    from paintnet.predict import joined_program, load_run, predict_loaded_mesh, write_prediction
     from paintnet.sim import (
         SprayParams,
         film_metrics,
@@ -172,10 +165,9 @@ def stage_plan_and_score(
         part_dir = folder / sp.name
         mesh = load_mesh(sp.mesh)
         expert = read_trajectory(sp.trajectory)
-        pts, norm = mesh_input(run.config, mesh, sp.name)
-        pred = Prediction(predict_normalized(run, pts), norm, "mesh", "mesh-vertex-mean", sp.name)
-        write_prediction(part_dir / "predicted", pred, run, join=True, tau=cfg.tau)
+        pred = predict_loaded_mesh(run, mesh, sp.name)
         joined = joined_program(pred, run, cfg.tau)
+        write_prediction(part_dir / "predicted", pred, run, join=True, tau=cfg.tau, joined=joined)
         raster = plan_raster(mesh)
         write_trajectory(part_dir / "raster" / "trajectory.txt", raster)
         surface = prepare_surface(mesh, params)
