@@ -304,7 +304,7 @@ def stage_report(
     rep = Report(
         title=f"paintnet demo — {cfg.category}",
         summary=[
-            f"{b['num_samples']} synthetic {cfg.category} parts (80/20 split), seed {cfg.seed}",
+            f"{b['num_samples']} synthetic parts of the {cfg.category} category (80/20 split), seed {cfg.seed}",
             f"model: PaintNet segments (λ=4, overlap 1), preset {b['preset']!r}, "
             f"{summary.get('epochs', '?')} epochs, best epoch {summary.get('best_epoch', '?')}, "
             f"{summary.get('seconds', float('nan')):.0f} s of training on {summary.get('device', '?')} "
