@@ -30,7 +30,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from paintnet.conventions import PAPER_SCALE_FACTORS_MM  # noqa: E402
 from paintnet.data.preprocess import resample_time_uniform  # noqa: E402
-from paintnet.data.program import Program  # noqa: E402
 from paintnet.data.segments import make_segments  # noqa: E402
 from paintnet.geometry.normalize import make_normalization  # noqa: E402
 from paintnet.io.trajectory import write_trajectory  # noqa: E402
@@ -42,6 +41,7 @@ from paintnet.postprocess.concatenate import (  # noqa: E402
     link_segments,
     link_segments_slow,
 )
+from paintnet.program import Program  # noqa: E402
 
 CASES = {"cuboids": (2000, "cuboids-v1"), "shelves": (4000, "shelves-v1")}
 ALL = {

@@ -20,8 +20,8 @@ import time
 import numpy as np
 import trimesh
 
-from paintnet.data.program import Program
 from paintnet.planners import RasterConfig, plan_raster
+from paintnet.program import Program
 from paintnet.sim import simulate_part
 
 VARIANTS = {

@@ -18,7 +18,7 @@ import time
 import numpy as np
 import trimesh
 
-from paintnet.data.program import Program
+from paintnet.program import Program
 from paintnet.sim import SprayParams, evaluate_coverage, gun_samples, prepare_surface
 from paintnet.sim.naive import naive_film_um
 

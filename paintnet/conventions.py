@@ -85,5 +85,8 @@ FOOTPRINT_RADIUS_MM: float = 100.0
 GUN_SPEED_MM_S: float = 400.0
 """Default gun travel speed along a stroke."""
 
+AIR_SPEED_MM_S: float = 1000.0
+"""Default speed of gun-off (air) moves between strokes, used for cycle-time figures."""
+
 PASS_SPACING_MM: float = 100.0
 """Default distance between neighbouring raster passes (footprint radius: ~50 % overlap)."""

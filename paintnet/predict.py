@@ -24,15 +24,15 @@ import numpy as np
 import torch
 from torch import nn
 
-from paintnet.data.program import Program
 from paintnet.errors import InputError
 from paintnet.geometry.normalize import Normalization, make_normalization, max_vertex_distance_mm
 from paintnet.io.atomic import atomic_save_npy, atomic_write_text
 from paintnet.io.trajectory import write_trajectory
 from paintnet.model.build import build_model, compute_groups
+from paintnet.program import Program
+from paintnet.runtime import autocast, resolve_device, resolve_precision
 from paintnet.train.checkpoint import load_checkpoint
 from paintnet.train.config import TrainConfig
-from paintnet.train.device import autocast, resolve_device, resolve_precision
 
 log = logging.getLogger(__name__)
 

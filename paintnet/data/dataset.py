@@ -31,7 +31,6 @@ from paintnet.data.preprocess import (
     resample_time_uniform,
     sample_part_points,
 )
-from paintnet.data.program import Program
 from paintnet.data.segments import make_segments
 from paintnet.errors import InputError
 from paintnet.geometry.normalize import (
@@ -44,6 +43,7 @@ from paintnet.io.atomic import atomic_open
 from paintnet.io.layout import SamplePaths, list_samples
 from paintnet.io.mesh import load_mesh
 from paintnet.io.trajectory import read_trajectory
+from paintnet.program import Program
 
 log = logging.getLogger(__name__)
 

@@ -29,8 +29,8 @@ from paintnet.eval.pcd import batch_pcd
 from paintnet.geometry.normalize import Normalization
 from paintnet.io.atomic import atomic_write_text
 from paintnet.predict import LoadedRun, load_run
+from paintnet.runtime import autocast
 from paintnet.train.data import load_samples
-from paintnet.train.device import autocast
 
 log = logging.getLogger(__name__)
 

@@ -108,9 +108,9 @@ def evaluate(exp: Experiment, spec: RunSpec, run_dir: Path, category: str,
     from paintnet.data.dataset import PaintNetDataset
     from paintnet.eval.pcd import batch_pcd
     from paintnet.predict import load_run
+    from paintnet.runtime import autocast
     from paintnet.sim import segments_program
     from paintnet.train.data import load_samples
-    from paintnet.train.device import autocast
 
     run = load_run(run_dir, device=exp.device, precision=exp.budget.precision)
     cfg = run.config

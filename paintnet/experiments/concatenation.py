@@ -17,11 +17,11 @@ from typing import Any
 
 import numpy as np
 
-from paintnet.data.program import Program
 from paintnet.experiments import paper
 from paintnet.experiments.results import line_plot, markdown_table, write_results
 from paintnet.experiments.runner import Experiment
 from paintnet.io.atomic import atomic_write_text
+from paintnet.program import Program
 
 log = logging.getLogger(__name__)
 

@@ -25,13 +25,13 @@ from typing import Any
 
 import numpy as np
 
-from paintnet.data.program import Program
 from paintnet.experiments import backend
 from paintnet.experiments.budget import Budget
 from paintnet.experiments.data import make_view, subset_names
 from paintnet.experiments.runs import RunSpec
 from paintnet.io.atomic import atomic_write_text
 from paintnet.io.layout import read_split, sample_paths
+from paintnet.program import Program
 
 log = logging.getLogger(__name__)
 

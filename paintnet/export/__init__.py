@@ -22,11 +22,11 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from paintnet.data.program import Program
 from paintnet.export.krl import write_krl
 from paintnet.export.paintnet_format import write_paintnet
 from paintnet.export.rapid import write_rapid
 from paintnet.export.table import write_csv, write_json
+from paintnet.program import Program
 
 Exporter = Callable[..., list[Path]]
 

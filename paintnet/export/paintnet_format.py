@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from paintnet.data.program import Program
 from paintnet.io.trajectory import write_trajectory
+from paintnet.program import Program
 
 
 def write_paintnet(program: Program, path: str | Path) -> list[Path]:

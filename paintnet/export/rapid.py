@@ -23,7 +23,6 @@ from pathlib import Path
 
 from paintnet import __version__
 from paintnet.conventions import GUN_SPEED_MM_S, STANDOFF_MM
-from paintnet.data.program import Program
 from paintnet.export.robot import (
     fmt,
     identifier,
@@ -34,6 +33,7 @@ from paintnet.export.robot import (
 )
 from paintnet.io.atomic import atomic_write_text
 from paintnet.postprocess.modifiers import approach_retract_poses
+from paintnet.program import Program
 
 _EXTAX = "[9E9,9E9,9E9,9E9,9E9,9E9]"
 

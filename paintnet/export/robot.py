@@ -16,8 +16,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from paintnet.data.program import Program
 from paintnet.geometry.poses import direction_to_rotation
+from paintnet.program import Program
 
 TOOL_AXES = ("x", "z")
 _X_TO_Z = Rotation.from_euler("y", 90.0, degrees=True)

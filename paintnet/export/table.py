@@ -19,10 +19,10 @@ from pathlib import Path
 import numpy as np
 
 from paintnet.conventions import GUN_SPEED_MM_S
-from paintnet.data.program import Program
 from paintnet.export.robot import fmt, stroke_stats
 from paintnet.geometry.poses import direction_to_quaternion_wxyz
 from paintnet.io.atomic import atomic_write_text
+from paintnet.program import Program
 
 POSE_COLUMNS = ("stroke_id", "x", "y", "z", "dx", "dy", "dz", "qw", "qx", "qy", "qz")
 STROKE_COLUMNS = ("stroke_id", "num_poses", "length_mm", "duration_s")

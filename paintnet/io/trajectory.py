@@ -14,10 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-from paintnet.data.program import Program
 from paintnet.errors import InputError
 from paintnet.geometry.poses import direction_to_euler, euler_to_direction
 from paintnet.io.atomic import atomic_write_text
+from paintnet.program import Program
 
 log = logging.getLogger(__name__)
 

@@ -7,7 +7,7 @@ visible surface facing the gun on each plane as a pass, pieces closer than ``joi
 joined, pieces shorter than ``min_length_mm`` dropped, every other pass reversed (noether's
 ``SnakeOrganization``) and, optionally, passes linked at their ends into one gun-on stroke. The
 strokes are finally sampled at constant gun speed every ``dt_s`` (PaintNet's 4 ms), so the output
-is a :class:`~paintnet.data.program.Program` directly comparable with expert programs.
+is a :class:`~paintnet.program.Program` directly comparable with expert programs.
 """
 
 from __future__ import annotations
@@ -25,7 +25,6 @@ from paintnet.conventions import (
     SAMPLE_DT_S,
     STANDOFF_MM,
 )
-from paintnet.data.program import Program
 from paintnet.errors import InputError
 from paintnet.planners.slicing import (
     SIDE_SETS,
@@ -36,6 +35,7 @@ from paintnet.planners.slicing import (
     slice_side,
     visible_from,
 )
+from paintnet.program import Program
 
 log = logging.getLogger(__name__)
 

@@ -39,9 +39,9 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from paintnet.conventions import WEIGHT_ORIENT
-from paintnet.data.program import Program
 from paintnet.errors import InputError
 from paintnet.geometry.normalize import Normalization
+from paintnet.program import Program
 
 log = logging.getLogger(__name__)
 

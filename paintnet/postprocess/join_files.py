@@ -16,13 +16,13 @@ from pathlib import Path
 import numpy as np
 
 from paintnet.conventions import WEIGHT_ORIENT
-from paintnet.data.program import Program
 from paintnet.errors import InputError
 from paintnet.geometry.normalize import Normalization, max_vertex_distance_mm
 from paintnet.io.atomic import atomic_write_text, ensure_outside
 from paintnet.io.trajectory import read_trajectory, write_trajectory
 from paintnet.postprocess.concatenate import DEFAULT_TAU, join_program
 from paintnet.postprocess.modifiers import Modifier
+from paintnet.program import Program
 
 log = logging.getLogger(__name__)
 

@@ -1,6 +1,6 @@
 """Optional stroke modifiers: pure ``Program -> Program`` functions and :func:`compose`.
 
-Each modifier takes a :class:`~paintnet.data.program.Program` in mm and returns a new one; none
+Each modifier takes a :class:`~paintnet.program.Program` in mm and returns a new one; none
 mutates its input. Bind parameters with :func:`functools.partial` (or use
 :func:`build_modifiers`) and chain them with :func:`compose`::
 
@@ -20,7 +20,7 @@ from functools import partial, reduce
 
 import numpy as np
 
-from paintnet.data.program import Program
+from paintnet.program import Program
 
 log = logging.getLogger(__name__)
 

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from paintnet.data.program import Program
+from paintnet.program import Program, Timing
 from paintnet.sim.coverage import film_metrics, paint_coverage
 from paintnet.sim.film import simulate_film
 from paintnet.sim.params import SprayParams
@@ -48,15 +48,16 @@ def _surface(mesh: Any, params: SprayParams) -> Surface:
 
 
 def simulate_thickness(
-    mesh: Any, program: Program, params: SprayParams | None = None
+    mesh: Any, program: Program, params: SprayParams | None = None, timing: Timing | None = None
 ) -> np.ndarray:
     """Film in µm per evaluation vertex (``mesh``: trimesh, ``(V, F)`` arrays or a Surface).
 
     Build the Surface once with :func:`prepare_surface` to simulate many programs on one part.
+    ``timing`` None: constant speed at ``params.gun_speed_mm_s``.
     """
     params = params or SprayParams()
     surface = _surface(mesh, params)
-    return simulate_film(surface, gun_samples(program, params), params).thickness_um
+    return simulate_film(surface, gun_samples(program, params, timing), params).thickness_um
 
 
 def simulate_part(
@@ -64,13 +65,18 @@ def simulate_part(
     program: Program,
     reference_program: Program | None = None,
     params: SprayParams | None = None,
+    timing: Timing | None = None,
+    reference_timing: Timing | None = None,
 ) -> SimulationResult:
-    """Simulate a program (and optionally the reference/expert program) and score it."""
+    """Simulate a program (and optionally the reference/expert program) and score it.
+
+    ``timing`` / ``reference_timing`` None: constant speed at ``params.gun_speed_mm_s``.
+    """
     params = params or SprayParams()
     t0 = time.perf_counter()
     surface = _surface(mesh, params)
     t1 = time.perf_counter()
-    samples = gun_samples(program, params)
+    samples = gun_samples(program, params, timing)
     film = simulate_film(surface, samples, params)
     metrics: dict[str, Any] = film_metrics(
         film.thickness_um, surface.vertex_areas, film.emitted_um_mm2, params.target_film_um
@@ -79,8 +85,9 @@ def simulate_part(
     metrics["spray_time_s"] = float(samples.dt_s.sum())
     ref_film = None
     if reference_program is not None:
-        ref_samples = gun_samples(reference_program, params)
-        same = reference_program is program  # e.g. scoring the expert against itself
+        ref_samples = gun_samples(reference_program, params, reference_timing)
+        # e.g. scoring the expert against itself
+        same = reference_program is program and reference_timing == timing
         ref = film if same else simulate_film(surface, ref_samples, params)
         ref_film = ref.thickness_um
         metrics.update(
@@ -111,9 +118,13 @@ def evaluate_coverage(
     program: Program,
     reference_program: Program | None = None,
     params: SprayParams | None = None,
+    timing: Timing | None = None,
+    reference_timing: Timing | None = None,
 ) -> dict[str, Any]:
     """Metrics only (see :mod:`paintnet.sim.coverage`); PC keys need a reference program."""
-    return simulate_part(mesh, program, reference_program, params).metrics
+    return simulate_part(
+        mesh, program, reference_program, params, timing, reference_timing
+    ).metrics
 
 
 def simulate_many(

@@ -1,11 +1,14 @@
-"""Turning a program into timed gun positions: constant speed, fixed arc-length step.
+"""Turning a program into timed gun positions at a fixed arc-length step.
 
-Each stroke is treated as a polyline through its deposit points, travelled at
-``gun_speed_mm_s``. It is re-sampled at ``n = ceil(L / step_mm)`` equal arc-length intervals and
+Each stroke is treated as a polyline through its deposit points, travelled as its
+:class:`~paintnet.program.Timing` says (default: constant ``gun_speed_mm_s``; per-pose timing moves
+from pose to pose in ``seconds_per_pose``, so each interval has the speed its length implies). It
+is re-sampled at ``n = ceil(L / step_mm)`` equal arc-length intervals and
 one gun position is placed at the middle of each (midpoint rule), held for ``(L/n) / speed``
-seconds; the spray direction is interpolated linearly between the two neighbouring poses and
+seconds at the speed of the pose interval it falls in; the spray direction is interpolated linearly between the two neighbouring poses and
 re-normalised. The film therefore depends on the path, not on how densely it was sampled. A
-stroke of a single pose, or of zero length, is held at its first pose for ``dwell_s``.
+stroke of a single pose is held at its pose for ``dwell_s``; a zero-length interval that the timing
+gives time (repeated poses under per-pose timing) is held at its pose for that time.
 
 Unordered predicted segments are simulated by making each segment its own stroke
 (:func:`segments_program`).
@@ -17,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from paintnet.data.program import Program
 from paintnet.errors import InputError
+from paintnet.program import Program, Timing
 from paintnet.sim.params import SprayParams
 
 
@@ -51,8 +54,13 @@ def _unit(d: np.ndarray) -> np.ndarray:
     return d / np.where(n > 0, n, 1.0)
 
 
-def gun_samples(program: Program, params: SprayParams) -> GunSamples:
-    """Timed gun positions of a whole program (vectorised over strokes)."""
+def gun_samples(
+    program: Program, params: SprayParams, timing: Timing | None = None
+) -> GunSamples:
+    """Timed gun positions of a whole program (vectorised over strokes).
+
+    ``timing`` None means constant speed at ``params.gun_speed_mm_s``.
+    """
     poses = program.poses
     if len(poses) == 0:
         z = np.zeros((0, 3))
@@ -66,18 +74,29 @@ def gun_samples(program: Program, params: SprayParams) -> GunSamples:
     same = si[1:] == si[:-1]
     step_len = np.where(same, np.linalg.norm(np.diff(pts, axis=0), axis=1), 0.0)
     cum = np.concatenate([[0.0], np.cumsum(step_len)])  # flat across stroke boundaries
+    timing = timing or Timing.constant_speed(params.gun_speed_mm_s)
+    dur = timing.interval_durations_s(program)
     starts = program.stroke_starts
     ends = starts + program.stroke_lengths - 1
     length = cum[ends] - cum[starts]
     moving = length > 1e-9
 
     out_p, out_d, out_t = [], [], []
-    # held strokes: a single pose or no travel
+    # held strokes: no travel; held for their timed duration, or dwell_s when it has none
     held = starts[~moving]
     if len(held):
+        cum_t = np.concatenate([[0.0], np.cumsum(dur)])
+        held_t = (cum_t[ends] - cum_t[starts])[~moving]
         out_p.append(pts[held])
         out_d.append(dirs[held])
-        out_t.append(np.full(len(held), params.dwell_s))
+        out_t.append(np.where(held_t > 0, held_t, params.dwell_s))
+    # zero-length intervals inside moving strokes that the timing gives time
+    pause = np.flatnonzero(same & (step_len <= 1e-9) & (dur > 0))
+    pause = pause[moving[si[pause]]]
+    if len(pause):
+        out_p.append(pts[pause])
+        out_d.append(dirs[pause])
+        out_t.append(dur[pause])
     if moving.any():
         L = length[moving]
         n = np.maximum(np.ceil(L / params.step_mm - 1e-9).astype(np.int64), 1)
@@ -94,5 +113,7 @@ def gun_samples(program: Program, params: SprayParams) -> GunSamples:
         d[bad] = dirs[j[bad]]
         out_p.append(p)
         out_d.append(_unit(d))
-        out_t.append(ds[stroke_of] / params.gun_speed_mm_s)
+        # seconds per mm of the interval each sample falls in
+        pace = np.where(step_len > 0, dur / np.where(step_len > 0, step_len, 1.0), 0.0)
+        out_t.append(ds[stroke_of] * pace[j])
     return GunSamples(np.concatenate(out_p), np.concatenate(out_d), np.concatenate(out_t))

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from paintnet.data.program import Program
+from paintnet.program import Program
 
 
 def paintable_mask(surface: Any, standoff_mm: float, offset_mm: float = 1.0) -> np.ndarray:

@@ -30,11 +30,11 @@ from typing import Any
 import numpy as np
 
 from paintnet.conventions import CATEGORIES, SAMPLE_DT_S, STANDOFF_MM
-from paintnet.data.program import Program
 from paintnet.errors import InputError
 from paintnet.geometry.normalize import max_vertex_distance_mm
 from paintnet.io.atomic import atomic_write_text
 from paintnet.io.trajectory import format_trajectory
+from paintnet.program import Program
 from paintnet.synth import containers, cuboids, shelves, windows
 from paintnet.synth.part import SynthPart
 from paintnet.synth.paths import execute

@@ -34,10 +34,10 @@ from paintnet.eval.pcd import batch_pcd
 from paintnet.io.atomic import atomic_write_text, ensure_outside
 from paintnet.losses import multipath_loss, paintnet_loss
 from paintnet.model.build import build_model, load_modelnet_encoder
+from paintnet.runtime import autocast, resolve_device, resolve_precision
 from paintnet.train import checkpoint as ckpt
 from paintnet.train.config import TrainConfig, config_summary
 from paintnet.train.data import RunSplits, SampleSet, build_sample_sets, make_splits
-from paintnet.train.device import autocast, resolve_device, resolve_precision
 from paintnet.train.distributed import (
     DistInfo,
     all_reduce_mean,

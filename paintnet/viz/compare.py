@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from paintnet.data.program import Program
 from paintnet.io.atomic import atomic_write_text
+from paintnet.program import Program
 from paintnet.viz.html import Scene, format_html
 
 

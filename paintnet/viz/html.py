@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from paintnet.conventions import STANDOFF_MM
-from paintnet.data.program import Program
 from paintnet.io.atomic import atomic_write_text
+from paintnet.program import Program
 
 DEFAULT_MAX_FACES = 40000
 

@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from paintnet.conventions import STANDOFF_MM
-from paintnet.data.program import Program
 from paintnet.io.atomic import atomic_write_bytes
+from paintnet.program import Program
 from paintnet.viz.html import decimate_for_display
 
 DEFAULT_VIEWS: tuple[tuple[str, float, float], ...] = (

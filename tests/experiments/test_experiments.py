@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 import trimesh
 
-from paintnet.data.program import Program
 from paintnet.data.segments import k_star
 from paintnet.experiments import STUDIES
 from paintnet.experiments.backend import pred_poses_for
@@ -20,6 +19,7 @@ from paintnet.experiments.results import markdown_table, pivot
 from paintnet.experiments.runs import RunSpec
 from paintnet.io.layout import read_split
 from paintnet.io.trajectory import write_trajectory
+from paintnet.program import Program
 
 CATS = ("cuboids", "windows", "shelves", "containers")
 

@@ -16,13 +16,13 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from paintnet.data.program import Program
 from paintnet.export import DEFAULT_FILE_NAMES, EXPORTERS, export_program, export_programs
 from paintnet.export.krl import format_krl
 from paintnet.export.rapid import format_rapid
 from paintnet.export.robot import kuka_abc_deg, quaternions_wxyz, tool_rotation
 from paintnet.export.table import format_csv, format_json, read_json_poses
 from paintnet.io.trajectory import read_trajectory
+from paintnet.program import Program
 
 
 @pytest.fixture

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from paintnet.data.program import Program
 from paintnet.io.trajectory import write_trajectory
+from paintnet.program import Program
 
 
 def box_raster_program(extents_mm: np.ndarray, passes: int = 4, poses_per_pass: int = 30) -> Program:

@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from paintnet.data.program import Program
 from paintnet.io.trajectory import write_trajectory
+from paintnet.program import Program
 
 
 def box_program(extents_mm: np.ndarray, passes: int = 3, poses_per_pass: int = 20) -> Program:

@@ -1,10 +1,10 @@
 import numpy as np
 import pytest
 
-from paintnet.data.program import Program
 from paintnet.errors import InputError
 from paintnet.geometry.poses import angle_between
 from paintnet.io.trajectory import HEADER, read_trajectory, write_trajectory
+from paintnet.program import Program
 
 
 def _random_file(path, rng, ids=(0, 1, 2), n=(5, 7, 3)):

@@ -11,10 +11,10 @@ import numpy as np
 
 from paintnet.conventions import GUN_SPEED_MM_S, SAMPLE_DT_S
 from paintnet.data.preprocess import resample_time_uniform
-from paintnet.data.program import Program
 from paintnet.data.segments import make_segments
 from paintnet.geometry.normalize import Normalization
 from paintnet.postprocess.concatenate import link_costs, link_features
+from paintnet.program import Program
 
 SCALE_MM = 900.0
 

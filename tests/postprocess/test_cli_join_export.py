@@ -9,8 +9,8 @@ import pytest
 import trimesh
 
 from paintnet.cli import main
-from paintnet.data.program import Program
 from paintnet.io.trajectory import read_trajectory, write_trajectory
+from paintnet.program import Program
 from tests.postprocess.synthetic_strokes import covered_strokes, expert_segments
 
 

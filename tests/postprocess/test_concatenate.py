@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from paintnet.data.program import Program
 from paintnet.errors import InputError
 from paintnet.geometry.normalize import Normalization
 from paintnet.postprocess.concatenate import (
@@ -20,6 +19,7 @@ from paintnet.postprocess.concatenate import (
     merge_chain,
     segments_from_program,
 )
+from paintnet.program import Program
 from tests.postprocess.synthetic_strokes import covered_strokes, expert_segments
 
 

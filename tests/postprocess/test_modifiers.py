@@ -6,7 +6,6 @@ from functools import partial
 
 import numpy as np
 
-from paintnet.data.program import Program
 from paintnet.postprocess.modifiers import (
     approach_retract_poses,
     build_modifiers,
@@ -18,6 +17,7 @@ from paintnet.postprocess.modifiers import (
     resample_strokes,
     smooth_strokes,
 )
+from paintnet.program import Program
 
 
 def _line(x0: float, x1: float, n: int, y: float = 0.0, d=(0.0, 0.0, -1.0)) -> np.ndarray:

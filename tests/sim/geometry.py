@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from paintnet.data.program import Program
+from paintnet.program import Program
 
 
 def plate(

@@ -9,8 +9,8 @@ import pytest
 import trimesh
 
 from paintnet.cli import main
-from paintnet.data.program import Program
 from paintnet.io.trajectory import write_trajectory
+from paintnet.program import Program
 
 from .geometry import line_stroke
 

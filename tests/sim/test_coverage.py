@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from paintnet.data.program import Program
+from paintnet.program import Program
 from paintnet.sim import (
     SprayParams,
     evaluate_coverage,

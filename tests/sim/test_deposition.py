@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from paintnet.data.program import Program
+from paintnet.program import Program
 from paintnet.sim import SprayParams, prepare_surface, simulate_thickness
 from paintnet.sim.deposition import emitted_rate_um_mm2_s, planar_rate_um_s
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from paintnet.data.program import Program
+from paintnet.program import Program
 from paintnet.sim import SprayParams, gun_samples, prepare_surface, simulate_thickness
 from paintnet.sim.naive import naive_film_um
 

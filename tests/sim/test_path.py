@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from paintnet.data.program import Program
 from paintnet.data.segments import make_segments
 from paintnet.errors import InputError
+from paintnet.program import Program
 from paintnet.sim import (
     SprayParams,
     gun_samples,

@@ -9,8 +9,8 @@ import pytest
 import torch
 
 from paintnet.errors import InputError
+from paintnet.runtime import autocast, cpu_has_bf16, resolve_device, resolve_precision
 from paintnet.train import checkpoint as ck
-from paintnet.train.device import autocast, cpu_has_bf16, resolve_device, resolve_precision
 
 
 def test_precision_auto_follows_the_cpu():

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from paintnet.data.program import Program
+from paintnet.program import Program
 from paintnet.viz.compare import compare_html
 from paintnet.viz.html import Scene, decimate_for_display, format_html, write_html
 

@@ -7,8 +7,8 @@ import pytest
 import trimesh
 
 from paintnet.cli import main
-from paintnet.data.program import Program
 from paintnet.io.trajectory import write_trajectory
+from paintnet.program import Program
 from paintnet.viz.png import render_png, stroke_colours
 
 pytest.importorskip("matplotlib")

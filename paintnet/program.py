@@ -1,0 +1,230 @@
+"""A painting *program*: the ordered strokes of one part (flat poses plus stroke indices) and
+its :class:`Timing`, the value types every stage shares (so they sit below ``io``)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from paintnet.config_keys import reject_unknown_keys
+from paintnet.conventions import AIR_SPEED_MM_S, GUN_SPEED_MM_S, POSE_DIM, STANDOFF_MM
+
+
+@dataclass(frozen=True, eq=False)
+class Program:
+    """Strokes of one part.
+
+    ``poses`` is ``(N, 6)`` float64 (deposit point in mm, unit spray direction), strokes stored
+    contiguously in execution order; ``stroke_index`` ``(N,)`` gives each pose's 0-based stroke
+    index (non-decreasing, contiguous); ``stroke_ids`` ``(S,)`` keeps the ids the strokes had in
+    their file, so they can be written back unchanged.
+    """
+
+    poses: np.ndarray
+    stroke_index: np.ndarray
+    stroke_ids: np.ndarray
+
+    def __post_init__(self) -> None:
+        p = np.asarray(self.poses, dtype=np.float64).reshape(-1, POSE_DIM)
+        si = np.asarray(self.stroke_index, dtype=np.int64).reshape(-1)
+        ids = np.asarray(self.stroke_ids, dtype=np.int64).reshape(-1)
+        if len(si) != len(p):
+            raise ValueError(f"{len(p)} poses but {len(si)} stroke indices")
+        if len(p):
+            if si[0] != 0 or np.any(np.diff(si) < 0) or np.any(np.diff(si) > 1):
+                raise ValueError("stroke_index must be 0-based, contiguous and non-decreasing")
+            if si[-1] + 1 != len(ids):
+                raise ValueError(f"{si[-1] + 1} strokes but {len(ids)} stroke ids")
+        elif len(ids):
+            raise ValueError("an empty program has no stroke ids")
+        object.__setattr__(self, "poses", p)
+        object.__setattr__(self, "stroke_index", si)
+        object.__setattr__(self, "stroke_ids", ids)
+
+    @classmethod
+    def from_strokes(
+        cls, strokes: Sequence[np.ndarray], stroke_ids: Sequence[int] | None = None
+    ) -> Program:
+        """Build from a list of ``(n_i, 6)`` arrays; empty strokes are skipped."""
+        kept = [np.asarray(s, dtype=np.float64).reshape(-1, POSE_DIM) for s in strokes]
+        ids_in = list(range(len(kept))) if stroke_ids is None else list(stroke_ids)
+        if len(ids_in) != len(kept):
+            raise ValueError("one stroke id per stroke is needed")
+        pairs = [(s, i) for s, i in zip(kept, ids_in, strict=True) if len(s)]
+        if not pairs:
+            return cls.empty()
+        poses = np.concatenate([s for s, _ in pairs])
+        index = np.concatenate([np.full(len(s), k) for k, (s, _) in enumerate(pairs)])
+        return cls(poses, index, np.array([i for _, i in pairs]))
+
+    @classmethod
+    def empty(cls) -> Program:
+        return cls(np.zeros((0, POSE_DIM)), np.zeros(0, np.int64), np.zeros(0, np.int64))
+
+    @property
+    def num_poses(self) -> int:
+        return len(self.poses)
+
+    @property
+    def num_strokes(self) -> int:
+        return len(self.stroke_ids)
+
+    @property
+    def stroke_lengths(self) -> np.ndarray:
+        """Poses per stroke, ``(S,)``."""
+        return np.bincount(self.stroke_index, minlength=self.num_strokes)
+
+    @property
+    def stroke_starts(self) -> np.ndarray:
+        """Index of each stroke's first pose, ``(S,)``."""
+        return np.concatenate([[0], np.cumsum(self.stroke_lengths)[:-1]]).astype(np.int64)
+
+    def strokes(self) -> list[np.ndarray]:
+        """The strokes as a list of ``(n_i, 6)`` views."""
+        bounds = np.cumsum(self.stroke_lengths)[:-1]
+        return list(np.split(self.poses, bounds)) if self.num_poses else []
+
+    def stroke_path_lengths_mm(self) -> np.ndarray:
+        """Polyline length of each stroke's deposit points, ``(S,)`` mm."""
+        out = np.zeros(self.num_strokes)
+        for k, s in enumerate(self.strokes()):
+            out[k] = np.linalg.norm(np.diff(s[:, :3], axis=0), axis=1).sum()
+        return out
+
+    def with_poses(self, poses: np.ndarray) -> Program:
+        """Same strokes, new pose values (e.g. after smoothing)."""
+        return Program(poses, self.stroke_index, self.stroke_ids)
+
+
+TIMING_RULES: tuple[str, ...] = ("constant-speed", "per-pose", "per-stroke-speed")
+
+
+@dataclass(frozen=True)
+class Timing:
+    """How a program is meant to be executed: time along every stroke and between strokes.
+
+    PaintNet ``trajectory.txt`` has no time column, so a program's timing travels beside it (in
+    the sidecar JSON of predictions and plans, and in the richer export formats).
+
+    Rules:
+        ``constant-speed``: the deposit point travels every stroke at ``gun_speed_mm_s``.
+        ``per-pose``: consecutive poses of a stroke are ``seconds_per_pose`` apart, so the pose
+            spacing carries the speed (PaintNet data is resampled uniformly in time).
+        ``per-stroke-speed``: stroke ``k`` is travelled at ``stroke_speeds_mm_s[k]`` (planned
+            programs, re-timed per stroke to level the film).
+
+    Gun-off moves between strokes go straight from nozzle to nozzle at ``air_speed_mm_s``.
+    """
+
+    rule: str = "constant-speed"
+    gun_speed_mm_s: float | None = GUN_SPEED_MM_S
+    seconds_per_pose: float | None = None
+    stroke_speeds_mm_s: tuple[float, ...] | None = None
+    air_speed_mm_s: float = AIR_SPEED_MM_S
+
+    def __post_init__(self) -> None:
+        if self.rule not in TIMING_RULES:
+            raise ValueError(f"unknown timing rule {self.rule!r}; use one of {TIMING_RULES}")
+        needed = {
+            "constant-speed": "gun_speed_mm_s",
+            "per-pose": "seconds_per_pose",
+            "per-stroke-speed": "stroke_speeds_mm_s",
+        }[self.rule]
+        if getattr(self, needed) is None:
+            raise ValueError(f"timing rule {self.rule!r} needs {needed}")
+        if self.stroke_speeds_mm_s is not None:
+            object.__setattr__(
+                self, "stroke_speeds_mm_s", tuple(float(v) for v in self.stroke_speeds_mm_s)
+            )
+        values = [self.air_speed_mm_s]
+        values += [v for v in (self.gun_speed_mm_s, self.seconds_per_pose) if v is not None]
+        values += list(self.stroke_speeds_mm_s or ())
+        if not all(math.isfinite(v) and v > 0 for v in values):
+            raise ValueError(f"timing values must be positive and finite: {self}")
+
+    @classmethod
+    def constant_speed(
+        cls, gun_speed_mm_s: float = GUN_SPEED_MM_S, air_speed_mm_s: float = AIR_SPEED_MM_S
+    ) -> Timing:
+        return cls("constant-speed", gun_speed_mm_s=gun_speed_mm_s, air_speed_mm_s=air_speed_mm_s)
+
+    @classmethod
+    def per_pose(cls, seconds_per_pose: float, air_speed_mm_s: float = AIR_SPEED_MM_S) -> Timing:
+        return cls(
+            "per-pose",
+            gun_speed_mm_s=None,
+            seconds_per_pose=seconds_per_pose,
+            air_speed_mm_s=air_speed_mm_s,
+        )
+
+    @classmethod
+    def per_stroke_speed(
+        cls, stroke_speeds_mm_s: Sequence[float], air_speed_mm_s: float = AIR_SPEED_MM_S
+    ) -> Timing:
+        return cls(
+            "per-stroke-speed",
+            gun_speed_mm_s=None,
+            stroke_speeds_mm_s=tuple(stroke_speeds_mm_s),
+            air_speed_mm_s=air_speed_mm_s,
+        )
+
+    def interval_durations_s(self, program: Program) -> np.ndarray:
+        """Seconds from pose ``i`` to pose ``i + 1``, ``(N - 1,)``; 0 across stroke boundaries."""
+        si = program.stroke_index
+        same = si[1:] == si[:-1]
+        step = np.linalg.norm(np.diff(program.poses[:, :3], axis=0), axis=1)
+        if self.rule == "per-pose":
+            dur = np.full(len(step), float(self.seconds_per_pose or 0.0))
+        elif self.rule == "constant-speed":
+            dur = step / float(self.gun_speed_mm_s or 1.0)
+        else:
+            speeds = np.asarray(self.stroke_speeds_mm_s, dtype=np.float64)
+            if len(speeds) != program.num_strokes:
+                raise ValueError(
+                    f"timing has {len(speeds)} stroke speeds for {program.num_strokes} strokes"
+                )
+            dur = step / speeds[si[:-1]] if len(step) else step
+        return np.where(same, dur, 0.0)
+
+    def spray_time_s(self, program: Program) -> float:
+        """Gun-on time of the whole program (single-pose strokes count 0 here)."""
+        return float(self.interval_durations_s(program).sum())
+
+    def air_moves_mm(self, program: Program, standoff_mm: float = STANDOFF_MM) -> np.ndarray:
+        """Nozzle-to-nozzle distance of each move between consecutive strokes, ``(S - 1,)``."""
+        if program.num_strokes < 2:
+            return np.zeros(0)
+        nozzle = program.poses[:, :3] - standoff_mm * program.poses[:, 3:]
+        starts = program.stroke_starts
+        ends = starts + program.stroke_lengths - 1
+        return np.linalg.norm(nozzle[starts[1:]] - nozzle[ends[:-1]], axis=1)
+
+    def air_time_s(self, program: Program, standoff_mm: float = STANDOFF_MM) -> float:
+        return float(self.air_moves_mm(program, standoff_mm).sum() / self.air_speed_mm_s)
+
+    def cycle_time_s(self, program: Program, standoff_mm: float = STANDOFF_MM) -> float:
+        """Spray time plus straight air moves between strokes."""
+        return self.spray_time_s(program) + self.air_time_s(program, standoff_mm)
+
+    def pose_times_s(self, program: Program, standoff_mm: float = STANDOFF_MM) -> np.ndarray:
+        """Seconds from program start at which the gun reaches each pose (air moves included)."""
+        if program.num_poses == 0:
+            return np.zeros(0)
+        steps = self.interval_durations_s(program).copy()
+        boundary = np.flatnonzero(program.stroke_index[1:] != program.stroke_index[:-1])
+        steps[boundary] = self.air_moves_mm(program, standoff_mm) / self.air_speed_mm_s
+        return np.concatenate([[0.0], np.cumsum(steps)])
+
+    def to_dict(self) -> dict[str, object]:
+        d = asdict(self)
+        if self.stroke_speeds_mm_s is not None:
+            d["stroke_speeds_mm_s"] = list(self.stroke_speeds_mm_s)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, object]) -> Timing:
+        reject_unknown_keys(cls, d, "timing")
+        return cls(**d)  # type: ignore[arg-type]
