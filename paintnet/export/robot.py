@@ -2,8 +2,11 @@
 
 Robot programs describe the *nozzle* (the TCP), not the deposit point: the TCP sits
 ``standoff_mm`` behind the deposit point, at ``p − standoff_mm · d``. Its orientation is a tool
-frame with one axis along the spray direction ``d`` and the roll about ``d`` left as the minimal
-rotation (a conic gun is symmetric about its axis):
+frame with one axis along the spray direction ``d``; the roll about ``d`` is free (a conic gun is
+symmetric about its axis) and is parallel-transported along each stroke
+(:func:`paintnet.geometry.frames.transported_frames`: the first pose of a stroke takes the minimal
+rotation from ``e_x``, each next frame turns exactly as much as the spray direction does, so no
+roll flip inside a paint pass):
 
 * ``tool_axis="x"``: the tool x axis is ``d`` (PaintNet's own frame, and KUKA's convention that
   the tool's working direction is +X);
@@ -16,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from paintnet.geometry.frames import transported_frames
 from paintnet.geometry.poses import direction_to_rotation
 from paintnet.program import Program
 
@@ -29,14 +33,28 @@ def tcp_positions_mm(poses: np.ndarray, standoff_mm: float) -> np.ndarray:
     return p[:, :3] - standoff_mm * p[:, 3:6]
 
 
-def tool_rotation(directions: np.ndarray, tool_axis: str = "x") -> Rotation:
-    """Tool frames whose ``tool_axis`` axis is each unit direction (roll: minimal rotation)."""
-    r = direction_to_rotation(directions)
+def tool_rotation(
+    directions: np.ndarray, tool_axis: str = "x", stroke_index: np.ndarray | None = None
+) -> Rotation:
+    """Tool frames whose ``tool_axis`` axis is each unit direction.
+
+    Roll: transported along the strokes given by ``stroke_index`` (``(N,)``), or the minimal
+    rotation from ``e_x`` for each direction alone when it is None.
+    """
+    if stroke_index is None:
+        r = direction_to_rotation(directions)
+    else:
+        r = transported_frames(directions, stroke_index)
     if tool_axis == "x":
         return r
     if tool_axis == "z":
         return r * _X_TO_Z
     raise ValueError(f"tool_axis must be one of {TOOL_AXES}, got {tool_axis!r}")
+
+
+def program_tool_rotation(program: Program, tool_axis: str = "x") -> Rotation:
+    """The tool frame of every pose of ``program`` (``(N,)``), roll transported along strokes."""
+    return tool_rotation(program.poses[:, 3:6], tool_axis, program.stroke_index)
 
 
 def quaternions_wxyz(rotation: Rotation) -> np.ndarray:

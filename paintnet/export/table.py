@@ -2,8 +2,9 @@
 
 Columns ``stroke_id, x, y, z, dx, dy, dz, qw, qx, qy, qz``: the deposit point (mm, part frame),
 the unit spray direction, and the unit quaternion (scalar first, ``w ≥ 0``) of the tool frame
-whose x axis is the spray direction (minimal rotation from ``e_x``; see
-:func:`paintnet.geometry.poses.direction_to_quaternion_wxyz`). Rows are in execution order.
+whose x axis is the spray direction, its roll parallel-transported along each stroke (the first
+pose of a stroke: minimal rotation from ``e_x``; see
+:func:`paintnet.geometry.frames.transported_frames`). Rows are in execution order.
 
 Per-stroke ``num_poses, length_mm, duration_s`` (at ``gun_speed_mm_s``) go, for CSV, to a second
 file ``<stem>_strokes.csv`` next to the pose file (a plain table stays a plain table: no comment
@@ -19,8 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from paintnet.conventions import GUN_SPEED_MM_S
-from paintnet.export.robot import fmt, stroke_stats
-from paintnet.geometry.poses import direction_to_quaternion_wxyz
+from paintnet.export.robot import fmt, program_tool_rotation, quaternions_wxyz, stroke_stats
 from paintnet.io.atomic import atomic_write_text
 from paintnet.program import Program
 
@@ -32,7 +32,7 @@ _POS_DEC, _UNIT_DEC = 4, 8
 def _pose_rows(program: Program) -> list[list[str]]:
     if program.num_poses == 0:
         raise ValueError("cannot export an empty program")
-    q = direction_to_quaternion_wxyz(program.poses[:, 3:6])
+    q = quaternions_wxyz(program_tool_rotation(program, "x"))
     ids = program.stroke_ids[program.stroke_index]
     rows = []
     for sid, p, qq in zip(ids, program.poses, q):
