@@ -6,11 +6,13 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 
 from paintnet.config_keys import reject_unknown_keys
 from paintnet.conventions import AIR_SPEED_MM_S, GUN_SPEED_MM_S, POSE_DIM, STANDOFF_MM
+from paintnet.errors import InputError
 
 
 @dataclass(frozen=True, eq=False)
@@ -135,6 +137,10 @@ class Timing:
         }[self.rule]
         if getattr(self, needed) is None:
             raise ValueError(f"timing rule {self.rule!r} needs {needed}")
+        # only the rule's own value is kept, so a saved timing cannot be read two ways
+        for name in ("gun_speed_mm_s", "seconds_per_pose", "stroke_speeds_mm_s"):
+            if name != needed:
+                object.__setattr__(self, name, None)
         if self.stroke_speeds_mm_s is not None:
             object.__setattr__(
                 self, "stroke_speeds_mm_s", tuple(float(v) for v in self.stroke_speeds_mm_s)
@@ -226,5 +232,59 @@ class Timing:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, object]) -> Timing:
+        """Inverse of :meth:`to_dict`; anything malformed is an :class:`InputError`."""
+        if not isinstance(d, Mapping):
+            raise InputError(f"timing must be a JSON object, got {type(d).__name__}")
         reject_unknown_keys(cls, d, "timing")
-        return cls(**d)  # type: ignore[arg-type]
+        try:
+            return cls(**d)  # type: ignore[arg-type]
+        except (TypeError, ValueError) as e:
+            raise InputError(f"bad timing {dict(d)}: {e}") from None
+
+    def describe(self) -> dict[str, object]:
+        """The rule and its one value, as reports state them (``timing`` + the value's key)."""
+        key = {
+            "constant-speed": "gun_speed_mm_s",
+            "per-pose": "seconds_per_pose",
+            "per-stroke-speed": "stroke_speeds_mm_s",
+        }[self.rule]
+        value = getattr(self, key)
+        return {"timing": self.rule, key: list(value) if isinstance(value, tuple) else value}
+
+    def summary(self, program: Program, standoff_mm: float = STANDOFF_MM) -> dict[str, object]:
+        """:meth:`describe` plus the program's spray, air and cycle time (sidecars, reports)."""
+        return {
+            **self.describe(),
+            "air_speed_mm_s": self.air_speed_mm_s,
+            "spray_time_s": self.spray_time_s(program),
+            "air_time_s": self.air_time_s(program, standoff_mm),
+            "cycle_time_s": self.cycle_time_s(program, standoff_mm),
+        }
+
+    def label(self) -> str:
+        """One line for tables and logs, e.g. ``per-pose (0.0123 s/pose)``."""
+        if self.rule == "per-pose":
+            return f"per-pose ({self.seconds_per_pose:.4g} s/pose)"
+        if self.rule == "constant-speed":
+            return f"constant speed ({self.gun_speed_mm_s:.4g} mm/s)"
+        return f"per-stroke speed ({len(self.stroke_speeds_mm_s or ())} strokes)"
+
+
+def read_timing(path: str | Path) -> Timing:
+    """The ``"timing"`` key of a sidecar JSON (``prediction.json``, ``plan.json``, ...).
+
+    Every sidecar that travels with a program stores its :class:`Timing` there
+    (``Timing.to_dict()``); a file without it is an :class:`InputError`, never a silent default.
+    """
+    import json
+
+    try:
+        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError) as e:
+        raise InputError(f"cannot read timing ({e})", path) from None
+    if not isinstance(doc, dict) or "timing" not in doc:
+        raise InputError('no "timing" key (expected a sidecar written by paintnet)', path)
+    try:
+        return Timing.from_dict(doc["timing"])
+    except InputError as e:
+        raise InputError(e.message, path) from None

@@ -88,3 +88,20 @@ def resample_equal_spaced(
                 keep[i] = True
                 last = poses_model[i]
     return poses_model[keep], stroke_index[keep]
+
+
+def seconds_per_resampled_pose(
+    stroke_index: np.ndarray, resampled_stroke_index: np.ndarray, dt_s: float
+) -> float | None:
+    """Spray seconds each resampled pose stands for: the program's gun-on time (``dt_s`` per
+    recorded pose interval inside a stroke) over the resampled intervals inside a stroke.
+
+    Time-uniform resampling of ``T`` poses to ``L`` gives about ``dt_s (T−1)/(L−1)``; this is
+    the time per pose that per-pose timing gives a predicted segment (:class:`paintnet.program.Timing`).
+    None when no resampled stroke has two poses.
+    """
+    si = np.asarray(stroke_index)
+    ri = np.asarray(resampled_stroke_index)
+    spray = dt_s * int(np.count_nonzero(si[1:] == si[:-1]))
+    intervals = int(np.count_nonzero(ri[1:] == ri[:-1]))
+    return spray / intervals if intervals else None

@@ -3,12 +3,14 @@
 Each stroke is treated as a polyline through its deposit points, travelled as its
 :class:`~paintnet.program.Timing` says (default: constant ``gun_speed_mm_s``; per-pose timing moves
 from pose to pose in ``seconds_per_pose``, so each interval has the speed its length implies). It
-is re-sampled at ``n = ceil(L / step_mm)`` equal arc-length intervals and
-one gun position is placed at the middle of each (midpoint rule), held for ``(L/n) / speed``
-seconds at the speed of the pose interval it falls in; the spray direction is interpolated linearly between the two neighbouring poses and
-re-normalised. The film therefore depends on the path, not on how densely it was sampled. A
-stroke of a single pose is held at its pose for ``dwell_s``; a zero-length interval that the timing
-gives time (repeated poses under per-pose timing) is held at its pose for that time.
+is re-sampled at ``n = ceil(L / step_mm)`` equal arc-length cells and one gun position is placed
+at the middle of each (midpoint rule), held for the time the timing spends on that cell (travel
+time is linear in arc length inside each pose interval, so every interval keeps its time exactly;
+at constant speed this is ``(L/n) / speed``). The spray direction is interpolated linearly
+between the two neighbouring poses and re-normalised. The film therefore depends on the path and
+its timing, not on how densely it was sampled. A stroke of a single pose is held at its pose for
+``dwell_s``; a zero-length interval that the timing gives time (the deposit point pausing while
+the gun swings, repeated poses under per-pose timing) is held at its point for that time.
 
 Unordered predicted segments are simulated by making each segment its own stroke
 (:func:`segments_program`).
@@ -54,6 +56,19 @@ def _unit(d: np.ndarray) -> np.ndarray:
     return d / np.where(n > 0, n, 1.0)
 
 
+def _interval_at(cum: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Index ``j`` of the pose interval ``[cum[j], cum[j+1]]`` holding arc length ``s``."""
+    return np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(cum) - 2)
+
+
+def _travel_time(
+    cum: np.ndarray, cum_t: np.ndarray, pace: np.ndarray, s: np.ndarray
+) -> np.ndarray:
+    """Time at arc length ``s``: linear in ``s`` inside each pose interval."""
+    j = _interval_at(cum, s)
+    return cum_t[j] + (s - cum[j]) * pace[j]
+
+
 def gun_samples(
     program: Program, params: SprayParams, timing: Timing | None = None
 ) -> GunSamples:
@@ -90,12 +105,16 @@ def gun_samples(
         out_p.append(pts[held])
         out_d.append(dirs[held])
         out_t.append(np.where(held_t > 0, held_t, params.dwell_s))
-    # zero-length intervals inside moving strokes that the timing gives time
+    # zero-length intervals inside moving strokes that the timing gives time: held at their
+    # point, spraying along the mean of the two directions (a gun swinging about an edge)
     pause = np.flatnonzero(same & (step_len <= 1e-9) & (dur > 0))
     pause = pause[moving[si[pause]]]
     if len(pause):
+        mid = dirs[pause] + dirs[pause + 1]
+        bad = np.linalg.norm(mid, axis=1) < 1e-9
+        mid[bad] = dirs[pause[bad]]
         out_p.append(pts[pause])
-        out_d.append(dirs[pause])
+        out_d.append(_unit(mid))
         out_t.append(dur[pause])
     if moving.any():
         L = length[moving]
@@ -103,9 +122,9 @@ def gun_samples(
         ds = L / n
         stroke_of = np.repeat(np.arange(len(L)), n)
         local = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)
-        s = cum[starts[moving]][stroke_of] + (local + 0.5) * ds[stroke_of]
-        j = np.searchsorted(cum, s, side="right") - 1
-        j = np.clip(j, 0, len(pts) - 2)
+        s0 = cum[starts[moving]][stroke_of]
+        s = s0 + (local + 0.5) * ds[stroke_of]
+        j = _interval_at(cum, s)
         t = ((s - cum[j]) / np.where(step_len[j] > 0, step_len[j], 1.0))[:, None]
         p = pts[j] + t * (pts[j + 1] - pts[j])
         d = dirs[j] + t * (dirs[j + 1] - dirs[j])
@@ -113,7 +132,15 @@ def gun_samples(
         d[bad] = dirs[j[bad]]
         out_p.append(p)
         out_d.append(_unit(d))
-        # seconds per mm of the interval each sample falls in
-        pace = np.where(step_len > 0, dur / np.where(step_len > 0, step_len, 1.0), 0.0)
-        out_t.append(ds[stroke_of] * pace[j])
+        # Each sample holds the time the timing spends on its arc-length cell: the travel time
+        # T(s) is piecewise linear in arc length (pose times at the pose arc lengths), so a
+        # stroke whose pose spacing varies under per-pose timing keeps every interval's time
+        # exactly; at constant speed this is (L/n) / speed.
+        moved = np.where(step_len > 1e-9, dur, 0.0)
+        cum_t = np.concatenate([[0.0], np.cumsum(moved)])
+        pace = moved / np.where(step_len > 1e-9, step_len, 1.0)
+        half = 0.5 * ds[stroke_of]
+        lo = np.maximum(s - half, s0)
+        hi = s + half
+        out_t.append(_travel_time(cum, cum_t, pace, hi) - _travel_time(cum, cum_t, pace, lo))
     return GunSamples(np.concatenate(out_p), np.concatenate(out_d), np.concatenate(out_t))
