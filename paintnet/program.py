@@ -288,3 +288,58 @@ def read_timing(path: str | Path) -> Timing:
         return Timing.from_dict(doc["timing"])
     except InputError as e:
         raise InputError(e.message, path) from None
+
+
+def choose_timing(
+    rule: str | None = None,
+    seconds_per_pose: float | None = None,
+    gun_speed_mm_s: float | None = None,
+    from_file: Timing | None = None,
+    default_gun_speed_mm_s: float = GUN_SPEED_MM_S,
+) -> Timing:
+    """The timing a command runs a program with, from its options (the ``--timing`` flags).
+
+    ``rule`` None takes the rule of ``from_file`` (a sidecar's timing), else constant speed —
+    the default for files without time. Values given explicitly win over the file's; a value
+    that the rule does not use is an :class:`InputError` rather than silently ignored.
+    """
+    try:
+        return _choose_timing(
+            rule, seconds_per_pose, gun_speed_mm_s, from_file, default_gun_speed_mm_s
+        )
+    except InputError:
+        raise
+    except ValueError as e:  # a non-positive or non-finite value
+        raise InputError(str(e)) from None
+
+
+def _choose_timing(
+    rule: str | None,
+    seconds_per_pose: float | None,
+    gun_speed_mm_s: float | None,
+    from_file: Timing | None,
+    default_gun_speed_mm_s: float,
+) -> Timing:
+    f = from_file
+    rule = rule or (f.rule if f is not None else "constant-speed")
+    air = f.air_speed_mm_s if f is not None else AIR_SPEED_MM_S
+    if rule == "per-pose":
+        s = seconds_per_pose
+        if s is None and f is not None and f.rule == "per-pose":
+            s = f.seconds_per_pose
+        if s is None:
+            raise InputError(
+                "per-pose timing needs --seconds-per-pose S or --timing-from a sidecar that "
+                "stores seconds_per_pose (e.g. a prediction.json)"
+            )
+        return Timing.per_pose(s, air)
+    if seconds_per_pose is not None:
+        raise InputError(f"--seconds-per-pose only applies to per-pose timing, not {rule}")
+    if rule == "constant-speed":
+        v = gun_speed_mm_s
+        if v is None and f is not None and f.rule == "constant-speed":
+            v = f.gun_speed_mm_s
+        return Timing.constant_speed(v if v is not None else default_gun_speed_mm_s, air)
+    if rule == "per-stroke-speed" and f is not None and f.rule == rule:
+        return f
+    raise InputError(f"timing {rule!r} can only come from a sidecar (--timing-from)")

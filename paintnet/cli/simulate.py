@@ -35,6 +35,31 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--two-sided", action="store_true", default=None, help="paint faces whatever their winding"
     )
+    t = p.add_argument_group("timing (how fast the gun moves along each stroke)")
+    t.add_argument(
+        "--timing",
+        choices=("constant-speed", "per-pose"),
+        help="constant-speed: every stroke at --gun-speed-mm-s (default for files without "
+        "time); per-pose: --seconds-per-pose between consecutive poses, so pose spacing "
+        "carries the speed (PaintNet data is resampled uniformly in time). Default: the "
+        "--timing-from file's rule, else constant-speed",
+    )
+    t.add_argument("--seconds-per-pose", type=float, help="seconds between poses (per-pose)")
+    t.add_argument(
+        "--timing-from",
+        help="sidecar JSON whose \"timing\" key to use (prediction.json, plan.json, ...)",
+    )
+    t.add_argument(
+        "--reference-timing",
+        choices=("constant-speed", "per-pose"),
+        help="how the --reference program runs (default: the same rule as the program; "
+        "per-pose uses --reference-seconds-per-pose)",
+    )
+    t.add_argument(
+        "--reference-seconds-per-pose",
+        type=float,
+        help="default 0.004: PaintNet programs are recorded every 4 ms",
+    )
     p.add_argument("--no-png", action="store_true", help="skip coverage.png")
 
 
@@ -58,13 +83,17 @@ PARAM_FLAGS = (
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from paintnet.conventions import SAMPLE_DT_S
     from paintnet.errors import InputError
     from paintnet.io.atomic import ensure_outside
     from paintnet.io.mesh import load_mesh
     from paintnet.io.trajectory import read_trajectory
+    from paintnet.program import choose_timing, read_timing
     from paintnet.sim import SprayParams, simulate_part, write_report
 
-    inputs = [x for x in (args.mesh, args.trajectory, args.reference, args.params) if x]
+    inputs = [
+        x for x in (args.mesh, args.trajectory, args.reference, args.params, args.timing_from) if x
+    ]
     ensure_outside(args.out, inputs)
     values: dict[str, object] = {}
     if args.params:
@@ -79,11 +108,39 @@ def run(args: argparse.Namespace) -> int:
     mesh = load_mesh(args.mesh)
     program = read_trajectory(args.trajectory)
     reference = read_trajectory(args.reference) if args.reference else None
-    result = simulate_part(mesh, program, reference, params)
-    files = {"mesh": args.mesh, "trajectory": args.trajectory, "reference": args.reference}
+    timing = choose_timing(
+        args.timing,
+        args.seconds_per_pose,
+        args.gun_speed_mm_s,
+        read_timing(args.timing_from) if args.timing_from else None,
+        params.gun_speed_mm_s,
+    )
+    ref_rule = args.reference_timing or timing.rule
+    ref_timing = choose_timing(
+        ref_rule,
+        (args.reference_seconds_per_pose or SAMPLE_DT_S)
+        if ref_rule == "per-pose"
+        else args.reference_seconds_per_pose,
+        params.gun_speed_mm_s,
+    )
+    result = simulate_part(mesh, program, reference, params, timing, ref_timing)
+    files = {
+        "mesh": args.mesh,
+        "trajectory": args.trajectory,
+        "reference": args.reference,
+        "timing_from": args.timing_from,
+    }
     report = write_report(
         args.out, result, {k: str(v) for k, v in files.items() if v}, png=not args.no_png
     )
-    keys = ("pc_percent", "pc_area_percent", "mean_film_um", "film_cv", "overspray_percent")
+    keys = (
+        "timing",
+        "spray_time_s",
+        "pc_percent",
+        "pc_area_percent",
+        "mean_film_um",
+        "film_cv",
+        "overspray_percent",
+    )
     print(json.dumps({k: report.get(k) for k in keys}))
     return 0

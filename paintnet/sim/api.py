@@ -47,6 +47,16 @@ def _surface(mesh: Any, params: SprayParams) -> Surface:
     return prepare_surface(mesh, params)
 
 
+def _timing_metrics(
+    program: Program, timing: Timing | None, params: SprayParams, spray_time_s: float
+) -> dict[str, Any]:
+    """The timing a film was simulated with: rule, its value, and the cycle time (spray time
+    as integrated, single-pose dwells included, plus the air moves between strokes)."""
+    t = timing or Timing.constant_speed(params.gun_speed_mm_s)
+    air = t.air_time_s(program, params.standoff_mm)
+    return {**t.describe(), "air_speed_mm_s": t.air_speed_mm_s, "cycle_time_s": spray_time_s + air}
+
+
 def simulate_thickness(
     mesh: Any, program: Program, params: SprayParams | None = None, timing: Timing | None = None
 ) -> np.ndarray:
@@ -83,6 +93,7 @@ def simulate_part(
     )
     metrics["gun_positions"] = len(samples)
     metrics["spray_time_s"] = float(samples.dt_s.sum())
+    metrics.update(_timing_metrics(program, timing, params, metrics["spray_time_s"]))
     ref_film = None
     if reference_program is not None:
         ref_samples = gun_samples(reference_program, params, reference_timing)
@@ -104,6 +115,9 @@ def simulate_part(
         )
         ref_metrics["gun_positions"] = len(ref_samples)
         ref_metrics["spray_time_s"] = float(ref_samples.dt_s.sum())
+        ref_metrics.update(
+            _timing_metrics(reference_program, reference_timing, params, ref_metrics["spray_time_s"])
+        )
         metrics["reference"] = ref_metrics
     else:
         metrics["pc_percent"] = None

@@ -1,7 +1,9 @@
 """Writing a simulation to disk: report.json, thickness.npy, coverage.ply, coverage.png.
 
-* ``report.json``: metrics (see :mod:`paintnet.sim.coverage`), the :class:`SprayParams` used, the
-  surface resolution and the inputs; NaN is written as ``null``.
+* ``report.json``: metrics (see :mod:`paintnet.sim.coverage`), the timing the program was run
+  with (``timing`` = its rule, ``seconds_per_pose`` or ``gun_speed_mm_s``, ``spray_time_s``,
+  ``cycle_time_s``; the reference's under ``metrics.reference``), the :class:`SprayParams` used,
+  the surface resolution and the inputs; NaN is written as ``null``.
 * ``thickness.npy``: film (µm, float64) per vertex of the mesh *as stored in its file*, i.e. the
   first ``num_original`` evaluation vertices; ``thickness_eval.npy`` holds every evaluation vertex
   (``reference_thickness*.npy`` likewise when a reference was simulated).
@@ -30,6 +32,15 @@ GREEN = np.array([0.0, 0.5, 0.0])
 YELLOW = np.array([1.0, 0.92, 0.0])
 GREY = np.array([0.62, 0.62, 0.62])
 MAX_PLOT_FACES = 30_000
+TIMING_KEYS = (
+    "timing",
+    "seconds_per_pose",
+    "gun_speed_mm_s",
+    "stroke_speeds_mm_s",
+    "air_speed_mm_s",
+    "spray_time_s",
+    "cycle_time_s",
+)
 
 
 def film_scale_um(film_um: np.ndarray) -> float:
@@ -157,6 +168,8 @@ def write_report(
     s = result.surface
     report = {
         "metrics": result.metrics,
+        # the rule the film was simulated with and its one value (seconds_per_pose, ...)
+        **{k: result.metrics[k] for k in TIMING_KEYS if k in result.metrics},
         **{
             k: result.metrics.get(k)
             for k in (
