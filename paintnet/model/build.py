@@ -33,11 +33,16 @@ def build_model(cfg: ModelConfig, seed: int | None = None) -> PaintNetPlanner:
 
     The seed is applied inside a forked RNG, so the caller's global torch RNG is untouched.
     """
+    cls = PaintNetPlanner
+    if cfg.kind == "masks":
+        from paintnet.model.masks import PathMaskPlanner
+
+        cls = PathMaskPlanner
     if seed is None:
-        return PaintNetPlanner(cfg)
+        return cls(cfg)
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(seed)
-        return PaintNetPlanner(cfg)
+        return cls(cfg)
 
 
 def compile_model(model: PaintNetPlanner, **compile_kwargs) -> PaintNetPlanner:

@@ -17,7 +17,7 @@ from paintnet.conventions import LAMBDA_POINTS, OVERLAP, WEIGHT_ORIENT
 from paintnet.data.segments import k_star
 from paintnet.errors import InputError
 
-KINDS = ("segments", "multipath")
+KINDS = ("segments", "multipath", "masks")
 OPS_BACKENDS = ("auto", "numba", "torch")
 
 
@@ -96,7 +96,8 @@ class ModelConfig:
 
     ``kind="segments"`` predicts ``num_segments`` (K*) segments of ``lambda_points`` poses
     (λ = 1 is the point-wise baseline); ``kind="multipath"`` predicts ``num_strokes`` strokes of
-    ``stroke_points`` poses (the multi-path regression baseline).
+    ``stroke_points`` poses (the multi-path regression baseline); ``kind="masks"`` predicts K*
+    segments plus, for each, logits over ``num_paths`` path queries (:mod:`paintnet.model.masks`).
     """
 
     kind: str = "segments"
@@ -112,6 +113,10 @@ class ModelConfig:
     fps_start: int = 0
     direction_eps: float = 1e-6
     """Guard of the direction normalisation: ``v / sqrt(|v|² + eps²)`` (bounded gradient at 0)."""
+    num_paths: int = 8
+    """``kind="masks"``: path queries Q, the most strokes a part can get (cuboids have 6)."""
+    mask_hidden: int = 128
+    """``kind="masks"``: width of the path-mask head's MLPs."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
@@ -128,11 +133,15 @@ class ModelConfig:
             raise InputError(f"dropout must be in [0, 1), got {self.dropout}")
         if self.weight_orient <= 0:
             raise InputError(f"weight_orient must be > 0, got {self.weight_orient}")
+        if self.num_paths < 1 or self.mask_hidden < 1:
+            raise InputError(
+                f"num_paths and mask_hidden must be >= 1, got {self.num_paths}, {self.mask_hidden}"
+            )
 
     @property
     def output_shape(self) -> tuple[int, int]:
         """``(items, poses per item)``: ``(K*, λ)`` or ``(num_strokes, stroke_points)``."""
-        if self.kind == "segments":
+        if self.kind in ("segments", "masks"):
             return self.num_segments, self.lambda_points
         return self.num_strokes, self.stroke_points
 
