@@ -143,12 +143,14 @@ def predict_normalized(run: LoadedRun, points: np.ndarray) -> np.ndarray:
     return arr[0] if single else arr
 
 
-def predict_mesh(run: LoadedRun, mesh_path: str | Path) -> Prediction:
-    """Predict for a mesh file (mm)."""
+def predict_mesh(
+    run: LoadedRun, mesh_path: str | Path, units: str = "mm", strict: bool = False
+) -> Prediction:
+    """Predict for a mesh file; ``units``/``strict`` as in :func:`paintnet.io.mesh.load_mesh`."""
     from paintnet.io.mesh import load_mesh
 
     path = Path(mesh_path)
-    return predict_loaded_mesh(run, load_mesh(path), path.stem)
+    return predict_loaded_mesh(run, load_mesh(path, units=units, strict=strict), path.stem)
 
 
 def predict_loaded_mesh(run: LoadedRun, mesh: Any, name: str) -> Prediction:
@@ -157,12 +159,13 @@ def predict_loaded_mesh(run: LoadedRun, mesh: Any, name: str) -> Prediction:
     return Prediction(predict_normalized(run, pts), norm, "mesh", "mesh-vertex-mean", name)
 
 
-def predict_cloud(run: LoadedRun, cloud_path: str | Path) -> Prediction:
-    """Predict for a point-cloud file (mm); the cloud mean is the centre (see module doc)."""
+def predict_cloud(run: LoadedRun, cloud_path: str | Path, units: str = "mm") -> Prediction:
+    """Predict for a point-cloud file (in ``units``, see :func:`paintnet.io.mesh.to_millimetres`);
+    the cloud mean is the centre (see module doc)."""
     from paintnet.io.mesh import load_point_cloud
 
     path = Path(cloud_path)
-    pts, norm = cloud_input(run.config, load_point_cloud(path))
+    pts, norm = cloud_input(run.config, load_point_cloud(path, units=units))
     return Prediction(predict_normalized(run, pts), norm, "points", "cloud-mean", path.stem)
 
 

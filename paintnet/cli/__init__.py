@@ -37,8 +37,15 @@ COMMANDS: dict[str, str] = {
 EXIT_INPUT_ERROR = 2
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (the flag, the rule, where to look) instead of the usage."""
+
+    def error(self, message: str):  # noqa: ANN201 - never returns
+        self.exit(EXIT_INPUT_ERROR, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="paintnet",
         description="Learned spray-painting path planning (PaintNet): data, training, "
         "simulation, strokes and robot programs.",
@@ -65,7 +72,10 @@ def configure_logging(verbose: int, quiet: bool) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:  # a bad flag (argparse printed one line), --help, --version
+        return e.code if isinstance(e.code, int) else EXIT_INPUT_ERROR
     if not getattr(args, "_run", None):
         parser.print_help()
         return 1

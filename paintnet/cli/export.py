@@ -9,6 +9,7 @@ HELP = "export a trajectory.txt as paintnet, csv, json, rapid (ABB) or krl (KUKA
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     from paintnet.cli.join import add_modifier_arguments
+    from paintnet.cli.options import non_negative_float, positive_float
     from paintnet.conventions import GUN_SPEED_MM_S, STANDOFF_MM
     from paintnet.export import EXPORTERS
 
@@ -20,11 +21,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--out", required=True, help="output file (a folder for several formats)")
     g = p.add_argument_group("robot and gun")
-    g.add_argument("--gun-speed-mm-s", type=float, default=GUN_SPEED_MM_S, help="painting speed")
-    g.add_argument("--travel-speed-mm-s", type=float, help="gun-off speed (default 1000)")
-    g.add_argument("--standoff-mm", type=float, default=STANDOFF_MM, help="nozzle to deposit point")
     g.add_argument(
-        "--clearance-mm", type=float, help="approach/retract distance, 0 for none (default 100)"
+        "--gun-speed-mm-s", type=positive_float, default=GUN_SPEED_MM_S, help="painting speed"
+    )
+    g.add_argument("--travel-speed-mm-s", type=positive_float, help="gun-off speed (default 1000)")
+    g.add_argument(
+        "--standoff-mm", type=positive_float, default=STANDOFF_MM, help="nozzle to deposit point"
+    )
+    g.add_argument(
+        "--clearance-mm",
+        type=non_negative_float,
+        help="approach/retract distance, 0 for none (default 100)",
     )
     g.add_argument(
         "--tool-axis", choices=("x", "z"), help="RAPID tool axis along the spray (default z)"
@@ -40,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
 
     from paintnet.cli.join import modifiers_from_args
     from paintnet.errors import InputError
-    from paintnet.export import EXPORTERS, export_program, export_programs
+    from paintnet.export import EXPORTERS, export_program, export_programs, planned_files
     from paintnet.io.atomic import ensure_outside
     from paintnet.io.trajectory import read_trajectory
 
@@ -48,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     unknown = [f for f in formats if f not in EXPORTERS]
     if unknown:
         raise InputError(f"unknown format(s) {unknown}; expected {sorted(EXPORTERS)} or 'all'")
-    ensure_outside(args.out, [args.trajectory])
+    ensure_outside(args.out, [args.trajectory], writes=planned_files(formats, args.out))
     program = modifiers_from_args(args)(read_trajectory(args.trajectory))
     if program.num_poses == 0:
         raise InputError("no poses left to export after the stroke modifiers", args.trajectory)

@@ -9,10 +9,18 @@ HELP = "join a trajectory.txt of single-segment strokes (what predict writes) in
 
 def add_modifier_arguments(p: argparse.ArgumentParser) -> None:
     """Flags of the optional stroke modifiers (shared with ``paintnet export``)."""
+    from paintnet.cli.options import non_negative_float, positive_float
+
     g = p.add_argument_group("stroke modifiers (applied in this order, all optional)")
-    g.add_argument("--min-length-mm", type=float, help="drop strokes shorter than this")
-    g.add_argument("--resample-mm", type=float, help="resample strokes to this pose spacing")
-    g.add_argument("--smooth-sigma", type=float, help="Gaussian smoothing, sigma in poses")
+    g.add_argument(
+        "--min-length-mm", type=non_negative_float, help="drop strokes shorter than this"
+    )
+    g.add_argument(
+        "--resample-mm", type=positive_float, help="resample strokes to this pose spacing"
+    )
+    g.add_argument(
+        "--smooth-sigma", type=non_negative_float, help="Gaussian smoothing, sigma in poses"
+    )
     g.add_argument("--order", action="store_true", help="reorder strokes to cut gun-off travel")
 
 
@@ -23,6 +31,12 @@ def modifiers_from_args(args: argparse.Namespace):  # noqa: ANN201
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from paintnet.cli.options import (
+        add_units_argument,
+        non_negative_float,
+        non_negative_int,
+        positive_float,
+    )
     from paintnet.conventions import WEIGHT_ORIENT
     from paintnet.postprocess.concatenate import DEFAULT_TAU
 
@@ -32,20 +46,29 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--scale-mm",
-        type=float,
+        type=positive_float,
         help="normalisation scale in mm (the model's per-dataset factor); default with --mesh: "
         "the part's max vertex distance",
     )
     p.add_argument(
-        "--tau", type=float, default=DEFAULT_TAU, help=f"join threshold (default {DEFAULT_TAU})"
+        "--tau",
+        type=non_negative_float,
+        default=DEFAULT_TAU,
+        help=f"join threshold (default {DEFAULT_TAU})",
     )
-    p.add_argument("--overlap", type=int, default=1, help="poses shared by consecutive segments")
-    p.add_argument("--weight-orient", type=float, default=WEIGHT_ORIENT, help="direction weight")
+    p.add_argument(
+        "--overlap", type=non_negative_int, default=1, help="poses shared by consecutive segments"
+    )
+    p.add_argument(
+        "--weight-orient", type=non_negative_float, default=WEIGHT_ORIENT, help="direction weight"
+    )
     p.add_argument("--out", required=True, help="output folder for trajectory.txt and join.json")
+    add_units_argument(p)
     add_modifier_arguments(p)
 
 
 def run(args: argparse.Namespace) -> int:
+    from paintnet.cli.options import mesh_options
     from paintnet.errors import InputError
     from paintnet.postprocess.join_files import join_trajectory_file
 
@@ -60,6 +83,7 @@ def run(args: argparse.Namespace) -> int:
         overlap=args.overlap,
         weight_orient=args.weight_orient,
         modifiers=modifiers_from_args(args),
+        mesh_options=mesh_options(args),
     )
     print(f"{joined.num_strokes} strokes, {joined.num_poses} poses -> {out}")
     return 0

@@ -10,24 +10,36 @@ HELP = "plan a classical plane-slicer raster program for a part (baseline for le
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--mesh", required=True, help="part mesh in mm (OBJ, PLY, STL)")
+    from paintnet.cli.options import add_units_argument, float_in, fraction_below_one
+    from paintnet.cli.options import non_negative_float as non_neg
+    from paintnet.cli.options import positive_float as pos
+
+    p.add_argument("--mesh", required=True, help="part mesh (OBJ, PLY, STL, STEP)")
+    add_units_argument(p)
     p.add_argument("--out", required=True, help="output folder (trajectory.txt, plan.json)")
     p.add_argument(
         "--spacing-mm",
-        type=float,
+        type=pos,
         default=None,
         help="distance between passes (default: 2 * footprint radius * (1 - overlap))",
     )
-    p.add_argument("--overlap", type=float, default=None, help="footprint overlap in [0, 1) (0.5)")
-    p.add_argument("--standoff-mm", type=float, default=STANDOFF_MM, help="nozzle standoff")
-    p.add_argument("--min-length-mm", type=float, default=None, help="drop shorter pieces (50)")
-    p.add_argument("--join-gap-mm", type=float, default=None, help="join pieces across gaps (50)")
     p.add_argument(
-        "--extend-mm", type=float, default=None, help="run passes on past the part's edges (0)"
+        "--overlap", type=fraction_below_one, default=None, help="footprint overlap in [0, 1) (0.5)"
     )
-    p.add_argument("--speed-mm-s", type=float, default=GUN_SPEED_MM_S, help="gun speed")
-    p.add_argument("--dt-s", type=float, default=SAMPLE_DT_S, help="pose sampling period")
-    p.add_argument("--max-tilt-deg", type=float, default=None, help="max normal tilt (60)")
+    p.add_argument("--standoff-mm", type=pos, default=STANDOFF_MM, help="nozzle standoff")
+    p.add_argument("--min-length-mm", type=non_neg, default=None, help="drop shorter pieces (50)")
+    p.add_argument("--join-gap-mm", type=non_neg, default=None, help="join pieces across gaps (50)")
+    p.add_argument(
+        "--extend-mm", type=non_neg, default=None, help="run passes on past the part's edges (0)"
+    )
+    p.add_argument("--speed-mm-s", type=pos, default=GUN_SPEED_MM_S, help="gun speed")
+    p.add_argument("--dt-s", type=pos, default=SAMPLE_DT_S, help="pose sampling period")
+    p.add_argument(
+        "--max-tilt-deg",
+        type=float_in(0, 90, low_open=True, high_open=True),
+        default=None,
+        help="max normal tilt (60)",
+    )
     p.add_argument(
         "--sides",
         default=None,
@@ -55,13 +67,14 @@ def run(args: argparse.Namespace) -> int:
     import json
     from pathlib import Path
 
+    from paintnet.cli.options import mesh_options
     from paintnet.io.atomic import atomic_write_text, ensure_outside
     from paintnet.io.mesh import load_mesh
     from paintnet.io.trajectory import write_trajectory
     from paintnet.planners.raster import RasterConfig, plan_raster_detailed, plan_summary
 
     out = Path(args.out)
-    ensure_outside(out, [args.mesh])
+    ensure_outside(out, [args.mesh], writes=("trajectory.txt", "plan.json"))
     given = {
         "spacing_mm": args.spacing_mm,
         "overlap": args.overlap,
@@ -79,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
     cfg = RasterConfig(
         **{k: v for k, v in given.items() if v is not None}, link_passes=not args.no_link
     )
-    mesh = load_mesh(args.mesh)
+    mesh = load_mesh(args.mesh, **mesh_options(args))
     plan = plan_raster_detailed(mesh, cfg)
     summary = {"mesh": str(Path(args.mesh).resolve()), **plan_summary(plan, cfg)}
     if plan.program.num_poses == 0:

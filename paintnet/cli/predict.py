@@ -8,17 +8,22 @@ HELP = "predict spray segments for a part (mesh or point cloud) with a trained r
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from paintnet.cli.options import add_units_argument, non_negative_float
+
     p.add_argument("--checkpoint", required=True, help="run folder (best.pt) or checkpoint file")
     src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument("--mesh", help="part mesh (mm): OBJ, PLY, STL")
-    src.add_argument("--points", help="scanned point cloud (mm); centred on its own mean")
+    src.add_argument("--mesh", help="part mesh: OBJ, PLY, STL, STEP")
+    src.add_argument("--points", help="scanned point cloud (PLY, XYZ, NPY); centred on its mean")
+    add_units_argument(p)
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument(
         "--join",
         action="store_true",
         help="also join segments into strokes (trajectory_joined.txt)",
     )
-    p.add_argument("--tau", type=float, default=None, help="joining threshold (default 0.15)")
+    p.add_argument(
+        "--tau", type=non_negative_float, default=None, help="joining threshold (default 0.15)"
+    )
     p.add_argument(
         "--format",
         default=None,
@@ -28,13 +33,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--precision", default="auto", help="auto, fp32 or bf16")
 
 
+PREDICT_FILES = ("trajectory.txt", "segments.npy", "prediction.json", "trajectory_joined.txt")
+"""What ``paintnet predict`` writes into ``--out`` (exports go to ``--out/export``)."""
+
+
 def run(args: argparse.Namespace) -> int:
+    from paintnet.cli.options import mesh_options
     from paintnet.errors import InputError
     from paintnet.io.atomic import ensure_outside
     from paintnet.predict import load_run, predict_cloud, predict_mesh, write_prediction
 
     src = args.mesh or args.points
-    ensure_outside(args.out, [src])
+    ensure_outside(args.out, [src, args.checkpoint], writes=PREDICT_FILES)
     formats = tuple(f.strip() for f in args.format.split(",") if f.strip()) if args.format else ()
     if formats:
         from paintnet.export import EXPORTERS
@@ -43,7 +53,11 @@ def run(args: argparse.Namespace) -> int:
         if bad:
             raise InputError(f"unknown export format(s) {bad}; choose from {sorted(EXPORTERS)}")
     run_ = load_run(args.checkpoint, args.device, args.precision)
-    pred = predict_mesh(run_, args.mesh) if args.mesh else predict_cloud(run_, args.points)
+    opts = mesh_options(args)
+    if args.mesh:
+        pred = predict_mesh(run_, args.mesh, **opts)
+    else:
+        pred = predict_cloud(run_, args.points, units=opts["units"])
     files = write_prediction(args.out, pred, run_, join=args.join, tau=args.tau, formats=formats)
     note = " (centred on the cloud mean)" if args.points else ""
     print(f"{pred.segments.shape[0]} segments{note} -> {files[0]}")

@@ -9,31 +9,41 @@ HELP = "simulate spray painting of a trajectory on a mesh; write film thickness 
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from paintnet.cli.options import add_units_argument, float_at_least, non_negative_float
+    from paintnet.cli.options import positive_float as pos
     from paintnet.sim.params import PROFILES, SprayParams
 
     d = SprayParams()
-    p.add_argument("--mesh", required=True, help="part mesh (OBJ, PLY, STL) in mm")
+    p.add_argument("--mesh", required=True, help="part mesh (OBJ, PLY, STL, STEP)")
+    add_units_argument(p)
     p.add_argument("--trajectory", required=True, help="trajectory.txt to simulate")
     p.add_argument("--reference", help="reference (expert) trajectory.txt: enables PC")
     p.add_argument("--out", required=True, help="output folder (not inside an input folder)")
     p.add_argument("--params", help="JSON file of SprayParams fields (flags below override it)")
     g = p.add_argument_group("spray gun")
-    g.add_argument("--standoff-mm", type=float, help=f"default {d.standoff_mm}")
-    g.add_argument("--footprint-radius-mm", type=float, help=f"default {d.footprint_radius_mm}")
+    g.add_argument("--standoff-mm", type=pos, help=f"default {d.standoff_mm}")
+    g.add_argument("--footprint-radius-mm", type=pos, help=f"default {d.footprint_radius_mm}")
     g.add_argument("--profile", choices=PROFILES, help=f"default {d.profile}")
-    g.add_argument("--beta", type=float, help=f"beta profile exponent, default {d.beta}")
-    g.add_argument("--gaussian-sigma-mm", type=float, help=f"default {d.gaussian_sigma_mm}")
-    g.add_argument("--peak-rate-um-s", type=float, help=f"default {d.peak_rate_um_s}")
-    g.add_argument("--gun-speed-mm-s", type=float, help=f"default {d.gun_speed_mm_s}")
-    g.add_argument("--dwell-s", type=float, help=f"single-pose strokes, default {d.dwell_s}")
-    g.add_argument("--step-mm", type=float, help=f"integration step, default {d.step_mm}")
-    g.add_argument("--reach-mm", type=float, help=f"default {d.reach_mm}")
     g.add_argument(
-        "--max-edge-mm", type=float, help=f"evaluation resolution, default {d.max_edge_mm}"
+        "--beta", type=float_at_least(1), help=f"beta profile exponent, default {d.beta}"
     )
-    g.add_argument("--target-film-um", type=float, help=f"default {d.target_film_um}")
+    g.add_argument("--gaussian-sigma-mm", type=pos, help=f"default {d.gaussian_sigma_mm}")
+    g.add_argument("--peak-rate-um-s", type=non_negative_float, help=f"default {d.peak_rate_um_s}")
+    g.add_argument("--gun-speed-mm-s", type=pos, help=f"default {d.gun_speed_mm_s}")
     g.add_argument(
-        "--two-sided", action="store_true", default=None, help="paint faces whatever their winding"
+        "--dwell-s", type=non_negative_float, help=f"single-pose strokes, default {d.dwell_s}"
+    )
+    g.add_argument("--step-mm", type=pos, help=f"integration step, default {d.step_mm}")
+    g.add_argument("--reach-mm", type=non_negative_float, help=f"default {d.reach_mm}")
+    g.add_argument(
+        "--max-edge-mm", type=pos, help=f"evaluation resolution, default {d.max_edge_mm}"
+    )
+    g.add_argument("--target-film-um", type=non_negative_float, help=f"default {d.target_film_um}")
+    g.add_argument(
+        "--two-sided",
+        action="store_true",
+        default=None,
+        help="paint faces whatever their winding (default for non-manifold meshes)",
     )
     t = p.add_argument_group("timing (how fast the gun moves along each stroke)")
     t.add_argument(
@@ -44,7 +54,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "carries the speed (PaintNet data is resampled uniformly in time). Default: the "
         "--timing-from file's rule, else constant-speed",
     )
-    t.add_argument("--seconds-per-pose", type=float, help="seconds between poses (per-pose)")
+    t.add_argument("--seconds-per-pose", type=pos, help="seconds between poses (per-pose)")
     t.add_argument(
         "--timing-from",
         help="sidecar JSON whose \"timing\" key to use (prediction.json, plan.json, ...)",
@@ -57,7 +67,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     t.add_argument(
         "--reference-seconds-per-pose",
-        type=float,
+        type=pos,
         help="default 0.004: PaintNet programs are recorded every 4 ms",
     )
     p.add_argument("--no-png", action="store_true", help="skip coverage.png")
@@ -80,9 +90,22 @@ PARAM_FLAGS = (
 )
 
 
+SIM_FILES = (
+    "report.json",
+    "thickness.npy",
+    "thickness_eval.npy",
+    "reference_thickness.npy",
+    "reference_thickness_eval.npy",
+    "coverage.ply",
+    "coverage.png",
+)
+"""What ``paintnet simulate`` writes into ``--out`` (none of them may be an input file)."""
+
+
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from paintnet.cli.options import mesh_options
     from paintnet.conventions import SAMPLE_DT_S
     from paintnet.errors import InputError
     from paintnet.io.atomic import ensure_outside
@@ -94,7 +117,7 @@ def run(args: argparse.Namespace) -> int:
     inputs = [
         x for x in (args.mesh, args.trajectory, args.reference, args.params, args.timing_from) if x
     ]
-    ensure_outside(args.out, inputs)
+    ensure_outside(args.out, inputs, writes=SIM_FILES)
     values: dict[str, object] = {}
     if args.params:
         try:
@@ -104,8 +127,10 @@ def run(args: argparse.Namespace) -> int:
         if not isinstance(values, dict):
             raise InputError("spray parameters must be a JSON object", args.params)
     values.update({k: getattr(args, k) for k in PARAM_FLAGS if getattr(args, k) is not None})
+    mesh = load_mesh(args.mesh, **mesh_options(args))
+    if "two_sided" not in values and mesh.metadata["paintnet"]["mesh_check"].two_sided:
+        values["two_sided"] = True  # the repair report says face orientation can't be trusted
     params = SprayParams.from_dict(values)
-    mesh = load_mesh(args.mesh)
     program = read_trajectory(args.trajectory)
     reference = read_trajectory(args.reference) if args.reference else None
     timing = choose_timing(

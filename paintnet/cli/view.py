@@ -10,7 +10,10 @@ HELP = (
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--mesh", help="part mesh (OBJ, PLY, STL) in mm")
+    from paintnet.cli.options import add_units_argument
+
+    p.add_argument("--mesh", help="part mesh (OBJ, PLY, STL, STEP)")
+    add_units_argument(p)
     p.add_argument("--trajectory", required=True, help="trajectory.txt to draw")
     p.add_argument("--thickness", help="per-vertex film thickness .npy (paintnet simulate)")
     p.add_argument("--before", help="trajectory.txt to show beside it (e.g. the raw segments)")
@@ -19,10 +22,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from paintnet.cli.options import mesh_options
     from paintnet.viz.view import render_view
 
     out = render_view(
-        args.out, args.trajectory, args.mesh, args.thickness, args.before, title=args.title
+        args.out,
+        args.trajectory,
+        args.mesh,
+        args.thickness,
+        args.before,
+        title=args.title,
+        mesh_options=mesh_options(args),
     )
     print(out)
     return 0

@@ -75,6 +75,24 @@ def export_program(program: Program, fmt: str, path: str | Path, **options: Any)
     return EXPORTERS[fmt](program, path, **used)
 
 
+def planned_files(formats: Sequence[str], out: str | Path) -> list[Path]:
+    """Every file :func:`export_program` (one format, ``out`` a file) or :func:`export_programs`
+    (several, ``out`` a folder) would write, so a caller can check them before writing."""
+    from paintnet.export.robot import identifier
+    from paintnet.export.table import strokes_csv_path
+
+    out = Path(out)
+    paths = [out] if len(formats) == 1 else [out / DEFAULT_FILE_NAMES[f] for f in formats]
+    files: list[Path] = []
+    for f, p in zip(formats, paths):
+        if f == "krl":
+            name = identifier(p.stem, 24)
+            files += [p.with_name(name + ".src"), p.with_name(name + ".dat")]
+        else:
+            files += [p, strokes_csv_path(p)] if f == "csv" else [p]
+    return files
+
+
 def export_programs(
     program: Program, out_dir: str | Path, formats: Sequence[str] = tuple(EXPORTERS), **options: Any
 ) -> list[Path]:
@@ -85,4 +103,4 @@ def export_programs(
     return out
 
 
-__all__ = ["DEFAULT_FILE_NAMES", "EXPORTERS", "export_program", "export_programs"]
+__all__ = ["DEFAULT_FILE_NAMES", "EXPORTERS", "export_program", "export_programs", "planned_files"]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import contextlib
 import os
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import IO, Any
 
@@ -53,14 +53,30 @@ def atomic_save_npy(path: str | Path, array: Any) -> None:
         np.save(f, array)
 
 
-def ensure_outside(out: str | Path, protected: list[str | Path]) -> None:
-    """Refuse to write ``out`` inside any of the ``protected`` (input/dataset) folders."""
+def ensure_outside(
+    out: str | Path, protected: list[str | Path], writes: Iterable[str] = ()
+) -> None:
+    """Refuse an output that would land inside a dataset tree or overwrite an input file.
+
+    Writing next to an input file is normal. ``out`` is a file or a folder; ``protected`` are
+    the command's inputs (files or folders); ``writes`` names the files the command creates
+    inside a folder ``out``, so that e.g. ``--out`` the folder of an input ``trajectory.txt``
+    is refused only by a command that writes a ``trajectory.txt`` there. A dataset tree is a
+    dataset root, a category folder (one with split files) or anything inside them.
+    """
     from paintnet.errors import InputError
+    from paintnet.io.layout import dataset_tree_of
 
     o = Path(out).resolve()
+    tree = dataset_tree_of(o)
+    if tree is not None:
+        raise InputError(
+            f"refusing to write inside the dataset tree {tree} (a folder with split files or "
+            "category folders); choose an output outside it",
+            path=out,
+        )
+    targets = {o, *(o / w for w in writes)}
     for p in protected:
         pr = Path(p).resolve()
-        if pr.is_file():
-            pr = pr.parent
-        if o == pr or pr in o.parents:
-            raise InputError(f"refusing to write into the input folder {pr}", path=out)
+        if pr.is_file() and pr in targets:
+            raise InputError(f"refusing to overwrite the input file {pr}", path=out)

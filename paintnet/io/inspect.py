@@ -27,9 +27,12 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
-def inspect_mesh(path: Path) -> dict[str, Any]:
-    mesh = load_mesh(path)
+def inspect_mesh(path: Path, mesh_options: dict | None = None) -> dict[str, Any]:
+    mesh = load_mesh(path, **(mesh_options or {}))
     rep = mesh_report(mesh)
+    meta = mesh.metadata["paintnet"]
+    rep["read_in_units"] = meta["units"]
+    rep["mesh_problems"] = meta["mesh_check"].problems or "none"
     rep["max_vertex_distance_mm"] = max_vertex_distance_mm(mesh.vertices)
     return {"kind": "mesh", "path": str(path), **rep}
 
@@ -97,8 +100,13 @@ def inspect_category(folder: Path, max_samples: int | None = None) -> dict[str, 
     return out
 
 
-def inspect_path(path: str | Path, max_samples: int | None = None) -> dict[str, Any]:
-    """Dispatch on what ``path`` is; raises :class:`InputError` when it is none of them."""
+def inspect_path(
+    path: str | Path, max_samples: int | None = None, mesh_options: dict | None = None
+) -> dict[str, Any]:
+    """Dispatch on what ``path`` is; raises :class:`InputError` when it is none of them.
+
+    ``mesh_options`` (``units``, ``strict``) apply to a mesh or point-cloud file."""
+    opts = mesh_options or {}
     p = Path(path)
     if not p.exists():
         raise InputError("path does not exist", p)
@@ -107,9 +115,9 @@ def inspect_path(path: str | Path, max_samples: int | None = None) -> dict[str, 
         if p.name.endswith(".txt") and p.name.startswith("trajectory"):
             return inspect_trajectory(p)
         if suffix in MESH_SUFFIXES:
-            return inspect_mesh(p)
+            return inspect_mesh(p, opts)
         if suffix in CLOUD_SUFFIXES:
-            pts = load_point_cloud(p)
+            pts = load_point_cloud(p, units=opts.get("units", "mm"))
             return {
                 "kind": "point cloud",
                 "path": str(p),

@@ -52,6 +52,35 @@ class SamplePaths:
         return self.folder / "trajectory.txt"
 
 
+def is_category_folder(folder: str | Path) -> bool:
+    """A folder holding a split file (``train_split.json`` / ``test_split.json``)."""
+    return any((Path(folder) / f"{s}_split.json").is_file() for s in SPLITS)
+
+
+def dataset_tree_of(path: str | Path) -> Path | None:
+    """The dataset folder that ``path`` (which need not exist) lies in, or None.
+
+    A category folder is one holding a split file; its parent is a dataset root. ``path`` is in
+    a dataset tree when it is, or lies inside, a category folder (its samples included) or a
+    dataset root. Returns the outermost such folder found.
+    """
+    p = Path(path).resolve()
+    found = None
+    for folder in (p, *p.parents):
+        if not folder.is_dir():
+            continue
+        if is_category_folder(folder) or _is_root(folder):
+            found = folder
+    return found
+
+
+def _is_root(folder: Path) -> bool:
+    try:
+        return any(c.is_dir() and is_category_folder(c) for c in folder.iterdir())
+    except OSError:
+        return False
+
+
 def split_file(root: Path, category: str, split: str) -> Path:
     return Path(root) / category / f"{split}_split.json"
 

@@ -1,13 +1,23 @@
-"""Loading parts: triangle meshes (OBJ, PLY, STL) and scanned point clouds (PLY, XYZ, NPY).
+"""Loading parts: triangle meshes (OBJ, PLY, STL, STEP) and scanned point clouds (PLY, XYZ, NPY).
 
 Meshes are loaded with ``process=False`` so the vertex order is the file's, which is what the
 per-vertex outputs (film thickness, ...) refer to. Every problem is an :class:`InputError`.
+
+Units: ``units="auto"`` reads a part in millimetres when its largest side is 20 mm - 20 m, and
+otherwise picks metres (largest side up to 3) or inches (3 - 20) and logs the choice; ``mm``,
+``cm``, ``m`` and ``in`` force the unit. The loaded part is always in millimetres, in the file's
+own frame scaled by that one factor, and so is every program planned on it.
+
+Scanned and real-world meshes (non-manifold edges, duplicate or zero-area faces, inconsistent
+winding) are used with one warning saying what was found and what :func:`repair_mesh` did;
+``strict=True`` (``--strict-mesh``) refuses them instead. See docs/MESHES.md.
 """
 
 from __future__ import annotations
 
+import io
 import logging
-import os
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -16,11 +26,24 @@ from paintnet.errors import InputError
 
 log = logging.getLogger(__name__)
 
-MESH_SUFFIXES = (".obj", ".ply", ".stl")
+STEP_SUFFIXES = (".step", ".stp")
+MESH_SUFFIXES = (".obj", ".ply", ".stl", *STEP_SUFFIXES)
 CLOUD_SUFFIXES = (".ply", ".xyz", ".npy", ".txt")
 
 PLAUSIBLE_EXTENT_MM = (20.0, 20000.0)
 """A part whose largest bounding-box side is outside this range is probably not in mm."""
+
+UNIT_MM = {"mm": 1.0, "cm": 10.0, "m": 1000.0, "in": 25.4}
+"""Millimetres per file unit."""
+
+AUTO_METRES_UP_TO = 3.0
+"""``units="auto"``: a part whose largest side is below 20 is read in metres up to this size
+(parts up to 3 m), and in inches above it (3 - 20 in, 76 - 508 mm)."""
+
+STEP_TOLERANCE_MM = 0.1
+"""STEP tessellation: largest distance between a triangle and the CAD surface (chord error)."""
+STEP_ANGULAR_TOLERANCE_RAD = 0.25
+"""STEP tessellation: largest angle between the normals of neighbouring triangles on a curve."""
 
 
 def check_scale_mm(vertices: np.ndarray, path: str | Path) -> None:
@@ -28,33 +51,129 @@ def check_scale_mm(vertices: np.ndarray, path: str | Path) -> None:
     extent = float(np.ptp(vertices, axis=0).max()) if len(vertices) else 0.0
     lo, hi = PLAUSIBLE_EXTENT_MM
     if not lo <= extent <= hi:
-        hint = " (metres? multiply by 1000)" if extent < lo else ""
+        hint = " (metres or inches? pass --units m or --units in)" if extent < lo else ""
         log.warning(
-            "%s: largest extent is %.4g; paintnet expects millimetres, so this is implausible%s",
+            "%s: largest extent is %.4g mm; paintnet expects millimetres, so this is implausible%s",
             path,
             extent,
             hint,
         )
 
 
-def load_mesh(path: str | Path, check_scale: bool = True):  # -> trimesh.Trimesh
-    """Load a triangle mesh in mm without reordering vertices; validate it."""
+def choose_units(extent: float) -> str:
+    """The unit ``units="auto"`` reads a part in, from its largest side in file units."""
+    lo, hi = PLAUSIBLE_EXTENT_MM
+    if lo <= extent <= hi or extent > hi or extent <= 0:
+        return "mm"
+    return "m" if extent <= AUTO_METRES_UP_TO else "in"
+
+
+def to_millimetres(vertices: np.ndarray, units: str, path: str | Path) -> tuple[np.ndarray, str]:
+    """``vertices`` scaled from ``units`` (``auto``: :func:`choose_units`) to mm; the unit used."""
+    if units not in (*UNIT_MM, "auto"):
+        raise InputError(f"unknown length unit {units!r}; use one of {(*UNIT_MM, 'auto')}", path)
+    v = np.asarray(vertices, dtype=np.float64)
+    extent = float(np.ptp(v, axis=0).max()) if len(v) else 0.0
+    chosen = choose_units(extent) if units == "auto" else units
+    factor = UNIT_MM[chosen]
+    if units == "auto" and chosen != "mm":
+        log.warning(
+            "%s: largest side is %.4g file units, too small for millimetres: --units auto reads "
+            "it in %s (%.4g mm); pass --units to choose; programs are in mm in the part's frame",
+            path,
+            extent,
+            {"m": "metres", "in": "inches"}[chosen],
+            extent * factor,
+        )
+    elif units == "auto":
+        log.info("%s: --units auto: millimetres (largest side %.4g mm)", path, extent)
+    elif chosen != "mm":
+        log.info("%s: read in %s, scaled x%g to millimetres", path, chosen, factor)
+    return (v * factor if factor != 1.0 else v), chosen
+
+
+def load_mesh(
+    path: str | Path, check_scale: bool = True, *, units: str = "mm", strict: bool = False
+):  # -> trimesh.Trimesh
+    """Load a triangle mesh in mm without reordering vertices; validate and repair it.
+
+    ``units``: the file's length unit (``mm``, ``cm``, ``m``, ``in``, or ``auto``); STEP files
+    carry their own. ``strict``: refuse meshes :func:`repair_mesh` would have to repair. The
+    returned mesh's ``metadata["paintnet"]`` records the unit read and the repair report.
+    """
     import trimesh
 
     path = Path(path)
     if not path.is_file():
         raise InputError("mesh file not found", path)
-    if path.suffix.lower() not in MESH_SUFFIXES:
+    suffix = path.suffix.lower()
+    if suffix not in MESH_SUFFIXES:
         raise InputError(f"unsupported mesh format {path.suffix!r}; use {MESH_SUFFIXES}", path)
-    try:
-        mesh = trimesh.load(path, process=False, force="mesh")
-    except Exception as e:  # trimesh raises many types on malformed files
-        raise InputError(f"cannot read mesh ({type(e).__name__}: {e})", path) from None
+    if suffix in STEP_SUFFIXES:
+        mesh = _load_step(path)
+        if units not in ("auto", "mm"):
+            log.warning("%s: STEP files carry their own unit; --units %s is ignored", path, units)
+        units = "step"
+    else:
+        try:
+            mesh = trimesh.load(path, process=False, force="mesh")
+        except Exception as e:  # trimesh raises many types on malformed files
+            raise InputError(f"cannot read mesh ({type(e).__name__}: {e})", path) from None
     if not isinstance(mesh, trimesh.Trimesh):
         raise InputError("file holds no triangle mesh", path)
     validate_mesh(mesh, path)
+    if units != "step":
+        vertices, units = to_millimetres(mesh.vertices, units, path)
+        if units != "mm":
+            mesh = trimesh.Trimesh(vertices, np.asarray(mesh.faces), process=False)
+    check = repair_mesh(mesh)
+    if check.problems:
+        if strict:
+            raise InputError(f"{check.describe()} (--strict-mesh refuses it)", path)
+        log.warning("%s: %s; %s", path, check.describe(), check.remedy())
     if check_scale:
         check_scale_mm(mesh.vertices, path)
+    mesh.metadata["paintnet"] = {"units": units, "mesh_check": check}
+    return mesh
+
+
+def _load_step(path: Path):  # -> trimesh.Trimesh
+    """A STEP file tessellated by OpenCASCADE (the ``cad`` extra: cascadio), in millimetres."""
+    import trimesh
+
+    try:
+        import cascadio
+    except ImportError:
+        raise InputError(
+            "reading STEP needs the cad extra: pip install 'paintnet[cad]' (cascadio)", path
+        ) from None
+    try:
+        glb = cascadio.load(
+            path.read_bytes(),
+            file_type="step",
+            tol_linear=STEP_TOLERANCE_MM,
+            tol_angular=STEP_ANGULAR_TOLERANCE_RAD,
+            tol_relative=False,
+            merge_primitives=True,
+        )
+        if not glb:
+            raise ValueError("OpenCASCADE read no shape")
+        scene = trimesh.load(io.BytesIO(glb), file_type="glb", force="mesh", process=False)
+    except Exception as e:
+        raise InputError(f"cannot read STEP file ({type(e).__name__}: {e})", path) from None
+    if not isinstance(scene, trimesh.Trimesh) or not len(scene.faces):
+        raise InputError("STEP file holds no solid or surface to tessellate", path)
+    # glTF (what OpenCASCADE hands over) is in metres whatever unit the STEP file declares;
+    # every B-rep face is tessellated on its own, so merge the shared edges back together.
+    mesh = trimesh.Trimesh(
+        np.asarray(scene.vertices) * 1000.0, np.asarray(scene.faces), process=False
+    )
+    mesh.merge_vertices(merge_tex=True, merge_norm=True)
+    log.info(
+        "%s: STEP tessellated at %.3g mm chord / %.3g rad: %d triangles, largest side %.4g mm",
+        path, STEP_TOLERANCE_MM, STEP_ANGULAR_TOLERANCE_RAD, len(mesh.faces),
+        float(np.ptp(mesh.vertices, axis=0).max()),
+    )  # fmt: skip
     return mesh
 
 
@@ -70,13 +189,6 @@ def validate_mesh(mesh, path: str | Path) -> None:  # mesh: trimesh.Trimesh
         raise InputError("mesh faces index vertices that do not exist", path)
     if float(mesh.area) <= 0:
         raise InputError("mesh has zero surface area (all faces degenerate)", path)
-    shared = non_manifold_edges(f)
-    if shared and os.environ.get("PAINTNET_ALLOW_NON_MANIFOLD") != "1":
-        raise InputError(
-            f"non-manifold mesh: {shared} edge(s) shared by more than two faces "
-            "(repair it, or set PAINTNET_ALLOW_NON_MANIFOLD=1 to use it anyway)",
-            path,
-        )
 
 
 def non_manifold_edges(faces: np.ndarray) -> int:
@@ -85,6 +197,150 @@ def non_manifold_edges(faces: np.ndarray) -> int:
     e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
     _, counts = np.unique(e, axis=0, return_counts=True)
     return int((counts > 2).sum())
+
+
+@dataclass(frozen=True)
+class MeshCheck:
+    """What :func:`repair_mesh` found (counts in the file's mesh) and did."""
+
+    non_manifold_edges: int = 0
+    duplicate_faces: int = 0
+    degenerate_faces: int = 0
+    inconsistent_edges: int = 0
+    """Edges between two faces that run the same way in both (the faces disagree on winding)."""
+    flipped_faces: int = 0
+    bodies: int = 1
+
+    @property
+    def problems(self) -> list[str]:
+        out = []
+        if self.non_manifold_edges:
+            out.append(f"{self.non_manifold_edges} edge(s) shared by more than two faces")
+        if self.duplicate_faces:
+            out.append(f"{self.duplicate_faces} duplicate face(s)")
+        if self.degenerate_faces:
+            out.append(f"{self.degenerate_faces} zero-area face(s)")
+        if self.inconsistent_edges:
+            out.append(f"{self.inconsistent_edges} edge(s) between faces of opposite winding")
+        return out
+
+    @property
+    def two_sided(self) -> bool:
+        """Whether face orientation cannot be trusted, so both sides of each face count."""
+        return bool(self.non_manifold_edges or self.inconsistent_edges)
+
+    def describe(self) -> str:
+        what = "non-manifold mesh" if self.two_sided else "mesh with bad faces"
+        return f"{what}: " + ", ".join(self.problems)
+
+    def remedy(self) -> str:
+        did = []
+        if self.duplicate_faces or self.degenerate_faces:
+            did.append("dropped the duplicate and zero-area faces")
+        if self.flipped_faces:
+            did.append(f"re-wound {self.flipped_faces} face(s) to agree with their neighbours")
+        if self.two_sided:
+            did.append("paints and simulates both sides of every face")
+        return "paintnet " + ", ".join(did or ["uses it as it is"]) + " (--strict-mesh refuses it)"
+
+
+def repair_mesh(mesh) -> MeshCheck:  # mesh: trimesh.Trimesh, changed in place
+    """Make a real-world mesh usable for painting, keeping every vertex in file order.
+
+    Drops zero-area and duplicate faces (same three vertices, either winding), re-winds faces so
+    neighbours agree and turns each closed body outward (signed volume > 0). Non-manifold edges
+    are left as they are: painting needs surfaces and normals, not a manifold.
+    """
+    v = np.asarray(mesh.vertices, dtype=np.float64)
+    f = np.asarray(mesh.faces, dtype=np.int64)
+    tri = v[f]
+    double_area = np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    scale = float(np.ptp(v, axis=0).max()) if len(v) else 1.0
+    degenerate = (
+        (double_area <= 1e-12 * scale**2)
+        | (f[:, 0] == f[:, 1])
+        | (f[:, 1] == f[:, 2])
+        | (f[:, 0] == f[:, 2])
+    )
+    _, first = np.unique(np.sort(f, axis=1), axis=0, return_index=True)
+    unique = np.zeros(len(f), dtype=bool)
+    unique[first] = True
+    duplicate = ~unique & ~degenerate
+    keep = unique & ~degenerate
+    f = f[keep]
+    non_manifold = non_manifold_edges(f)
+    flip, inconsistent, labels = _orientation(f)
+    f = np.where(flip[:, None], f[:, ::-1], f)
+    flipped = int(flip.sum())
+    outward = _outward_flips(v, f, labels)
+    f = np.where(outward[:, None], f[:, ::-1], f)
+    if not keep.all() or flip.any() or outward.any():
+        mesh.faces = f
+    return MeshCheck(
+        non_manifold_edges=non_manifold,
+        duplicate_faces=int(duplicate.sum()),
+        degenerate_faces=int(degenerate.sum()),
+        inconsistent_edges=inconsistent,
+        flipped_faces=flipped,
+        bodies=int(labels.max()) + 1 if len(labels) else 0,
+    )
+
+
+def _manifold_pairs(f: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Face pairs across each edge shared by exactly two faces, whether they run the same way,
+    and per face edge whether that edge is such an interior edge."""
+    e = f[:, [[0, 1], [1, 2], [2, 0]]].reshape(-1, 2)
+    _, inv, counts = np.unique(np.sort(e, axis=1), axis=0, return_inverse=True, return_counts=True)
+    inv = inv.reshape(-1)
+    interior = counts[inv] == 2
+    idx = np.flatnonzero(interior)
+    pairs = idx[np.argsort(inv[idx], kind="stable")].reshape(-1, 2)
+    same = e[pairs[:, 0], 0] == e[pairs[:, 1], 0]
+    return pairs[:, 0] // 3, pairs[:, 1] // 3, same, interior.reshape(-1, 3)
+
+
+def _orientation(f: np.ndarray) -> tuple[np.ndarray, int, np.ndarray]:
+    """Which faces to flip so that neighbours agree, the count of disagreeing edges, and the
+    body (connected component over shared edges) of each face."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import breadth_first_order, connected_components
+
+    n = len(f)
+    a, b, same, _ = _manifold_pairs(f)
+    inconsistent = int(same.sum())
+    _, first = np.unique(np.minimum(a, b) * n + np.maximum(a, b), return_index=True)
+    a, b, same = a[first], b[first], same[first]  # two faces sharing two edges: count once
+    graph = coo_matrix((same.astype(np.int8) + 1, (a, b)), shape=(n, n)).tocsr()
+    graph = graph.maximum(graph.T)
+    _, labels = connected_components(graph, directed=False)
+    if inconsistent == 0:
+        return np.zeros(n, dtype=bool), 0, labels
+    parity = np.zeros(n, dtype=np.int8)  # 1: winds the other way from its tree parent
+    parent = np.arange(n)
+    for root in np.unique(labels, return_index=True)[1]:  # one tree per body, root kept
+        order, pred = breadth_first_order(graph, int(root), directed=False)
+        child = order[1:]
+        parent[child] = pred[child]
+        parity[child] = np.asarray(graph[pred[child], child]).ravel() - 1
+    # flip = xor of the parities on the way up to the root: pointer jumping, log(depth) steps
+    acc, up = parity.copy(), parent.copy()
+    while not np.array_equal(up, up[up]):
+        acc = acc ^ acc[up]
+        up = up[up]
+    return acc.astype(bool), inconsistent, labels
+
+
+def _outward_flips(v: np.ndarray, f: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """Faces of closed bodies (every edge interior) whose signed volume is negative."""
+    _, _, _, interior = _manifold_pairs(f)
+    closed_face = interior.all(axis=1)
+    body_open = np.zeros(labels.max() + 1, dtype=bool)
+    np.logical_or.at(body_open, labels, ~closed_face)
+    tri = v[f]
+    vol = np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])) / 6.0
+    body_vol = np.bincount(labels, weights=vol, minlength=len(body_open))
+    inverted = ~body_open & (body_vol < 0)
+    return inverted[labels]
 
 
 def mesh_report(mesh) -> dict[str, object]:
@@ -100,8 +356,12 @@ def mesh_report(mesh) -> dict[str, object]:
     }
 
 
-def load_point_cloud(path: str | Path, check_scale: bool = True) -> np.ndarray:
-    """Load a scanned part as ``(N, 3)`` float64 points in mm (PLY, XYZ/TXT, NPY)."""
+def load_point_cloud(
+    path: str | Path, check_scale: bool = True, *, units: str = "mm"
+) -> np.ndarray:
+    """Load a scanned part as ``(N, 3)`` float64 points in mm (PLY, XYZ/TXT, NPY).
+
+    ``units``: the file's length unit, or ``auto`` (see :func:`to_millimetres`)."""
     path = Path(path)
     if not path.is_file():
         raise InputError("point cloud file not found", path)
@@ -130,6 +390,7 @@ def load_point_cloud(path: str | Path, check_scale: bool = True) -> np.ndarray:
         raise InputError("point cloud is empty", path)
     if not np.isfinite(pts).all():
         raise InputError("point cloud has NaN or infinite coordinates", path)
+    pts, _ = to_millimetres(pts, units, path)
     if check_scale:
         check_scale_mm(pts, path)
     return pts

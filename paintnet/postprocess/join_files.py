@@ -53,19 +53,21 @@ def join_trajectory_file(
     overlap: int = 1,
     weight_orient: float = WEIGHT_ORIENT,
     modifiers: Modifier | None = None,
+    mesh_options: dict | None = None,
 ) -> tuple[Program, Path]:
     """Join ``segments_path`` (one stroke per segment) into ``out_dir/trajectory.txt``.
 
+    ``mesh_options`` are passed to :func:`paintnet.io.mesh.load_mesh` (``units``, ``strict``).
     Also writes ``out_dir/join.json`` (τ, normalisation, counts) for provenance. Returns the
     joined program and the trajectory path.
     """
     protected = [segments_path] + ([mesh_path] if mesh_path else [])
-    ensure_outside(out_dir, protected)
+    ensure_outside(out_dir, protected, writes=("trajectory.txt", "join.json"))
     vertices = None
     if mesh_path is not None:
         from paintnet.io.mesh import load_mesh
 
-        vertices = np.asarray(load_mesh(mesh_path).vertices)
+        vertices = np.asarray(load_mesh(mesh_path, **(mesh_options or {})).vertices)
     if scale_mm is not None and not (np.isfinite(scale_mm) and scale_mm > 0):
         raise InputError(f"--scale-mm must be a positive number, got {scale_mm}")
     norm = join_normalization(vertices, scale_mm, weight_orient)

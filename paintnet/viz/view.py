@@ -36,22 +36,25 @@ def render_view(
     thickness_path: str | Path | None = None,
     before_path: str | Path | None = None,
     title: str | None = None,
+    mesh_options: dict | None = None,
 ) -> Path:
     """Write a PNG or HTML (by ``out``'s suffix) of a trajectory on its part.
 
     With ``before_path`` (e.g. the single-segment prediction) the picture puts it beside the
-    trajectory, before/after concatenation.
+    trajectory, before/after concatenation. ``mesh_options``: keyword arguments of
+    :func:`paintnet.io.mesh.load_mesh` (``units``, ``strict``).
     """
     out = Path(out)
     if out.suffix.lower() not in SUFFIXES:
         raise InputError(f"output must end in {' or '.join(SUFFIXES)}", out)
-    ensure_outside(out.parent, [p for p in (trajectory_path, mesh_path, before_path) if p])
+    inputs = [p for p in (trajectory_path, mesh_path, thickness_path, before_path) if p]
+    ensure_outside(out, inputs)
     program = read_trajectory(trajectory_path)
     vertices = faces = thickness = None
     if mesh_path is not None:
         from paintnet.io.mesh import load_mesh
 
-        mesh = load_mesh(mesh_path)
+        mesh = load_mesh(mesh_path, **(mesh_options or {}))
         vertices, faces = np.asarray(mesh.vertices), np.asarray(mesh.faces)
     if thickness_path is not None:
         if vertices is None:

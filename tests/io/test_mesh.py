@@ -43,16 +43,26 @@ def test_bad_meshes(tmp_path, caplog):
     assert "millimetres" in caplog.text and "metres" in caplog.text
 
 
-def test_non_manifold_mesh_is_refused(tmp_path, monkeypatch):
+def test_non_manifold_mesh_is_used_with_a_warning_and_refused_when_strict(
+    tmp_path, monkeypatch, caplog
+):
     # three triangles on one edge (0-1): a "book" that no surface can be
     v = np.array([[0, 0, 0], [100, 0, 0], [50, 80, 0], [50, -80, 0], [50, 0, 80]], float)
     f = np.array([[0, 1, 2], [1, 0, 3], [0, 1, 4]])
     path = tmp_path / "book.obj"
     trimesh.Trimesh(v, f, process=False).export(path)
-    with pytest.raises(InputError, match="non-manifold"):
-        load_mesh(path)
+    with caplog.at_level(logging.WARNING):
+        assert len(load_mesh(path).faces) == 3
+    warning = [r.getMessage() for r in caplog.records if "non-manifold" in r.getMessage()]
+    assert len(warning) == 1 and "\n" not in warning[0]
+    assert "1 edge(s) shared by more than two faces" in warning[0]
+    assert "both sides" in warning[0] and "--strict-mesh" in warning[0]
+    with pytest.raises(InputError, match="non-manifold.*strict-mesh"):
+        load_mesh(path, strict=True)
+    # the hidden override is gone: it neither unlocks nor changes anything
     monkeypatch.setenv("PAINTNET_ALLOW_NON_MANIFOLD", "1")
-    assert len(load_mesh(path).faces) == 3
+    with pytest.raises(InputError, match="non-manifold"):
+        load_mesh(path, strict=True)
 
 
 def test_point_clouds(tmp_path):

@@ -1,4 +1,4 @@
-"""``paintnet plan-raster``: files written, input folder protected, bad inputs exit 2."""
+"""``paintnet plan-raster``: files written, input files protected, bad inputs exit 2."""
 
 from __future__ import annotations
 
@@ -51,11 +51,14 @@ def test_cli_no_link_gives_one_stroke_per_pass(tmp_path, box_path):
     assert plan["num_strokes"] == sum(s["passes"] for s in plan["sides"])
 
 
-def test_cli_refuses_to_write_into_input_folder(box_path, capsys):
+def test_cli_writes_beside_its_input_but_never_over_it(box_path, capsys):
     rc = main(["plan-raster", "--mesh", str(box_path), "--out", str(box_path.parent / "out")])
+    assert rc == 0 and (box_path.parent / "out" / "trajectory.txt").is_file()
+    before = box_path.read_bytes()
+    rc = main(["plan-raster", "--mesh", str(box_path), "--out", str(box_path)])
     assert rc == 2
-    assert "refusing to write into the input folder" in capsys.readouterr().err
-    assert not (box_path.parent / "out").exists()
+    assert "refusing to overwrite the input file" in capsys.readouterr().err
+    assert box_path.read_bytes() == before
 
 
 @pytest.mark.parametrize(

@@ -79,7 +79,8 @@ def test_simulate_without_reference_and_bad_inputs(inputs, tmp_path, capsys):
     report = json.loads((out / "report.json").read_text())
     assert report["pc_percent"] is None and report["mean_film_um"] > 0
     assert not (out / "coverage.png").exists()
-    assert main([*args, "--out", str(inputs / "inside")]) == 2  # never into an input folder
+    assert main([*args, "--out", str(inputs / "beside"), "--no-png"]) == 0  # next to the inputs
+    assert main([*args, "--out", str(inputs / "part.obj")]) == 2  # never over an input file
     assert main([*args, "--out", str(out), "--beta", "0.5"]) == 2
     (inputs / "broken.txt").write_text("X;Y;Z;A;B;C;strokeId\n1;2;oops\n")
     bad = [
