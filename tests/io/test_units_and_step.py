@@ -1,0 +1,109 @@
+"""CAD parts in metres, inches, centimetres and STEP come out in millimetres."""
+
+from __future__ import annotations
+
+import logging
+import sys
+
+import numpy as np
+import pytest
+import trimesh
+
+from paintnet.cli import main
+from paintnet.errors import InputError
+from paintnet.io.mesh import choose_units, load_mesh, load_point_cloud
+from tests.helpers.step import box_step
+
+
+def _extent(mesh) -> np.ndarray:
+    return np.ptp(np.asarray(mesh.vertices), axis=0)
+
+
+def test_auto_picks_units_by_size():
+    assert choose_units(600.0) == "mm"  # a 600 mm part
+    assert choose_units(0.23) == "m"  # the 0.23 m pocket of a CAD export
+    assert choose_units(2.5) == "m"
+    assert choose_units(5.0) == "in"  # a 5 in part
+    assert choose_units(50000.0) == "mm"  # too big for anything smaller: left alone (warned)
+
+
+@pytest.mark.parametrize(
+    ("size", "units", "expected_mm"),
+    [
+        (0.23, "auto", 230.0),
+        (5.0, "auto", 127.0),
+        (5.0, "m", 5000.0),
+        (23.0, "cm", 230.0),
+        (230.0, "auto", 230.0),
+        (12.0, "in", 304.8),
+    ],
+)
+def test_meshes_are_scaled_to_millimetres(tmp_path, caplog, size, units, expected_mm):
+    path = tmp_path / "part.stl"
+    trimesh.creation.box(extents=[size, size / 2, size / 4]).export(path)
+    with caplog.at_level(logging.INFO):
+        mesh = load_mesh(path, units=units)
+    np.testing.assert_allclose(_extent(mesh), [expected_mm, expected_mm / 2, expected_mm / 4],
+                               rtol=1e-6)  # fmt: skip
+    assert "implausible" not in caplog.text  # the unit was understood: no scale warning
+    if units == "auto" and expected_mm != size:
+        assert "--units auto reads it in" in caplog.text  # says what it chose
+
+
+def test_point_clouds_take_units_too(tmp_path):
+    pts = np.random.default_rng(0).uniform(0, 0.5, (200, 3))
+    np.save(tmp_path / "scan.npy", pts)
+    np.testing.assert_allclose(load_point_cloud(tmp_path / "scan.npy", units="auto"), pts * 1000)
+    np.testing.assert_allclose(load_point_cloud(tmp_path / "scan.npy", units="in"), pts * 25.4)
+
+
+def test_plan_raster_of_a_part_in_metres(tmp_path, capsys):
+    """What the issue measured: a 0.8 m STL got 'no paintable surface'; with --units it plans."""
+    path = tmp_path / "panel.stl"
+    trimesh.creation.box(extents=[0.8, 0.5, 0.05]).export(path)
+    out = tmp_path / "raster"
+    assert main(["plan-raster", "--mesh", str(path), "--units", "m", "--out", str(out)]) == 0
+    from paintnet.io.trajectory import read_trajectory
+
+    poses = read_trajectory(out / "trajectory.txt").poses
+    assert np.ptp(poses[:, 0]) > 500  # mm, in the part's frame
+
+
+@pytest.mark.parametrize(("unit", "size"), [("mm", (800.0, 400.0, 300.0)), ("m", (0.8, 0.4, 0.3))])
+def test_step_files_load_in_millimetres(tmp_path, unit, size):
+    pytest.importorskip("cascadio")
+    path = tmp_path / "box.step"
+    path.write_text(box_step(size, unit))
+    mesh = load_mesh(path, units="auto")
+    np.testing.assert_allclose(_extent(mesh), [800.0, 400.0, 300.0], rtol=1e-5)
+    assert mesh.is_watertight and mesh.volume > 0  # B-rep faces stitched, outward
+    np.testing.assert_allclose(mesh.area, 2 * (800 * 400 + 800 * 300 + 400 * 300), rtol=1e-5)
+    assert mesh.metadata["paintnet"]["units"] == "step"
+
+
+def test_step_through_the_cli(tmp_path, capsys):
+    pytest.importorskip("cascadio")
+    path = tmp_path / "box.stp"
+    path.write_text(box_step((0.8, 0.4, 0.3), "m"))
+    assert main(["plan-raster", "--mesh", str(path), "--out", str(tmp_path / "raster")]) == 0
+    assert main(["inspect", str(path), "--json"]) == 0
+    assert '"faces": 12' in capsys.readouterr().out
+
+
+def test_step_without_the_cad_extra(tmp_path, monkeypatch):
+    path = tmp_path / "box.step"
+    path.write_text(box_step((800.0, 400.0, 300.0)))
+    monkeypatch.setitem(sys.modules, "cascadio", None)  # import cascadio -> ImportError
+    with pytest.raises(InputError, match=r"cad extra.*paintnet\[cad\]") as e:
+        load_mesh(path)
+    assert "\n" not in str(e.value)
+
+
+def test_broken_step_is_an_input_error(tmp_path):
+    pytest.importorskip("cascadio")
+    path = tmp_path / "broken.step"
+    path.write_text(
+        "ISO-10303-21;\nHEADER;\nENDSEC;\nDATA;\n#1=FOO();\nENDSEC;\nEND-ISO-10303-21;\n"
+    )
+    with pytest.raises(InputError, match="STEP"):
+        load_mesh(path)
