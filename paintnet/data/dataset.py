@@ -24,12 +24,14 @@ from paintnet.conventions import (
     OVERLAP,
     PAPER_SCALE_FACTORS_MM,
     PC_POINTS,
+    SAMPLE_DT_S,
     WEIGHT_ORIENT,
 )
 from paintnet.data.preprocess import (
     resample_equal_spaced,
     resample_time_uniform,
     sample_part_points,
+    seconds_per_resampled_pose,
 )
 from paintnet.data.segments import make_segments
 from paintnet.errors import InputError
@@ -47,7 +49,7 @@ from paintnet.program import Program
 
 log = logging.getLogger(__name__)
 
-CACHE_VERSION = 1
+CACHE_VERSION = 2  # 2: items carry seconds_per_pose
 TRAJ_SAMPLINGS = ("time-uniform", "equal-spaced")
 
 
@@ -70,6 +72,9 @@ class PreprocessConfig:
     normalization: str = "per-dataset"
     """``per-dataset`` (paper), ``per-mesh`` or ``none``."""
     weight_orient: float = WEIGHT_ORIENT
+    sample_dt_s: float = SAMPLE_DT_S
+    """Seconds between consecutive poses of the dataset's programs (PaintNet records every
+    4 ms); with the resampling it gives each sample's ``seconds_per_pose``."""
     seed: int = 0
     """Seeds the point sampling of every sample (combined with the sample's name)."""
 
@@ -82,6 +87,8 @@ class PreprocessConfig:
             raise ValueError("pc_points and traj_points must be positive")
         if not 0 <= self.overlap < self.lambda_points:
             raise ValueError("overlap must be in [0, lambda_points)")
+        if not self.sample_dt_s > 0:
+            raise ValueError("sample_dt_s must be positive")
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -116,6 +123,7 @@ def preprocess_sample(
             norm.poses_to_model(program.poses), program.stroke_index, cfg.equal_spacing
         )
     seg = make_segments(poses, sidx, cfg.lambda_points, cfg.overlap)
+    spp = seconds_per_resampled_pose(program.stroke_index, sidx, cfg.sample_dt_s)
     return {
         "points": norm.points_to_model(pts).astype(np.float32),
         "poses": poses.astype(np.float32),
@@ -124,7 +132,17 @@ def preprocess_sample(
         "segment_stroke": seg.stroke_index.astype(np.int64),
         "dropped_strokes": np.asarray(seg.dropped_strokes, dtype=np.int64),
         "normalization": norm.to_dict(),
+        # spray seconds each resampled pose stands for (NaN: no stroke of two poses)
+        "seconds_per_pose": np.float64(np.nan if spp is None else spp),
     }
+
+
+def mean_seconds_per_pose(items: list[dict[str, Any]]) -> float | None:
+    """Mean spray seconds per resampled pose over preprocessed items (a run's train split):
+    the per-pose timing its predictions are executed with. None when no item has one."""
+    vals = [float(it["seconds_per_pose"]) for it in items if "seconds_per_pose" in it]
+    vals = [v for v in vals if np.isfinite(v)]
+    return float(np.mean(vals)) if vals else None
 
 
 def dataset_scale_mm(

@@ -9,14 +9,19 @@ overlap so that the two never disagree.
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 from paintnet.config_keys import reject_unknown_keys
+from paintnet.conventions import GUN_SPEED_MM_S
 from paintnet.data.dataset import PreprocessConfig
 from paintnet.data.segments import k_star
 from paintnet.errors import InputError
 from paintnet.model.config import EncoderConfig, ModelConfig
+from paintnet.program import Timing
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -53,6 +58,10 @@ class TrainConfig:
     precision: str = "auto"
     dataset_scale_mm: float | None = None
     """Per-dataset scale; ``None`` computes it from the train split(s) when the run starts."""
+    seconds_per_pose: float | None = None
+    """Mean spray seconds per resampled pose of the train split(s), filled when the run starts:
+    predictions are executed per-pose at this value (:meth:`program_timing`). Runs saved
+    before it existed have None and fall back to constant speed."""
     init_from: str | None = None
     """Run directory (or checkpoint) whose weights initialise this run (fine-tuning)."""
     encoder_init: str | None = None
@@ -76,6 +85,8 @@ class TrainConfig:
                 raise InputError(f"{name} must be >= 1, got {getattr(self, name)}")
         if not self.lr > 0:
             raise InputError(f"lr must be > 0, got {self.lr}")
+        if self.seconds_per_pose is not None and not self.seconds_per_pose > 0:
+            raise InputError(f"seconds_per_pose must be > 0, got {self.seconds_per_pose}")
         if not 0.0 < self.val_fraction < 1.0:
             raise InputError(f"val_fraction must be in (0, 1), got {self.val_fraction}")
         if not 0.0 < self.train_fraction <= 1.0:
@@ -103,6 +114,19 @@ class TrainConfig:
         d["model"] = self.model.to_dict()
         d["categories"] = list(self.categories)
         return d
+
+    def program_timing(self) -> Timing:
+        """How this run's predicted programs are executed: per-pose at the train split's mean
+        seconds per resampled pose (each pose stands for the same share of the expert's time),
+        or, for runs that predate it, constant speed (logged)."""
+        if self.seconds_per_pose is not None:
+            return Timing.per_pose(self.seconds_per_pose)
+        log.info(
+            "this run stores no seconds_per_pose (trained before runs recorded it): its "
+            "programs run at constant speed %.0f mm/s",
+            GUN_SPEED_MM_S,
+        )
+        return Timing.constant_speed(GUN_SPEED_MM_S)
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> TrainConfig:

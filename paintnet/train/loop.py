@@ -29,6 +29,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from paintnet.data.dataset import mean_seconds_per_pose
 from paintnet.errors import InputError
 from paintnet.eval.pcd import batch_pcd
 from paintnet.io.atomic import atomic_write_text, ensure_outside
@@ -210,6 +211,8 @@ def _train(
         info.world_size,
     )
     train_set, val_set = build_sample_sets(root, cfg, splits)
+    if cfg.seconds_per_pose is None:  # the train split's time per pose (train + val carve-out)
+        cfg = replace(cfg, seconds_per_pose=mean_seconds_per_pose(train_set.items + val_set.items))
     per_rank = max(2, min(cfg.batch_size, len(train_set)) // info.world_size)
 
     seed_everything(cfg.seed)
