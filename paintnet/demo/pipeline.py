@@ -242,11 +242,15 @@ def stage_figures(
     from paintnet.sim.report import render_png
     from paintnet.viz.png import DEFAULT_VIEWS, render_panels
 
+    from paintnet.optional import available
+
     folder = _stage(out, "figures")
     done = _done(folder)
     if done:
         say("figures: already drawn")
         return [(c, folder / f) for c, f in done["images"]]
+    if not available("matplotlib", "the demo's figures (the report has its tables)"):
+        return []
     images: list[tuple[str, str]] = []
     for r in parts[:2]:
         sp = sample_paths(data, cfg.category, r.name)

@@ -163,8 +163,11 @@ def write_report(
     png: bool = True,
 ) -> dict[str, Any]:
     """Write every output of one simulated part into ``out_dir``; returns the report dict."""
+    from paintnet.optional import available
+
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    png = png and available("matplotlib", "coverage.png")
     s = result.surface
     report = {
         "metrics": result.metrics,

@@ -28,11 +28,11 @@ class MetricsLog:
                 self.rows = list(csv.DictReader(f))
         self._tb = None
         if tensorboard:
-            try:
+            from paintnet.optional import available
+
+            if available("tensorboard", f"TensorBoard event files (logging to {self.path} only)"):
                 from torch.utils.tensorboard import SummaryWriter
-            except ImportError:
-                log.info("tensorboard is not installed: logging to %s only", self.path)
-            else:
+
                 self._tb = SummaryWriter(str(Path(run_dir) / "tb"))
 
     def truncate_after(self, epoch: int) -> None:

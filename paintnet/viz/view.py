@@ -49,6 +49,10 @@ def render_view(
         raise InputError(f"output must end in {' or '.join(SUFFIXES)}", out)
     inputs = [p for p in (trajectory_path, mesh_path, thickness_path, before_path) if p]
     ensure_outside(out, inputs)
+    if out.suffix.lower() == ".png":
+        from paintnet.optional import require
+
+        require("matplotlib", "a PNG picture (--out FILE.html needs nothing extra)")
     program = read_trajectory(trajectory_path)
     vertices = faces = thickness = None
     if mesh_path is not None:
