@@ -238,11 +238,10 @@ def stage_figures(
     from paintnet.io.layout import sample_paths
     from paintnet.io.mesh import load_mesh
     from paintnet.io.trajectory import read_trajectory
+    from paintnet.optional import available
     from paintnet.sim import SprayParams, prepare_surface
     from paintnet.sim.report import render_png
     from paintnet.viz.png import DEFAULT_VIEWS, render_panels
-
-    from paintnet.optional import available
 
     folder = _stage(out, "figures")
     done = _done(folder)
