@@ -7,6 +7,10 @@ the same as, the vertex mean the model was trained with; the prediction records 
 Mesh inputs are sampled with the same seeded Poisson-disk procedure as the dataset, so predicting
 a dataset part gives the same input cloud as evaluation does.
 
+:func:`infer_batches` is the one batched inference path (batch -> autocast -> model -> fp32
+outputs and per-part PCD) that validation, ``paintnet evaluate`` and the experiments share;
+:func:`forward` is its single-batch core, also behind :func:`predict_normalized`.
+
 Outputs (:func:`write_prediction`): ``trajectory.txt`` (PaintNet format, each predicted segment
 its own stroke id), ``segments.npy`` (raw normalised model output), ``prediction.json``
 (normalisation, run, K*, λ, ...), plus optionally the joined strokes and exported programs.
@@ -16,6 +20,7 @@ from __future__ import annotations
 
 import json
 import logging
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -28,13 +33,18 @@ from paintnet.errors import InputError
 from paintnet.geometry.normalize import Normalization, make_normalization, max_vertex_distance_mm
 from paintnet.io.atomic import atomic_save_npy, atomic_write_text
 from paintnet.io.trajectory import write_trajectory
-from paintnet.model.build import build_model, compute_groups
+from paintnet.losses.pcd import batch_pcd
+from paintnet.model.build import SAGroups, build_model, compute_groups
+from paintnet.model.samples import SampleSet
 from paintnet.program import Program
 from paintnet.runtime import autocast, resolve_device, resolve_precision
 from paintnet.train.checkpoint import load_checkpoint
 from paintnet.train.config import TrainConfig
 
 log = logging.getLogger(__name__)
+
+INFER_BATCH = 16
+"""Default parts per forward pass of :func:`infer_batches` (outputs do not depend on it)."""
 
 
 @dataclass
@@ -128,7 +138,55 @@ def cloud_input(
     return norm.points_to_model(cloud[np.sort(idx)]).astype(np.float32), norm
 
 
-@torch.no_grad()
+def forward(
+    model: nn.Module,
+    points: torch.Tensor,
+    groups: SAGroups,
+    device: torch.device,
+    precision: str,
+) -> torch.Tensor:
+    """fp32 model output for one batch, without gradients; autocast wraps only the forward."""
+    with torch.no_grad(), autocast(device, precision):
+        out = model(points, groups=groups)
+    return out.float()
+
+
+@dataclass
+class BatchOutput:
+    """One batch of :func:`infer_batches`: which samples, their collated batch, the outputs."""
+
+    indices: list[int]
+    batch: dict[str, Any]
+    output: torch.Tensor
+    """``(B, K, L, 6)`` fp32 model output in the normalised space, on the model's device."""
+    pcd: list[float]
+    """PCD ×10⁴ per part against all resampled GT poses (:func:`paintnet.losses.pcd.batch_pcd`)."""
+
+
+def infer_batches(
+    model: nn.Module,
+    samples: SampleSet,
+    device: torch.device,
+    precision: str,
+    batch_size: int = INFER_BATCH,
+) -> Iterator[BatchOutput]:
+    """Run ``model`` in eval mode over ``samples`` in batches of ``batch_size``.
+
+    The model's train/eval mode is restored afterwards, so validation can call this mid-training.
+    """
+    was_training = model.training
+    model.eval()
+    try:
+        for start in range(0, len(samples), batch_size):
+            idx = list(range(start, min(len(samples), start + batch_size)))
+            batch = samples.batch(idx, device)
+            out = forward(model, batch["points"], batch["groups"], device, precision)
+            pcd = batch_pcd(out, batch["poses"], batch["num_poses"]).cpu().tolist()
+            yield BatchOutput(idx, batch, out, pcd)
+    finally:
+        model.train(was_training)
+
+
 def predict_normalized(run: LoadedRun, points: np.ndarray) -> np.ndarray:
     """Model output ``(B, K, L, 6)`` (or ``(K, L, 6)``) for normalised clouds ``([B,] N, 3)``."""
     pts = np.asarray(points, dtype=np.float32)
@@ -137,9 +195,7 @@ def predict_normalized(run: LoadedRun, points: np.ndarray) -> np.ndarray:
         pts = pts[None]
     groups = compute_groups(pts, run.config.model).to_torch(run.device)
     x = torch.from_numpy(pts).to(run.device)
-    with autocast(run.device, run.precision):
-        out = run.model(x, groups=groups)
-    arr = out.float().cpu().numpy()
+    arr = forward(run.model, x, groups, run.device, run.precision).cpu().numpy()
     return arr[0] if single else arr
 
 

@@ -1,9 +1,15 @@
-"""Device and numeric precision: chosen automatically, overridable, stated in the run config.
+"""Device, numeric precision, autocast, seeding and RNG state: the process-level settings a run
+fixes once (as Lightning Fabric's ``utilities/seed.py`` keeps seeding and RNG state together).
 
 ``auto`` device is CUDA when available (the local rank's GPU under ``torchrun``), else CPU.
 ``auto`` precision is bf16 autocast where the hardware computes bf16 natively — CUDA GPUs with
 bf16 support and CPUs with AMX or AVX-512 BF16 — and fp32 elsewhere. Autocast only wraps the
 model's forward pass; losses and metrics are computed in fp32.
+
+:func:`seed_everything` seeds Python, NumPy's legacy global RNG and torch (all devices);
+:func:`rng_state` / :func:`set_rng_state` capture and restore those states as plain values
+(tensors, ints, floats, strings) so that a checkpoint holding them loads with
+``weights_only=True``; resume restores them for an exact continuation.
 """
 
 from __future__ import annotations
@@ -12,8 +18,11 @@ import contextlib
 import functools
 import logging
 import os
+import random
 from collections.abc import Iterator
+from typing import Any
 
+import numpy as np
 import torch
 
 log = logging.getLogger(__name__)
@@ -73,3 +82,48 @@ def autocast(device: torch.device, precision: str) -> Iterator[None]:
             yield
     else:
         yield
+
+
+def seed_everything(seed: int) -> None:
+    """Seed Python's ``random``, NumPy's legacy global RNG and torch (CPU and every GPU)."""
+    random.seed(seed)
+    np.random.seed(seed % (2**32))  # noqa: NPY002  (code that still uses the global RNG)
+    torch.manual_seed(seed)
+
+
+def rng_state() -> dict[str, Any]:
+    """The RNG states of Python, NumPy (legacy global) and torch, as loadable plain values."""
+    np_state = np.random.get_state(legacy=False)  # noqa: NPY002  (the global state is what we save)
+    state: dict[str, Any] = {
+        "python": random.getstate(),
+        "numpy": {
+            "bit_generator": str(np_state["bit_generator"]),
+            "key": torch.from_numpy(np.asarray(np_state["state"]["key"], dtype=np.int64)),
+            "pos": int(np_state["state"]["pos"]),
+            "has_gauss": int(np_state["has_gauss"]),
+            "gauss": float(np_state["gauss"]),
+        },
+        "torch": torch.get_rng_state(),
+    }
+    if torch.cuda.is_available():
+        state["cuda"] = torch.cuda.get_rng_state_all()
+    return state
+
+
+def set_rng_state(state: dict[str, Any]) -> None:
+    """Restore what :func:`rng_state` captured (CUDA states only where CUDA exists)."""
+    py = state["python"]
+    random.setstate((py[0], tuple(py[1]), py[2]))
+    n = state["numpy"]
+    np.random.set_state(  # noqa: NPY002
+        {
+            "bit_generator": n["bit_generator"],
+            "state": {"key": n["key"].numpy().astype(np.uint32), "pos": n["pos"]},
+            "has_gauss": n["has_gauss"],
+            "gauss": n["gauss"],
+        }
+    )
+    torch.set_rng_state(state["torch"].cpu())
+    if "cuda" in state and torch.cuda.is_available():
+        cuda = [s.cpu() for s in state["cuda"]][: torch.cuda.device_count()]
+        torch.cuda.set_rng_state_all(cuda)

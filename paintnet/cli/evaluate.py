@@ -18,8 +18,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--coverage",
         dest="coverage",
         action="store_true",
-        default=None,
-        help="simulate paint coverage (default when paintnet.sim is installed)",
+        default=True,
+        help="simulate paint coverage (the default)",
     )
     cov.add_argument(
         "--no-coverage", dest="coverage", action="store_false", help="PCD only (much faster)"
@@ -30,7 +30,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from paintnet.eval.evaluate import evaluate_run, write_metrics
+    from paintnet.eval.evaluate import evaluate_run, simulated_coverage, write_metrics
     from paintnet.io.atomic import ensure_outside
     from paintnet.io.layout import parse_categories, resolve_root
 
@@ -42,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
         root,
         cats,
         args.split,
-        coverage=args.coverage,
+        coverage=simulated_coverage() if args.coverage else None,
         max_parts=args.max_parts,
         device=args.device,
         precision=args.precision,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 
 HELP = "train the PaintNet segment predictor (or a baseline) from a preset"
 
@@ -49,7 +50,9 @@ _OVERRIDES: tuple[tuple[str, str, type, str], ...] = (
 def add_arguments(p: argparse.ArgumentParser) -> None:
     from paintnet.train.config import PRESETS
 
-    p.add_argument("--data", help="dataset root (default $PAINTNET_ROOT)")
+    p.add_argument(
+        "--data", help="dataset root (default $PAINTNET_ROOT; on --resume, the run's own)"
+    )
     p.add_argument("--category", help="category folder(s), comma separated for joint training")
     p.add_argument("--preset", default="quick", choices=sorted(PRESETS), help="starting values")
     p.add_argument("--out", help="run folder to create")
@@ -70,16 +73,12 @@ def run(args: argparse.Namespace) -> int:
     from paintnet.errors import InputError
     from paintnet.io.layout import parse_categories, resolve_root
     from paintnet.train.config import build_config
-    from paintnet.train.loop import train
+    from paintnet.train.loop import resume, train
 
     if args.resume:
-        summary = train(
-            None,
-            resolve_root(args.data),
-            args.resume,
-            resume=True,
-            epochs=args.epochs,
-            progress=not args.no_progress,
+        root = resolve_root(args.data) if args.data or os.environ.get("PAINTNET_ROOT") else None
+        summary = resume(
+            args.resume, args.epochs, data_root=root, progress=not args.no_progress
         )
         print(json.dumps(summary, indent=2))
         return 0

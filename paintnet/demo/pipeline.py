@@ -97,7 +97,7 @@ def stage_data(cfg: DemoConfig, out: Path, say: Progress) -> Path:
 def stage_train(cfg: DemoConfig, data: Path, out: Path, say: Progress) -> Path:
     """Train the budget's preset; resume when a previous run was interrupted."""
     from paintnet.train.config import build_config
-    from paintnet.train.loop import train
+    from paintnet.train.loop import resume, train
 
     run = _stage(out, "run")
     if (run / "summary.json").is_file() and _done(run):
@@ -108,18 +108,21 @@ def stage_train(cfg: DemoConfig, data: Path, out: Path, say: Progress) -> Path:
     if b["epochs"] is not None:
         overrides["epochs"] = b["epochs"]
     tcfg = build_config(b["preset"], **overrides)
-    resume = (run / "last.pt").is_file()
+    resuming = (run / "last.pt").is_file()
     say(
-        f"train: {'resuming' if resume else 'training'} preset {b['preset']!r} "
+        f"train: {'resuming' if resuming else 'training'} preset {b['preset']!r} "
         f"({tcfg.epochs} epochs) on {cfg.category}"
     )
-    summary = train(None if resume else tcfg, data, run, resume=resume, progress=True)
+    if resuming:
+        summary = resume(run, data_root=data, progress=True)
+    else:
+        summary = train(tcfg, data, run, progress=True)
     _mark_done(run, {"summary": summary})
     return run
 
 
 def _part_pcd(segments_model: np.ndarray, item: dict[str, Any]) -> float:
-    from paintnet.eval.pcd import part_pcd
+    from paintnet.losses.pcd import part_pcd
 
     return float(part_pcd(segments_model.reshape(-1, 6), item["poses"]))
 

@@ -1,2 +1,2 @@
-"""Evaluation of trained runs: PCD (:mod:`~paintnet.eval.pcd`) and the split-level report with
+"""Evaluation of trained runs: the split-level report of PCD (:mod:`paintnet.losses.pcd`) and
 paint coverage (:mod:`~paintnet.eval.evaluate`)."""

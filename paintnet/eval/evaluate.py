@@ -1,11 +1,13 @@
 """Evaluate a trained run on a dataset split: per-part and mean PCD, and paint coverage (PC).
 
 The parts are preprocessed with the *run's* config and per-dataset scale (computed on its train
-split), never with statistics of the evaluated split. PC comes from the open simulator
-(:mod:`paintnet.sim`): the predicted segments are each executed as their own stroke and compared
-with the full expert program (paper §IV); film deposition is additive, so the paper's random
-execution order does not change the result. The simulator is an approximation of the authors'
-proprietary one, so PC values are not comparable with the paper's.
+split), never with statistics of the evaluated split, and go through
+:func:`paintnet.predict.infer_batches`, the inference path validation uses. PC comes from a
+``coverage`` callable; :func:`simulated_coverage` is the open simulator's (:mod:`paintnet.sim`):
+the predicted segments are each executed as their own stroke and compared with the full expert
+program (paper §IV); film deposition is additive, so the paper's random execution order does not
+change the result. The simulator is an approximation of the authors' proprietary one, so PC
+values are not comparable with the paper's.
 
 Outputs: ``DIR/metrics.json`` — ``{"mean": {"pcd", "pc_percent"}, "parts": [{"name", "category",
 "pcd", "pc_percent"}], ...}`` — and ``DIR/metrics.md`` (a Markdown table).
@@ -13,42 +15,45 @@ Outputs: ``DIR/metrics.json`` — ``{"mean": {"pcd", "pc_percent"}, "parts": [{"
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import logging
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import torch
 
 from paintnet.data.dataset import PaintNetDataset
-from paintnet.eval.pcd import batch_pcd
 from paintnet.geometry.normalize import Normalization
 from paintnet.io.atomic import atomic_write_text
-from paintnet.predict import LoadedRun, load_run
-from paintnet.runtime import autocast
-from paintnet.train.data import load_samples
+from paintnet.io.layout import SamplePaths
+from paintnet.model.samples import load_samples
+from paintnet.predict import INFER_BATCH, LoadedRun, infer_batches, load_run
+from paintnet.program import Program
 
 log = logging.getLogger(__name__)
 
+Coverage = Callable[[SamplePaths, Program], float | None]
+"""PC (%) of a program (mm) on one dataset sample relative to its expert program, or None."""
 
-def simulator_available() -> bool:
-    return importlib.util.find_spec("paintnet.sim") is not None
 
-
-def _coverage(sp: Any, segments_mm: np.ndarray, params: Any) -> float:
+def simulated_coverage(params: Any = None) -> Coverage:
+    """The open simulator's PC, with ``params`` (default :class:`paintnet.sim.SprayParams`)."""
     from paintnet.io.mesh import load_mesh
     from paintnet.io.trajectory import read_trajectory
-    from paintnet.sim import evaluate_coverage, segments_program
+    from paintnet.sim import SprayParams, evaluate_coverage
 
-    mesh = load_mesh(sp.mesh, check_scale=False)
-    reference = read_trajectory(sp.trajectory)
-    metrics = evaluate_coverage(mesh, segments_program(segments_mm), reference, params)
-    pc = metrics.get("pc_percent")
-    return math.nan if pc is None else float(pc)
+    spray = params if params is not None else SprayParams()
+
+    def coverage(sample: SamplePaths, program: Program) -> float | None:
+        mesh = load_mesh(sample.mesh, check_scale=False)
+        metrics = evaluate_coverage(mesh, program, read_trajectory(sample.trajectory), spray)
+        pc = metrics.get("pc_percent")
+        return None if pc is None or math.isnan(pc) else float(pc)
+
+    return coverage
 
 
 def evaluate_run(
@@ -56,53 +61,44 @@ def evaluate_run(
     data_root: str | Path,
     categories: list[str] | None = None,
     split: str = "test",
-    coverage: bool | None = None,
+    coverage: Coverage | None = None,
     max_parts: int | None = None,
     device: str = "cpu",
     precision: str = "auto",
-    batch_size: int = 16,
+    batch_size: int = INFER_BATCH,
     run: LoadedRun | None = None,
 ) -> dict[str, Any]:
-    """PCD (and PC when ``coverage`` and the simulator is there) per part of ``split``.
+    """PCD per part of ``split``, and PC where a ``coverage`` callable is given.
 
-    ``categories`` defaults to the run's own; ``coverage=None`` means "if the simulator exists".
+    ``categories`` defaults to the run's own. Each part's predicted segments are scored by
+    ``coverage`` as a program of one stroke per segment, in mm.
     """
+    from paintnet.sim import segments_program
+
     run = run or load_run(checkpoint, device, precision)
     cfg = run.config
     cats = list(categories) if categories else list(cfg.categories)
     ds = PaintNetDataset(data_root, cats, split, cfg.data, cfg.dataset_scale_mm)
     n = len(ds) if max_parts is None else min(len(ds), max_parts)
     samples = load_samples(ds, list(range(n)), cfg.model)
-    want_pc = simulator_available() if coverage is None else bool(coverage)
-    params = None
-    if want_pc:
-        from paintnet.sim import SprayParams
-
-        params = SprayParams()
     parts: list[dict[str, Any]] = []
     t0 = time.perf_counter()
-    with torch.no_grad():
-        for s in range(0, n, batch_size):
-            idx = list(range(s, min(n, s + batch_size)))
-            batch = samples.batch(idx, run.device)
-            with autocast(run.device, run.precision):
-                pred = run.model(batch["points"], groups=batch["groups"])
-            pcd = batch_pcd(pred, batch["poses"], batch["num_poses"]).cpu().tolist()
-            pred_np = pred.float().cpu().numpy()
-            for j, i in enumerate(idx):
-                item = samples.items[i]
-                row: dict[str, Any] = {
-                    "name": item["name"],
-                    "category": item["category"],
-                    "pcd": float(pcd[j]),
-                    "pc_percent": None,
-                    "num_gt_poses": int(batch["num_poses"][j]),
-                }
-                if want_pc:
-                    norm = Normalization.from_dict(item["normalization"])
-                    pc = _coverage(ds.samples[i], norm.poses_from_model(pred_np[j]), params)
-                    row["pc_percent"] = None if math.isnan(pc) else pc
-                parts.append(row)
+    for out in infer_batches(run.model, samples, run.device, run.precision, batch_size):
+        pred_np = out.output.cpu().numpy()
+        for j, i in enumerate(out.indices):
+            item = samples.items[i]
+            row: dict[str, Any] = {
+                "name": item["name"],
+                "category": item["category"],
+                "pcd": float(out.pcd[j]),
+                "pc_percent": None,
+                "num_gt_poses": int(out.batch["num_poses"][j]),
+            }
+            if coverage is not None:
+                norm = Normalization.from_dict(item["normalization"])
+                program = segments_program(norm.poses_from_model(pred_np[j]))
+                row["pc_percent"] = coverage(ds.samples[i], program)
+            parts.append(row)
     pcds = [p["pcd"] for p in parts]
     pcs = [p["pc_percent"] for p in parts if p["pc_percent"] is not None]
     items, per_item = cfg.model.output_shape
@@ -118,7 +114,7 @@ def evaluate_run(
         "dataset_scale_mm": cfg.dataset_scale_mm,
         "precision": run.precision,
         "pcd_definition": "1e4 x pose-wise Chamfer, normalised 6-D space, vs all resampled GT poses",
-        "pc_source": "paintnet.sim (open approximation)" if want_pc else None,
+        "pc_source": "paintnet.sim (open approximation)" if coverage is not None else None,
         "seconds": time.perf_counter() - t0,
         "mean": {
             "pcd": float(np.mean(pcds)) if pcds else None,

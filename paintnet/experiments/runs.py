@@ -13,6 +13,7 @@ import json
 from dataclasses import asdict, dataclass, replace
 from typing import Any
 
+from paintnet.data.segments import k_star
 from paintnet.errors import InputError
 
 
@@ -66,3 +67,13 @@ class RunSpec:
 
     def with_(self, **changes: Any) -> RunSpec:
         return replace(self, **changes)
+
+
+def pred_poses_for(spec: RunSpec) -> int | None:
+    """The predicted-pose budget whose K* equals ``spec.num_segments`` (``None``: the default)."""
+    if spec.num_segments is None or spec.kind != "segments":
+        return None
+    lam, ov, k = spec.lambda_points, spec.overlap, spec.num_segments
+    poses = (k - 1) * (lam - ov) + lam if ov > 0 else k * lam
+    assert k_star(poses, lam, ov) == k
+    return poses

@@ -100,8 +100,8 @@ def run(exp: Experiment) -> dict[str, Any]:
 
 def qualitative_plot(exp: Experiment, category: str):  # noqa: ANN201
     """Predicted pose positions (mm) of every method on the first test part, and the expert's."""
-    from paintnet.experiments.backend import load_predictions
     from paintnet.experiments.results import poses_plot
+    from paintnet.experiments.runner import load_predictions
 
     name = exp.test_names(category)[0]
     panels = []

@@ -1,8 +1,9 @@
 """Training losses and the pose-wise Chamfer used by evaluation (paper eqs. (1)–(2), §V-B).
 
 Public API: :mod:`paintnet.losses.chamfer` (generic masked Chamfer), :mod:`paintnet.losses.paintnet`
-(segment Chamfer, attraction, total loss, PCD core) and :mod:`paintnet.losses.multipath`
-(multi-path regression baseline).
+(segment Chamfer, attraction, total loss, PCD core), :mod:`paintnet.losses.multipath`
+(multi-path regression baseline) and :mod:`paintnet.losses.pcd` (the PCD metric ×10⁴, shared by
+validation, evaluation and the experiments).
 """
 
 from paintnet.losses.chamfer import chamfer_terms, nearest_sq_dist

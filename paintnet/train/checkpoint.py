@@ -1,7 +1,8 @@
 """Checkpoints that load anywhere: a dict of tensors and plain Python values, config as JSON.
 
 A checkpoint holds the model, optimiser and scheduler states, the RNG states of Python, NumPy
-and torch (CPU and CUDA), the epoch/step counters and the run's full config as a JSON string.
+and torch (CPU and CUDA; :func:`paintnet.runtime.rng_state`), the epoch/step counters and the
+run's full config as a JSON string.
 Nothing is pickled as a class, so ``torch.load(..., weights_only=True, map_location="cpu")``
 reads it on any machine, with or without a GPU. Writes are atomic (temp file + rename), so a
 run killed mid-save keeps its previous checkpoint.
@@ -10,57 +11,18 @@ run killed mid-save keeps its previous checkpoint.
 from __future__ import annotations
 
 import json
-import random
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import torch
 
 from paintnet.errors import InputError
 from paintnet.io.atomic import atomic_open
+from paintnet.runtime import rng_state
 
 FORMAT = "paintnet-checkpoint-v1"
 LAST = "last.pt"
 BEST = "best.pt"
-
-
-def rng_state() -> dict[str, Any]:
-    """The RNG states of Python, NumPy (legacy global) and torch, as loadable plain values."""
-    np_state = np.random.get_state(legacy=False)  # noqa: NPY002  (the global state is what we save)
-    state: dict[str, Any] = {
-        "python": random.getstate(),
-        "numpy": {
-            "bit_generator": str(np_state["bit_generator"]),
-            "key": torch.from_numpy(np.asarray(np_state["state"]["key"], dtype=np.int64)),
-            "pos": int(np_state["state"]["pos"]),
-            "has_gauss": int(np_state["has_gauss"]),
-            "gauss": float(np_state["gauss"]),
-        },
-        "torch": torch.get_rng_state(),
-    }
-    if torch.cuda.is_available():
-        state["cuda"] = torch.cuda.get_rng_state_all()
-    return state
-
-
-def set_rng_state(state: dict[str, Any]) -> None:
-    """Restore what :func:`rng_state` captured (CUDA states only where CUDA exists)."""
-    py = state["python"]
-    random.setstate((py[0], tuple(py[1]), py[2]))
-    n = state["numpy"]
-    np.random.set_state(  # noqa: NPY002
-        {
-            "bit_generator": n["bit_generator"],
-            "state": {"key": n["key"].numpy().astype(np.uint32), "pos": n["pos"]},
-            "has_gauss": n["has_gauss"],
-            "gauss": n["gauss"],
-        }
-    )
-    torch.set_rng_state(state["torch"].cpu())
-    if "cuda" in state and torch.cuda.is_available():
-        cuda = [s.cpu() for s in state["cuda"]][: torch.cuda.device_count()]
-        torch.cuda.set_rng_state_all(cuda)
 
 
 def _to_cpu(obj: Any) -> Any:

@@ -1,9 +1,9 @@
-"""The data side of training: train/validation split, preloaded samples, cached groups, batches.
+"""The data side of training: the train/validation split and the training targets.
 
 The validation set is carved from the *train* split (seeded, per category, at least one sample),
-so the test split never influences a run. Samples are preprocessed once (with the lead's on-disk
-cache), kept in memory, and their PointNet++ neighbourhoods are computed once, since the input
-clouds do not change between epochs.
+so the test split never influences a run. Samples are preprocessed once (with the on-disk cache)
+and kept in memory with their neighbourhoods (:class:`paintnet.model.samples.SampleSet`); the
+multi-path baseline's fixed-size target strokes are added here, since only its loss needs them.
 """
 
 from __future__ import annotations
@@ -12,16 +12,14 @@ import hashlib
 import logging
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
-import torch
 
-from paintnet.data.dataset import PaintNetDataset, collate_samples
+from paintnet.data.dataset import PaintNetDataset
 from paintnet.errors import InputError
 from paintnet.losses.multipath import strokes_to_fixed
-from paintnet.model.build import SAGroups, compute_groups
 from paintnet.model.config import ModelConfig
+from paintnet.model.samples import SampleSet, load_samples
 from paintnet.train.config import TrainConfig
 
 log = logging.getLogger(__name__)
@@ -58,52 +56,6 @@ def take_fraction(names: list[str], fraction: float, seed: int, category: str = 
     n_keep = max(1, int(round(fraction * len(names))))
     keep = set(_rng(seed, "fraction", category).permutation(len(names))[:n_keep].tolist())
     return [s for i, s in enumerate(names) if i in keep]
-
-
-@dataclass
-class SampleSet:
-    """Preprocessed samples in memory plus their cached neighbourhoods."""
-
-    items: list[dict[str, Any]]
-    groups: list[SAGroups]
-
-    def __len__(self) -> int:
-        return len(self.items)
-
-    @property
-    def names(self) -> list[str]:
-        return [f"{it['category']}/{it['name']}" for it in self.items]
-
-    def batch(self, indices: list[int], device: torch.device) -> dict[str, Any]:
-        """Collated tensors on ``device`` plus ``groups`` (and fixed strokes for multipath)."""
-        items = [self.items[i] for i in indices]
-        out = collate_samples(items)
-        for k in ("points", "segments", "num_segments", "poses", "num_poses"):
-            out[k] = out[k].to(device)
-        out["groups"] = SAGroups.stack([self.groups[i] for i in indices]).to_torch(device)
-        if "fixed_strokes" in items[0]:
-            out["fixed_strokes"] = torch.from_numpy(
-                np.stack([it["fixed_strokes"] for it in items])
-            ).to(device)
-            out["num_fixed"] = torch.tensor([it["num_fixed"] for it in items], device=device)
-        return out
-
-
-def load_samples(ds: PaintNetDataset, indices: list[int], model_cfg: ModelConfig) -> SampleSet:
-    """Preprocess ``ds[indices]`` and compute their groups (one batched numba call)."""
-    items = [ds[i] for i in indices]
-    if not items:
-        return SampleSet([], [])
-    if model_cfg.kind == "multipath":
-        for it in items:
-            fixed, count = strokes_to_fixed(
-                it["poses"], it["pose_stroke"], model_cfg.num_strokes, model_cfg.stroke_points
-            )
-            it["fixed_strokes"], it["num_fixed"] = fixed, count
-    pts = np.stack([it["points"] for it in items]).astype(np.float32)
-    batched = compute_groups(pts, model_cfg)
-    groups = [batched.sample(i) for i in range(len(items))]
-    return SampleSet(items, groups)
 
 
 @dataclass
@@ -148,4 +100,17 @@ def build_sample_sets(
     where = {f"{sp.category}/{sp.name}": i for i, sp in enumerate(ds.samples)}
     tr = load_samples(ds, [where[k] for k in splits.train], cfg.model)
     va = load_samples(ds, [where[k] for k in splits.val], cfg.model)
+    for samples in (tr, va):
+        add_fixed_strokes(samples, cfg.model)
     return tr, va
+
+
+def add_fixed_strokes(samples: SampleSet, model_cfg: ModelConfig) -> None:
+    """Give each item the multi-path loss's fixed-size target strokes (multipath runs only)."""
+    if model_cfg.kind != "multipath":
+        return
+    for it in samples.items:
+        fixed, count = strokes_to_fixed(
+            it["poses"], it["pose_stroke"], model_cfg.num_strokes, model_cfg.stroke_points
+        )
+        it["fixed_strokes"], it["num_fixed"] = fixed, count

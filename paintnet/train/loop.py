@@ -10,6 +10,11 @@ Run folder::
     RUN/log.csv         one row per epoch; RUN/tb/ when tensorboard is installed
     RUN/summary.json    best epoch and metric, device, precision, time
 
+:func:`train` starts a run, :func:`resume` continues one; both go through the same small steps
+(load the data, build the model, restore a checkpoint, then per epoch: train, validate, save).
+Validation runs through :func:`paintnet.predict.infer_batches`, the inference path that
+``paintnet evaluate`` and the experiments use too.
+
 Resume is exact: the data order comes from (seed, epoch) alone, neighbourhoods are fixed, and the
 RNG states are restored, so N epochs straight and N/2 + resume N/2 give the same weights.
 """
@@ -19,26 +24,30 @@ from __future__ import annotations
 import json
 import logging
 import math
-import random
 import time
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import torch
 from torch import nn
 
-from paintnet.data.dataset import mean_seconds_per_pose
 from paintnet.errors import InputError
-from paintnet.eval.pcd import batch_pcd
 from paintnet.io.atomic import atomic_write_text, ensure_outside
 from paintnet.losses import multipath_loss, paintnet_loss
 from paintnet.model.build import build_model, load_modelnet_encoder
-from paintnet.runtime import autocast, resolve_device, resolve_precision
+from paintnet.model.samples import SampleSet
+from paintnet.predict import INFER_BATCH, infer_batches
+from paintnet.runtime import (
+    autocast,
+    resolve_device,
+    resolve_precision,
+    seed_everything,
+    set_rng_state,
+)
 from paintnet.train import checkpoint as ckpt
 from paintnet.train.config import TrainConfig, config_summary
-from paintnet.train.data import RunSplits, SampleSet, build_sample_sets, make_splits
+from paintnet.train.data import RunSplits, build_sample_sets, make_splits
 from paintnet.train.distributed import (
     DistInfo,
     all_reduce_mean,
@@ -49,8 +58,6 @@ from paintnet.train.distributed import (
 from paintnet.train.logs import MetricsLog
 
 log = logging.getLogger(__name__)
-
-EVAL_BATCH = 16
 
 
 def compute_loss(
@@ -70,45 +77,142 @@ def compute_loss(
     )
 
 
-def per_part_pcd(pred: torch.Tensor, batch: dict[str, Any]) -> torch.Tensor:
-    """PCD ×10⁴ per part: all predicted poses vs *all* resampled GT poses (reference §5.1)."""
-    return batch_pcd(pred, batch["poses"], batch["num_poses"])
-
-
-@torch.no_grad()
-def evaluate_samples(
+def validate(
     model: nn.Module,
     samples: SampleSet,
     cfg: TrainConfig,
     device: torch.device,
     precision: str,
-    batch_size: int = EVAL_BATCH,
+    batch_size: int = INFER_BATCH,
 ) -> dict[str, Any]:
-    """Mean loss and per-part PCD of ``model`` (eval mode) on ``samples``."""
-    was_training = model.training
-    model.eval()
-    losses, pcds = [], []
-    for s in range(0, len(samples), batch_size):
-        idx = list(range(s, min(len(samples), s + batch_size)))
-        batch = samples.batch(idx, device)
-        with autocast(device, precision):
-            pred = model(batch["points"], groups=batch["groups"])
-        loss, _ = compute_loss(pred, batch, cfg)
-        losses.append(float(loss) * len(idx))
-        pcds.append(per_part_pcd(pred, batch).cpu())
-    model.train(was_training)
-    pcd = torch.cat(pcds) if pcds else torch.zeros(0)
+    """Mean loss and per-part PCD of ``model`` on ``samples`` (its train/eval mode is kept)."""
+    loss_sum, pcds = 0.0, []
+    with torch.no_grad():
+        for out in infer_batches(model, samples, device, precision, batch_size):
+            loss, _ = compute_loss(out.output, out.batch, cfg)
+            loss_sum += float(loss) * len(out.indices)
+            pcds += out.pcd
     return {
-        "loss": sum(losses) / max(1, len(samples)),
-        "pcd": float(pcd.mean()) if len(pcd) else math.nan,
-        "pcd_per_part": pcd.tolist(),
+        "loss": loss_sum / max(1, len(samples)),
+        "pcd": float(torch.tensor(pcds, dtype=torch.float32).mean()) if pcds else math.nan,
+        "pcd_per_part": pcds,
     }
 
 
-def seed_everything(seed: int) -> None:
-    random.seed(seed)
-    np.random.seed(seed % (2**32))  # noqa: NPY002  (code that still uses the global RNG)
-    torch.manual_seed(seed)
+def train(
+    cfg: TrainConfig, data_root: str | Path, run_dir: str | Path, *, progress: bool = False
+) -> dict[str, Any]:
+    """Train a new run of ``cfg`` on ``data_root`` into ``run_dir``; returns the summary."""
+    run_dir, root = Path(run_dir), Path(data_root)
+    ensure_outside(run_dir, [root])
+    if (run_dir / ckpt.LAST).exists():
+        raise InputError("run folder already holds a run; use --resume or another --out", run_dir)
+    return _run(cfg, root, run_dir, None, progress)
+
+
+def resume(
+    run_dir: str | Path,
+    epochs: int | None = None,
+    *,
+    data_root: str | Path | None = None,
+    progress: bool = False,
+) -> dict[str, Any]:
+    """Continue the run in ``run_dir`` from its ``last.pt``; ``epochs`` extends it.
+
+    The data root is the one the run recorded unless ``data_root`` is given.
+    """
+    run_dir = Path(run_dir)
+    state = ckpt.load_checkpoint(run_dir / ckpt.LAST)
+    cfg = TrainConfig.from_dict(state["config"])
+    if epochs is not None:
+        cfg = replace(cfg, epochs=int(epochs))
+    recorded = state["extra"].get("data_root")
+    if data_root is None and recorded is None:
+        raise InputError("the run does not record its dataset root; pass --data", run_dir)
+    root = Path(data_root if data_root is not None else recorded)
+    ensure_outside(run_dir, [root])
+    return _run(cfg, root, run_dir, state, progress)
+
+
+@dataclass
+class _Trainer:
+    """Everything one training process holds between its steps."""
+
+    cfg: TrainConfig
+    root: Path
+    run_dir: Path
+    device: torch.device
+    precision: str
+    info: DistInfo
+    train_set: SampleSet
+    val_set: SampleSet
+    model: nn.Module
+    opt: torch.optim.Optimizer
+    sched: torch.optim.lr_scheduler.LRScheduler
+    net: nn.Module = field(init=False)
+    epoch: int = 0
+    step: int = 0
+    best: dict[str, Any] = field(default_factory=lambda: {"epoch": None, "metric": math.inf})
+
+    def __post_init__(self) -> None:
+        self.net = self.model
+        if self.info.enabled:
+            ids = [self.device.index] if self.device.type == "cuda" else None
+            self.net = nn.parallel.DistributedDataParallel(self.model, device_ids=ids)
+
+    @property
+    def per_rank(self) -> int:
+        """Samples per process and step (at least 2, for BatchNorm)."""
+        return max(2, min(self.cfg.batch_size, len(self.train_set)) // self.info.world_size)
+
+
+def _run(
+    cfg: TrainConfig, root: Path, run_dir: Path, state: dict[str, Any] | None, progress: bool
+) -> dict[str, Any]:
+    if cfg.num_threads:
+        torch.set_num_threads(cfg.num_threads)
+    device = resolve_device(cfg.device)
+    precision = resolve_precision(cfg.precision, device)
+    info = init_distributed(device)
+    try:
+        cfg, splits, train_set, val_set = _load_data(cfg, root, run_dir, state)
+        log.info(
+            "%s (device %s, %s, %d process(es))",
+            config_summary(cfg),
+            device,
+            precision,
+            info.world_size,
+        )
+        model = _build_model(cfg, train_set, state is None, device)
+        opt = torch.optim.Adam(
+            model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True
+        )
+        sched = torch.optim.lr_scheduler.StepLR(opt, step_size=cfg.lr_step_size, gamma=cfg.lr_gamma)
+        t = _Trainer(
+            cfg, root, run_dir, device, precision, info, train_set, val_set, model, opt, sched
+        )
+        if state is not None:
+            _restore(t, state)
+        if info.is_main:
+            run_dir.mkdir(parents=True, exist_ok=True)
+            _write_json(run_dir / "config.json", cfg.to_dict())
+            _write_json(run_dir / "splits.json", splits.to_dict())
+        return _fit(t, progress, resumed=state is not None)
+    finally:
+        shutdown(info)
+
+
+def _load_data(
+    cfg: TrainConfig, root: Path, run_dir: Path, state: dict[str, Any] | None
+) -> tuple[TrainConfig, RunSplits, SampleSet, SampleSet]:
+    """The run's splits (new: carved now; resumed: as recorded) and its preloaded samples."""
+    if state is None:
+        cfg = _resolve_scale(cfg, root)
+        splits = make_splits(root, cfg)
+    else:
+        splits = RunSplits(**json.loads((run_dir / "splits.json").read_text(encoding="utf-8")))
+    train_set, val_set = build_sample_sets(root, cfg, splits)
+    return cfg, splits, train_set, val_set
 
 
 def _resolve_scale(cfg: TrainConfig, root: Path) -> TrainConfig:
@@ -123,6 +227,21 @@ def _resolve_scale(cfg: TrainConfig, root: Path) -> TrainConfig:
     from paintnet.data.dataset import dataset_scale_mm
 
     return replace(cfg, dataset_scale_mm=dataset_scale_mm(root, list(cfg.categories)))
+
+
+def _build_model(
+    cfg: TrainConfig, train_set: SampleSet, new: bool, device: torch.device
+) -> nn.Module:
+    """The seeded model on ``device``; a new run also gets its initial weights."""
+    seed_everything(cfg.seed)
+    model = build_model(cfg.model, seed=cfg.seed).to(device)
+    if new:
+        _init_weights(model, cfg)
+        if cfg.head_init == "template" and not cfg.init_from:
+            from paintnet.train.template import apply_head_init
+
+            apply_head_init(model, train_set.items, cfg.seed)
+    return model
 
 
 def _init_weights(model: nn.Module, cfg: TrainConfig) -> None:
@@ -142,182 +261,39 @@ def _init_weights(model: nn.Module, cfg: TrainConfig) -> None:
         )
 
 
-def _write_json(path: Path, obj: Any) -> None:
-    atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=True) + "\n")
+def _restore(t: _Trainer, state: dict[str, Any]) -> None:
+    """Weights, optimiser, scheduler, counters, best metric and RNG states of a checkpoint."""
+    t.model.load_state_dict(state["model"])
+    t.opt.load_state_dict(state["optimizer"])
+    t.sched.load_state_dict(state["scheduler"])
+    t.epoch, t.step = int(state["epoch"]), int(state["step"])
+    best = dict(state["extra"].get("best", t.best))
+    t.best = {**best, "metric": float(best["metric"])}
+    set_rng_state(state["rng"])
 
 
-def _module(model: nn.Module) -> nn.Module:
-    return model.module if hasattr(model, "module") else model
-
-
-def train(
-    cfg: TrainConfig | None,
-    data_root: str | Path,
-    run_dir: str | Path,
-    *,
-    resume: bool = False,
-    epochs: int | None = None,
-    progress: bool = False,
-) -> dict[str, Any]:
-    """Train (or with ``resume=True`` continue) the run in ``run_dir``; returns the summary.
-
-    On resume ``cfg`` may be None (the run's own config is used); ``epochs`` extends the run.
-    """
-    run_dir = Path(run_dir)
-    root = Path(data_root)
-    ensure_outside(run_dir, [root])
-    state = None
-    if resume:
-        state = ckpt.load_checkpoint(run_dir / ckpt.LAST)
-        cfg = TrainConfig.from_dict(state["config"])
-    elif cfg is None:
-        raise ValueError("a config is needed for a new run")
-    elif (run_dir / ckpt.LAST).exists():
-        raise InputError("run folder already holds a run; use --resume or another --out", run_dir)
-    assert cfg is not None
-    if epochs is not None:
-        cfg = replace(cfg, epochs=int(epochs))
-    if cfg.num_threads:
-        torch.set_num_threads(cfg.num_threads)
-    device = resolve_device(cfg.device)
-    precision = resolve_precision(cfg.precision, device)
-    info = init_distributed(device)
-    try:
-        return _train(cfg, root, run_dir, state, info, device, precision, progress)
-    finally:
-        shutdown(info)
-
-
-def _train(
-    cfg: TrainConfig,
-    root: Path,
-    run_dir: Path,
-    state: dict[str, Any] | None,
-    info: DistInfo,
-    device: torch.device,
-    precision: str,
-    progress: bool,
-) -> dict[str, Any]:
-    if state is None:
-        cfg = _resolve_scale(cfg, root)
-        splits = make_splits(root, cfg)
-    else:
-        splits = RunSplits(**json.loads((run_dir / "splits.json").read_text(encoding="utf-8")))
-    log.info(
-        "%s (device %s, %s, %d process(es))",
-        config_summary(cfg),
-        device,
-        precision,
-        info.world_size,
-    )
-    train_set, val_set = build_sample_sets(root, cfg, splits)
-    if cfg.seconds_per_pose is None:  # the train split's time per pose (train + val carve-out)
-        cfg = replace(cfg, seconds_per_pose=mean_seconds_per_pose(train_set.items + val_set.items))
-    per_rank = max(2, min(cfg.batch_size, len(train_set)) // info.world_size)
-
-    seed_everything(cfg.seed)
-    model = build_model(cfg.model, seed=cfg.seed).to(device)
-    if state is None:
-        _init_weights(model, cfg)
-        if cfg.head_init == "template" and not cfg.init_from:
-            from paintnet.train.template import apply_head_init
-
-            apply_head_init(_module(model), train_set.items, cfg.seed)
-    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)
-    sched = torch.optim.lr_scheduler.StepLR(opt, step_size=cfg.lr_step_size, gamma=cfg.lr_gamma)
-    start_epoch, step = 0, 0
-    best: dict[str, Any] = {"epoch": None, "metric": math.inf}
-    if state is not None:
-        model.load_state_dict(state["model"])
-        opt.load_state_dict(state["optimizer"])
-        sched.load_state_dict(state["scheduler"])
-        start_epoch, step = int(state["epoch"]), int(state["step"])
-        best = dict(state["extra"].get("best", best))
-        best["metric"] = float(best["metric"])
-        ckpt.set_rng_state(state["rng"])
-    net: nn.Module = model
-    if info.enabled:
-        net = nn.parallel.DistributedDataParallel(
-            model, device_ids=[device.index] if device.type == "cuda" else None
-        )
+def _fit(t: _Trainer, progress: bool, resumed: bool) -> dict[str, Any]:
+    """Epochs ``t.epoch .. cfg.epochs``: train, validate and checkpoint, log; the summary."""
+    cfg, main = t.cfg, t.info.is_main
+    metrics = MetricsLog(t.run_dir, resume=resumed) if main else None
+    if metrics is not None:
+        metrics.truncate_after(t.epoch)
+    bar = _progress_bar(cfg.epochs, t.epoch) if progress and main else None
     sampler = torch.utils.data.DistributedSampler(
-        range(len(train_set)),
-        num_replicas=info.world_size,
-        rank=info.rank,
+        range(len(t.train_set)),
+        num_replicas=t.info.world_size,
+        rank=t.info.rank,
         shuffle=True,
         seed=cfg.seed,
         drop_last=True,
     )
-    cfg_dict = cfg.to_dict()
-    metrics = None
-    if info.is_main:
-        run_dir.mkdir(parents=True, exist_ok=True)
-        _write_json(run_dir / "config.json", cfg_dict)
-        _write_json(run_dir / "splits.json", splits.to_dict())
-        metrics = MetricsLog(run_dir, resume=state is not None)
-        metrics.truncate_after(start_epoch)
-    bar = None
-    if progress and info.is_main:
-        from tqdm import tqdm
-
-        bar = tqdm(total=cfg.epochs, initial=start_epoch, desc="train", unit="epoch")
     t0 = time.perf_counter()
-    for epoch in range(start_epoch, cfg.epochs):
-        sampler.set_epoch(epoch)
-        order = list(sampler)
-        n_batches = len(order) // per_rank
-        net.train()
-        sums: dict[str, float] = {}
-        for b in range(n_batches):
-            batch = train_set.batch(order[b * per_rank : (b + 1) * per_rank], device)
-            with autocast(device, precision):
-                pred = net(batch["points"], groups=batch["groups"])
-            loss, terms = compute_loss(pred, batch, cfg)
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            if cfg.grad_clip > 0:
-                nn.utils.clip_grad_norm_(model.parameters(), cfg.grad_clip)
-            opt.step()
-            step += 1
-            for k, v in {"loss": loss.detach(), **terms}.items():
-                sums[k] = sums.get(k, 0.0) + float(v)
-        lr = opt.param_groups[0]["lr"]
-        sched.step()
-        keys = sorted(sums)
-        means = all_reduce_mean(
-            torch.tensor([sums[k] / max(1, n_batches) for k in keys], dtype=torch.float64), info
-        )
-        row: dict[str, Any] = {"epoch": epoch + 1, "step": step, "lr": lr}
-        row.update({f"train_{k}": float(v) for k, v in zip(keys, means.tolist())})
-        done = epoch + 1
-        if done % cfg.eval_every == 0 or done == cfg.epochs:
-            val = evaluate_samples(model, val_set, cfg, device, precision)
-            row.update({"val_loss": val["loss"], "val_pcd": val["pcd"]})
-            metric = val["pcd"] if cfg.select_on == "val_pcd" else val["loss"]
-            improved = metric < best["metric"]
-            if improved:
-                best = {"epoch": done, "metric": float(metric)}
-            if info.is_main:
-                if improved:
-                    ckpt.save_checkpoint(
-                        run_dir / ckpt.BEST,
-                        model=model.state_dict(),
-                        config=cfg_dict,
-                        epoch=done,
-                        step=step,
-                        extra={"best": best, "val": {"loss": val["loss"], "pcd": val["pcd"]}},
-                        with_rng=False,
-                    )
-                ckpt.save_checkpoint(
-                    run_dir / ckpt.LAST,
-                    model=model.state_dict(),
-                    optimizer=opt.state_dict(),
-                    scheduler=sched.state_dict(),
-                    config=cfg_dict,
-                    epoch=done,
-                    step=step,
-                    extra={"best": best},
-                )
+    while t.epoch < cfg.epochs:
+        sampler.set_epoch(t.epoch)
+        row = _train_epoch(t, list(sampler))
+        t.epoch += 1
+        if t.epoch % cfg.eval_every == 0 or t.epoch == cfg.epochs:
+            row.update(_validate_and_save(t))
         row["seconds"] = time.perf_counter() - t0
         if metrics is not None:
             metrics.write(row)
@@ -325,26 +301,96 @@ def _train(
             bar.update(1)
             bar.set_postfix(
                 loss=f"{row.get('train_loss', math.nan):.4g}",
-                val_pcd=f"{row.get('val_pcd', math.nan):.4g}" if "val_pcd" in row else "-",
+                val_pcd=f"{row['val_pcd']:.4g}" if "val_pcd" in row else "-",
             )
-        barrier(info)
+        barrier(t.info)
     if bar is not None:
         bar.close()
-    summary = {
-        "best_epoch": best["epoch"],
-        "best_" + cfg.select_on: best["metric"],
-        "epochs": cfg.epochs,
-        "steps": step,
-        "device": str(device),
-        "precision": precision,
-        "world_size": info.world_size,
-        "train_samples": len(train_set),
-        "val_samples": len(val_set),
-        "dataset_scale_mm": cfg.dataset_scale_mm,
-        "seconds": time.perf_counter() - t0,
-    }
-    if info.is_main:
-        if metrics is not None:
-            metrics.close()
-        _write_json(run_dir / "summary.json", summary)
+    summary = _summary(t, time.perf_counter() - t0)
+    if metrics is not None:
+        metrics.close()
+        _write_json(t.run_dir / "summary.json", summary)
     return summary
+
+
+def _progress_bar(total: int, initial: int) -> Any:
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=initial, desc="train", unit="epoch")
+
+
+def _train_epoch(t: _Trainer, order: list[int]) -> dict[str, Any]:
+    """One pass over this process's share of ``order``; the epoch's log row (mean terms, lr)."""
+    cfg, n_batches = t.cfg, len(order) // t.per_rank
+    t.net.train()
+    sums: dict[str, float] = {}
+    for b in range(n_batches):
+        batch = t.train_set.batch(order[b * t.per_rank : (b + 1) * t.per_rank], t.device)
+        with autocast(t.device, t.precision):
+            pred = t.net(batch["points"], groups=batch["groups"])
+        loss, terms = compute_loss(pred, batch, cfg)
+        t.opt.zero_grad(set_to_none=True)
+        loss.backward()
+        if cfg.grad_clip > 0:
+            nn.utils.clip_grad_norm_(t.model.parameters(), cfg.grad_clip)
+        t.opt.step()
+        t.step += 1
+        for k, v in {"loss": loss.detach(), **terms}.items():
+            sums[k] = sums.get(k, 0.0) + float(v)
+    lr = t.opt.param_groups[0]["lr"]
+    t.sched.step()
+    keys = sorted(sums)
+    means = all_reduce_mean(
+        torch.tensor([sums[k] / max(1, n_batches) for k in keys], dtype=torch.float64), t.info
+    )
+    row: dict[str, Any] = {"epoch": t.epoch + 1, "step": t.step, "lr": lr}
+    row.update({f"train_{k}": float(v) for k, v in zip(keys, means.tolist())})
+    return row
+
+
+def _validate_and_save(t: _Trainer) -> dict[str, float]:
+    """Validate; save ``best.pt`` when the selection metric improved and ``last.pt`` always."""
+    val = validate(t.model, t.val_set, t.cfg, t.device, t.precision)
+    metric = val["pcd"] if t.cfg.select_on == "val_pcd" else val["loss"]
+    improved = metric < t.best["metric"]
+    if improved:
+        t.best = {"epoch": t.epoch, "metric": float(metric)}
+    if t.info.is_main:
+        common = {"model": t.model.state_dict(), "config": t.cfg.to_dict(), "epoch": t.epoch}
+        if improved:
+            ckpt.save_checkpoint(
+                t.run_dir / ckpt.BEST,
+                **common,
+                step=t.step,
+                extra={"best": t.best, "val": {"loss": val["loss"], "pcd": val["pcd"]}},
+                with_rng=False,
+            )
+        ckpt.save_checkpoint(
+            t.run_dir / ckpt.LAST,
+            **common,
+            optimizer=t.opt.state_dict(),
+            scheduler=t.sched.state_dict(),
+            step=t.step,
+            extra={"best": t.best, "data_root": str(t.root)},
+        )
+    return {"val_loss": val["loss"], "val_pcd": val["pcd"]}
+
+
+def _summary(t: _Trainer, seconds: float) -> dict[str, Any]:
+    return {
+        "best_epoch": t.best["epoch"],
+        "best_" + t.cfg.select_on: t.best["metric"],
+        "epochs": t.cfg.epochs,
+        "steps": t.step,
+        "device": str(t.device),
+        "precision": t.precision,
+        "world_size": t.info.world_size,
+        "train_samples": len(t.train_set),
+        "val_samples": len(t.val_set),
+        "dataset_scale_mm": t.cfg.dataset_scale_mm,
+        "seconds": seconds,
+    }
+
+
+def _write_json(path: Path, obj: Any) -> None:
+    atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=True) + "\n")

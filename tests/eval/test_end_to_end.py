@@ -9,10 +9,10 @@ import pytest
 import trimesh
 
 from paintnet.cli import main
-from paintnet.eval.pcd import part_pcd
 from paintnet.geometry.normalize import Normalization
 from paintnet.io.layout import read_split
 from paintnet.io.trajectory import read_trajectory
+from paintnet.losses.pcd import part_pcd
 from paintnet.predict import load_run, predict_cloud
 
 

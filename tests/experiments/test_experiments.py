@@ -12,11 +12,10 @@ import trimesh
 
 from paintnet.data.segments import k_star
 from paintnet.experiments import STUDIES
-from paintnet.experiments.backend import pred_poses_for
 from paintnet.experiments.budget import BUDGETS, Budget, get_budget
 from paintnet.experiments.data import make_view, resolve_categories, subset_names
 from paintnet.experiments.results import markdown_table, pivot
-from paintnet.experiments.runs import RunSpec
+from paintnet.experiments.runs import RunSpec, pred_poses_for
 from paintnet.io.layout import read_split
 from paintnet.io.trajectory import write_trajectory
 from paintnet.program import Program

@@ -9,7 +9,13 @@ import pytest
 import torch
 
 from paintnet.errors import InputError
-from paintnet.runtime import autocast, cpu_has_bf16, resolve_device, resolve_precision
+from paintnet.runtime import (
+    autocast,
+    cpu_has_bf16,
+    resolve_device,
+    resolve_precision,
+    set_rng_state,
+)
 from paintnet.train import checkpoint as ck
 
 
@@ -61,7 +67,7 @@ def test_checkpoint_loads_weights_only_on_cpu_and_restores_rng(tmp_path):
     assert loaded["config"] == {"a": [1, 2], "b": None} and loaded["epoch"] == 3
     for k, v in model.state_dict().items():
         assert torch.equal(loaded["model"][k], v)
-    ck.set_rng_state(loaded["rng"])
+    set_rng_state(loaded["rng"])
     assert (random.random(), np.random.rand()) == expected[:2]  # noqa: NPY002
     assert torch.equal(torch.rand(1), expected[2])
     opt2 = torch.optim.Adam(model.parameters(), lr=1e-3)

@@ -13,7 +13,7 @@ import torch
 
 from paintnet.train.checkpoint import load_checkpoint
 from paintnet.train.config import TrainConfig, build_config
-from paintnet.train.loop import train
+from paintnet.train.loop import resume, train
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -28,7 +28,7 @@ def test_resume_reproduces_the_uninterrupted_run(box_root, tmp_path):
     train(_tiny(epochs=3), box_root, straight)
     split = tmp_path / "split"
     train(_tiny(epochs=1), box_root, split)
-    summary = train(None, box_root, split, resume=True, epochs=3)
+    summary = resume(split, epochs=3)
     assert summary["epochs"] == 3
     a = load_checkpoint(straight / "last.pt")
     b = load_checkpoint(split / "last.pt")

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from paintnet.losses import pose_chamfer
+from paintnet.losses.paintnet import pose_chamfer
 
 PCD_SCALE = 1e4
 

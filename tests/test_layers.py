@@ -1,0 +1,154 @@
+"""The package's imports go downward only: no import cycle, no stage importing a stage above it.
+
+Every ``import paintnet...`` in the package counts, including lazy imports inside functions and
+``TYPE_CHECKING`` blocks: a lazy import still ties the two stages together. A module belongs to
+the longest prefix of :data:`LAYERS` that names it, so ``paintnet.train.config`` (what a run *is*,
+read by the predictor) sits below ``paintnet.predict`` while the trainer sits above it.
+"""
+
+from __future__ import annotations
+
+import ast
+from collections import defaultdict
+from pathlib import Path
+
+import paintnet
+
+PACKAGE = Path(paintnet.__file__).parent
+
+LAYERS: tuple[tuple[str, ...], ...] = (
+    # bottom: value types and rules every stage shares
+    ("paintnet", "paintnet.errors", "paintnet.conventions", "paintnet.config_keys"),
+    ("paintnet.program", "paintnet.runtime"),
+    ("paintnet.geometry",),
+    ("paintnet.io",),
+    ("paintnet.data",),
+    ("paintnet.losses",),
+    ("paintnet.model",),
+    ("paintnet.sim",),
+    ("paintnet.synth", "paintnet.planners", "paintnet.postprocess", "paintnet.viz"),
+    ("paintnet.export",),
+    ("paintnet.robot",),
+    # what a run is (its config) and how it is stored, read by the predictor
+    ("paintnet.train.config", "paintnet.train.checkpoint"),
+    ("paintnet.predict",),
+    ("paintnet.train", "paintnet.eval"),
+    ("paintnet.plan",),
+    ("paintnet.experiments", "paintnet.demo"),
+    ("paintnet.cli.options",),
+    # top: the command line
+    ("paintnet.cli", "paintnet.info", "paintnet.__main__"),
+)
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for path in PACKAGE.rglob("*.py"):
+        parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+        out[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    return out
+
+
+def _imports(path: Path, modules: dict[str, Path]) -> set[str]:
+    """The package modules ``path`` imports (``from pkg import name`` counts ``pkg.name`` if a
+    module, else ``pkg``)."""
+
+    def resolve(name: str) -> str:
+        while name not in modules and "." in name:
+            name = name.rpartition(".")[0]
+        return name
+
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            if node.module.split(".")[0] == "paintnet":
+                found |= {resolve(f"{node.module}.{a.name}") for a in node.names}
+        elif isinstance(node, ast.Import):
+            found |= {resolve(a.name) for a in node.names if a.name.split(".")[0] == "paintnet"}
+        elif isinstance(node, ast.ImportFrom) and node.level:
+            raise AssertionError(f"{path}: relative import (paintnet uses absolute imports)")
+    return found
+
+
+def _unit(module: str) -> tuple[int, str]:
+    """``(layer index, prefix)`` of the longest :data:`LAYERS` prefix that names ``module``."""
+    best: tuple[int, str] | None = None
+    for i, layer in enumerate(LAYERS):
+        for prefix in layer:
+            # "paintnet" itself is the package's __init__ only, not a catch-all
+            inside = module == prefix or (prefix != "paintnet" and module.startswith(prefix + "."))
+            if inside and (best is None or len(prefix) > len(best[1])):
+                best = (i, prefix)
+    assert best is not None, f"{module} is in no layer: add it to LAYERS in {__file__}"
+    return best
+
+
+def _graph() -> dict[str, set[str]]:
+    modules = _modules()
+    return {m: _imports(p, modules) - {m} for m, p in modules.items()}
+
+
+def _cycle(edges: dict[str, set[str]]) -> list[str] | None:
+    """One cycle of ``edges`` (as a path that returns to its start), or None."""
+    state: dict[str, int] = {}  # 1: on the current path, 2: done
+    path: list[str] = []
+
+    def visit(v: str) -> list[str] | None:
+        state[v] = 1
+        path.append(v)
+        for w in sorted(edges.get(v, ())):
+            if state.get(w) == 1:
+                return path[path.index(w) :] + [w]
+            if w not in state and (found := visit(w)):
+                return found
+        path.pop()
+        state[v] = 2
+        return None
+
+    for v in sorted(edges):
+        if v not in state and (found := visit(v)):
+            return found
+    return None
+
+
+def test_every_module_has_a_layer():
+    for module in _modules():
+        _unit(module)
+
+
+def _upward(graph: dict[str, set[str]]) -> list[str]:
+    found = []
+    for src, targets in graph.items():
+        (ls, us) = _unit(src)
+        for dst in targets:
+            (ld, ud) = _unit(dst)
+            if ld > ls:
+                found.append(f"{src} ({us}) imports {dst} ({ud}), a layer above it")
+    return sorted(found)
+
+
+def test_no_upward_import_between_stages():
+    upward = _upward(_graph())
+    assert not upward, "\n".join(upward)
+
+
+def test_no_import_cycle_between_modules_or_stages():
+    graph = _graph()
+    assert _cycle(graph) is None, " -> ".join(_cycle(graph) or [])
+    stages: dict[str, set[str]] = defaultdict(set)
+    for src, targets in graph.items():
+        stages[_unit(src)[1]] |= {_unit(t)[1] for t in targets} - {_unit(src)[1]}
+    assert _cycle(stages) is None, " -> ".join(_cycle(stages) or [])
+
+
+def test_the_checks_can_fail():
+    assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
+    assert _cycle({"a": {"b"}, "b": set()}) is None
+    assert (
+        _unit("paintnet.train.config")[0]
+        < _unit("paintnet.predict")[0]
+        < _unit("paintnet.train")[0]
+    )
+    assert _unit("paintnet.train.loop") == _unit("paintnet.train")
+    assert _upward({"paintnet.io.mesh": {"paintnet.train.loop"}, "paintnet.cli": {"paintnet.io"}})
+    assert not _upward({"paintnet.train.loop": {"paintnet.predict", "paintnet.train.config"}})
