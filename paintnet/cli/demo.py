@@ -11,6 +11,13 @@ HELP = (
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from paintnet.cli.options import (
+        int_at_least,
+        non_negative_float,
+        non_negative_int,
+        positive_int,
+    )
+
     p.add_argument("--out", default="paintnet_demo", help="output folder (default: %(default)s)")
     p.add_argument(
         "--category", default="cuboids", help="synthetic category (default: %(default)s)"
@@ -18,10 +25,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--budget", default="default", choices=["default", "tiny"], help="how much to do"
     )
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--num-samples", type=int, default=None, help="parts to generate")
-    p.add_argument("--epochs", type=int, default=None, help="training epochs")
-    p.add_argument("--tau", type=float, default=0.15, help="concatenation threshold τ")
+    p.add_argument("--seed", type=non_negative_int, default=0)
+    p.add_argument(
+        "--num-samples", type=int_at_least(5), default=None, help="parts to generate (>= 5)"
+    )
+    p.add_argument("--epochs", type=positive_int, default=None, help="training epochs")
+    p.add_argument(
+        "--tau", type=non_negative_float, default=0.15, help="concatenation threshold τ"
+    )
 
 
 def run(args: argparse.Namespace) -> int:

@@ -8,6 +8,8 @@ HELP = "evaluate a trained run on a split: per-part and mean PCD and paint cover
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from paintnet.cli.options import positive_int
+
     p.add_argument("--checkpoint", required=True, help="run folder (best.pt) or checkpoint file")
     p.add_argument("--data", help="dataset root (default $PAINTNET_ROOT)")
     p.add_argument("--category", help="category folder(s), comma separated (default: the run's)")
@@ -24,7 +26,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     cov.add_argument(
         "--no-coverage", dest="coverage", action="store_false", help="PCD only (much faster)"
     )
-    p.add_argument("--max-parts", type=int, default=None, help="evaluate at most N parts")
+    p.add_argument("--max-parts", type=positive_int, default=None, help="evaluate at most N parts")
     p.add_argument("--device", default="auto", help="auto (CUDA when available), cpu, cuda")
     p.add_argument("--precision", default="auto", help="auto, fp32 or bf16")
 

@@ -10,6 +10,8 @@ HELP = "reproduce the paper's studies (segments, concatenation, joint, few-shot,
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from paintnet.cli.options import positive_int
+
     p.add_argument("name", nargs="+", choices=[*STUDIES, "all"], metavar="NAME",
                    help=f"study to run: {', '.join(STUDIES)}, or all")
     p.add_argument("--data", default=None,
@@ -20,8 +22,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "between studies and skipped when already done)")
     p.add_argument("--categories", nargs="+", default=None,
                    help="category folders in the paper's order (e.g. cuboids-v1 windows-v1 ...)")
-    p.add_argument("--epochs", type=int, default=None, help="override the budget's epochs")
-    p.add_argument("--repetitions", type=int, default=None,
+    p.add_argument("--epochs", type=positive_int, default=None,
+                   help="override the budget's epochs")
+    p.add_argument("--repetitions", type=positive_int, default=None,
                    help="override the budget's repetitions (few-shot, convergence)")
     p.add_argument("--head-init", choices=["default", "template"], default=None,
                    help="override the budget's output-layer initialisation (see paintnet train)")

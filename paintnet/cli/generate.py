@@ -10,6 +10,8 @@ HELP = "generate a synthetic PaintNet dataset (cuboids, windows, shelves, contai
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from paintnet.cli.options import non_negative_int, positive_float, positive_int
+
     p.add_argument(
         "--category",
         required=True,
@@ -18,13 +20,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--num-samples",
-        type=int,
+        type=positive_int,
         default=None,
         help="samples per category (default: the paper's 300/145/312/88)",
     )
     p.add_argument(
         "--seed",
-        type=int,
+        type=non_negative_int,
         default=0,
         help="dataset seed (each sample depends only on seed, category and index)",
     )
@@ -33,7 +35,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--dt-s",
-        type=float,
+        type=positive_float,
         default=SAMPLE_DT_S,
         help="time between expert poses in s (default 0.004, as PaintNet)",
     )

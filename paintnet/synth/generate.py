@@ -184,6 +184,8 @@ def write_sample(cat_dir: Path, name: str, mesh, program: Program) -> int:
 def prepare_category_dir(out_root: Path, category: str, overwrite: bool) -> Path:
     """Create ``OUT/<category>``; refuse a non-empty one unless ``overwrite``; with
     ``overwrite``, remove the samples the old split files listed."""
+    if Path(out_root).exists() and not Path(out_root).is_dir():
+        raise InputError("--out names a file; the dataset root must be a folder", out_root)
     cat_dir = Path(out_root) / category
     if cat_dir.exists() and not cat_dir.is_dir():
         raise InputError("output exists and is not a folder", cat_dir)
