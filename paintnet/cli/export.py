@@ -22,9 +22,29 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", required=True, help="output file (a folder for several formats)")
     g = p.add_argument_group("robot and gun")
     g.add_argument(
-        "--gun-speed-mm-s", type=positive_float, default=GUN_SPEED_MM_S, help="painting speed"
+        "--gun-speed-mm-s",
+        type=positive_float,
+        help=f"constant painting speed (default {GUN_SPEED_MM_S})",
     )
-    g.add_argument("--travel-speed-mm-s", type=positive_float, help="gun-off speed (default 1000)")
+    g.add_argument(
+        "--travel-speed-mm-s",
+        type=positive_float,
+        help="gun-off speed (default: the timing's air speed, 1000)",
+    )
+    t = p.add_argument_group("timing (written into every format but paintnet)")
+    t.add_argument(
+        "--timing",
+        choices=("constant-speed", "per-pose"),
+        help="constant-speed (--gun-speed-mm-s) or per-pose (--seconds-per-pose between poses); "
+        "default: the --timing-from file's rule, else constant-speed",
+    )
+    t.add_argument(
+        "--seconds-per-pose", type=positive_float, help="seconds between poses (per-pose)"
+    )
+    t.add_argument(
+        "--timing-from",
+        help='sidecar JSON whose "timing" key to use (prediction.json, plan.json, ...)',
+    )
     g.add_argument(
         "--standoff-mm", type=positive_float, default=STANDOFF_MM, help="nozzle to deposit point"
     )
@@ -50,17 +70,25 @@ def run(args: argparse.Namespace) -> int:
     from paintnet.export import EXPORTERS, export_program, export_programs, planned_files
     from paintnet.io.atomic import ensure_outside
     from paintnet.io.trajectory import read_trajectory
+    from paintnet.program import choose_timing, read_timing
 
     formats = list(EXPORTERS) if args.format == "all" else args.format.split(",")
     unknown = [f for f in formats if f not in EXPORTERS]
     if unknown:
         raise InputError(f"unknown format(s) {unknown}; expected {sorted(EXPORTERS)} or 'all'")
-    ensure_outside(args.out, [args.trajectory], writes=planned_files(formats, args.out))
+    inputs = [x for x in (args.trajectory, args.timing_from) if x]
+    ensure_outside(args.out, inputs, writes=planned_files(formats, args.out))
     program = modifiers_from_args(args)(read_trajectory(args.trajectory))
     if program.num_poses == 0:
         raise InputError("no poses left to export after the stroke modifiers", args.trajectory)
+    timing = choose_timing(
+        args.timing,
+        args.seconds_per_pose,
+        args.gun_speed_mm_s,
+        read_timing(args.timing_from) if args.timing_from else None,
+    )
     options = {
-        "gun_speed_mm_s": args.gun_speed_mm_s,
+        "timing": timing,
         "travel_speed_mm_s": args.travel_speed_mm_s,
         "standoff_mm": args.standoff_mm,
         "clearance_mm": args.clearance_mm,

@@ -6,14 +6,17 @@
 format     files                                                options
 ========== ==================================================== =============================
 paintnet   ``trajectory.txt`` (the dataset's own format)          —
-csv        ``PATH`` poses + ``<stem>_strokes.csv``                gun_speed_mm_s
-json       ``PATH`` (poses and a strokes list)                    gun_speed_mm_s
+csv        ``PATH`` poses (with ``t_s``) + ``<stem>_strokes.csv`` timing, gun_speed_mm_s, ...
+json       ``PATH`` (timing, poses with ``t_s``, strokes)         timing, gun_speed_mm_s, ...
 rapid      ``PATH`` ABB RAPID ``.mod``                            see :func:`~.rapid.format_rapid`
 krl        ``<stem>.src`` + ``<stem>.dat`` KUKA KRL               see :func:`~.krl.format_krl`
 ========== ==================================================== =============================
 
-Gun-off moves are not in a Program; the robot writers add approach/retract moves
-(``clearance_mm``, 0 to leave them out).
+Every writer but ``paintnet`` takes the program's :class:`~paintnet.program.Timing` as
+``timing=`` (default: constant ``gun_speed_mm_s``) and writes it: per-pose times in the tables,
+one speed per painting move in RAPID and KRL (:mod:`paintnet.export.timing`); gun-off moves run
+at the timing's air speed. Gun-off moves are not in a Program; the robot writers add
+approach/retract moves (``clearance_mm``, 0 to leave them out).
 """
 
 from __future__ import annotations
@@ -49,15 +52,15 @@ DEFAULT_FILE_NAMES: dict[str, str] = {
 
 _OPTIONS: dict[str, set[str]] = {
     "paintnet": set(),
-    "csv": {"gun_speed_mm_s"},
-    "json": {"gun_speed_mm_s"},
+    "csv": {"gun_speed_mm_s", "timing", "travel_speed_mm_s", "standoff_mm"},
+    "json": {"gun_speed_mm_s", "timing", "travel_speed_mm_s", "standoff_mm"},
     "rapid": {
         "gun_speed_mm_s", "travel_speed_mm_s", "standoff_mm", "clearance_mm", "zone",
-        "travel_zone", "tool", "wobj", "gun_signal", "tool_axis", "module_name",
+        "travel_zone", "tool", "wobj", "gun_signal", "tool_axis", "module_name", "timing",
     },
     "krl": {
         "gun_speed_mm_s", "travel_speed_mm_s", "standoff_mm", "clearance_mm", "approx_mm",
-        "tool_no", "base_no", "gun_output",
+        "tool_no", "base_no", "gun_output", "timing",
     },
 }  # fmt: skip
 

@@ -9,7 +9,13 @@ Conventions (ANCHORS §5.1; repeated in the header the writer emits):
   inside a pass; approach/retract frames keep the stroke's first/last orientation).
 * Motions run in ``BASE_DATA[BASE_NO]`` (the part's mesh frame) with ``TOOL_DATA[TOOL_NO]`` (TCP at
   the nozzle); the gun is ``$OUT[GUN_OUT]``. These numbers and the speeds live in the ``.dat``.
-* ``$VEL.CP`` is in m/s: the gun speed while painting, the travel speed for gun-off moves.
+* ``$VEL.CP`` is in m/s, set before every painting ``LIN`` from the program's
+  :class:`~paintnet.program.Timing` (``timing=``; default constant ``gun_speed_mm_s``): the
+  nozzle's travel over the move's duration, so each move takes the time the timing gives it. A
+  move whose nozzle stands still but that the timing gives time is followed by ``WAIT SEC``
+  (:mod:`paintnet.export.timing`). Gun-off moves run at ``VEL_TRAVEL`` = the timing's air speed
+  (``travel_speed_mm_s`` overrides it). Orientation speed (``$VEL.ORI1``) is left to the
+  controller's setting: a move that turns the gun faster than that takes longer than timed.
 * Each stroke: move to an approach frame ``clearance_mm`` back along the spray axis (the very
   first motion is a ``PTP``, as KRL needs for block coincidence), ``LIN`` to the first pose, gun
   on, ``LIN ... C_DIS`` through the stroke (last pose exact), gun off, ``LIN`` to the retract
@@ -29,12 +35,12 @@ from paintnet.export.robot import (
     identifier,
     kuka_abc_deg,
     program_tool_rotation,
-    stroke_stats,
     tcp_positions_mm,
 )
+from paintnet.export.timing import export_timing, move_speeds, stroke_times
 from paintnet.io.atomic import atomic_write_text
 from paintnet.postprocess.modifiers import approach_retract_poses
-from paintnet.program import Program
+from paintnet.program import Program, Timing
 
 
 def _frame(pose: np.ndarray, standoff_mm: float, abc: np.ndarray) -> str:
@@ -48,19 +54,22 @@ def format_krl(
     program: Program,
     name: str = "PaintNetProgram",
     gun_speed_mm_s: float = GUN_SPEED_MM_S,
-    travel_speed_mm_s: float = 1000.0,
+    travel_speed_mm_s: float | None = None,
     standoff_mm: float = STANDOFF_MM,
     clearance_mm: float = 100.0,
     approx_mm: float = 5.0,
     tool_no: int = 1,
     base_no: int = 1,
     gun_output: int = 1,
+    timing: Timing | None = None,
 ) -> tuple[str, str]:
     """Texts of the ``.src`` and ``.dat`` files (see the module docstring)."""
     if program.num_poses == 0:
         raise ValueError("cannot export an empty program")
     name = identifier(name, 24)
-    stats = stroke_stats(program, gun_speed_mm_s)
+    t = export_timing(timing, gun_speed_mm_s, travel_speed_mm_s)
+    stats = stroke_times(program, t, standoff_mm)
+    dur, tcp, _ = move_speeds(program, t, standoff_mm)
     total_mm = sum(s["length_mm"] for s in stats)
     approach, retract = approach_retract_poses(program, clearance_mm)
     abcs = kuka_abc_deg(program_tool_rotation(program, "x"))
@@ -74,7 +83,9 @@ def format_krl(
         "direction; tool X axis = spray direction (roll: transported along each stroke).",
         "  ; A, B, C: ZYX Euler angles (A about Z, B about Y, C about X).",
         f"  ; {program.num_strokes} strokes, {program.num_poses} poses, paint path "
-        f"{fmt(total_mm, 1)} mm, {fmt(total_mm / gun_speed_mm_s, 2)} s.",
+        f"{fmt(total_mm, 1)} mm; timing {t.label()}: spray {fmt(t.spray_time_s(program), 2)} s, "
+        f"cycle {fmt(t.cycle_time_s(program, standoff_mm), 2)} s with straight air moves.",
+        "  ; $VEL.CP is set before each painting LIN from the timing.",
         "  BAS(#INITMOV, 0)",
         "  $TOOL = TOOL_DATA[TOOL_NO]",
         "  $BASE = BASE_DATA[BASE_NO]",
@@ -97,9 +108,14 @@ def format_krl(
             move = "PTP" if first_motion else "LIN"
             first_motion = False
             approx = "" if i in (0, len(stroke) - 1) else " C_DIS"
-            src.append(f"  {move} {_frame(pose, standoff_mm, abcs[starts[k] + i])}{approx}")
+            j = starts[k] + i
+            if i > 0 and tcp[j] > 0:
+                src.append(f"  $VEL.CP = {fmt(tcp[j] / 1000.0, 6)}")
+            src.append(f"  {move} {_frame(pose, standoff_mm, abcs[j])}{approx}")
+            if i > 0 and tcp[j] == 0 and dur[j] > 0:  # the nozzle stands still: hold
+                src.append(f"  WAIT SEC {fmt(dur[j], 4)}")
             if i == 0:
-                src += ["  $OUT[GUN_OUT] = TRUE", "  $VEL.CP = VEL_PAINT"]
+                src.append("  $OUT[GUN_OUT] = TRUE")
         src.append("  $OUT[GUN_OUT] = FALSE")
         if clearance_mm > 0:
             last = abcs[starts[k] + len(stroke) - 1]
@@ -113,8 +129,7 @@ def format_krl(
         "&REL 1",
         f"DEFDAT {name} PUBLIC",
         f"  ; Settings of {name}.src (written by paintnet {__version__})",
-        f"  DECL REAL VEL_PAINT={fmt(gun_speed_mm_s / 1000.0, 4)}",
-        f"  DECL REAL VEL_TRAVEL={fmt(travel_speed_mm_s / 1000.0, 4)}",
+        f"  DECL REAL VEL_TRAVEL={fmt(t.air_speed_mm_s / 1000.0, 4)}",
         f"  DECL REAL APO_DIS={fmt(approx_mm, 2)}",
         f"  DECL INT TOOL_NO={int(tool_no)}",
         f"  DECL INT BASE_NO={int(base_no)}",

@@ -13,9 +13,15 @@ Conventions (ANCHORS §5.1; documented in the module header the writer emits):
   tool (default ``tPaintGun``: TCP at the nozzle); both, and the gun output (default
   ``doSprayGun``), must exist in the controller — the module only references them.
 * Each stroke: ``MoveL`` to an approach target ``clearance_mm`` back along the spray axis at the
-  travel speed, ``MoveL`` to the first pose (``fine``), ``SetDO`` gun on, ``MoveL`` through the
-  stroke at the gun speed with zone ``zone`` (last pose ``fine``), ``SetDO`` gun off, ``MoveL`` to
-  the retract target. ``clearance_mm=0`` leaves the approach/retract moves out. Paint controllers
+  travel speed, ``MoveL`` to the first pose (``fine``, travel speed), ``SetDO`` gun on, ``MoveL``
+  through the stroke with zone ``zone`` (last pose ``fine``), ``SetDO`` gun off, ``MoveL`` to
+  the retract target.
+* Speed: every painting ``MoveL`` carries its own ``speeddata`` from the program's
+  :class:`~paintnet.program.Timing` (``timing=``; default constant ``gun_speed_mm_s``): TCP speed
+  = the nozzle's travel over the move's duration, orientation speed raised where the gun turns
+  faster than 500 °/s, so the move takes the time the timing gives it; a move whose nozzle stands
+  still is timed with ``\\T`` (:mod:`paintnet.export.timing`). Gun-off moves run at ``vTravel``
+  = the timing's air speed (``travel_speed_mm_s`` overrides it). ``clearance_mm=0`` leaves the approach/retract moves out. Paint controllers
   (RobotWare Paint) would use ``PaintL``/brush events instead; this is the generic IRC5 form.
 """
 
@@ -30,12 +36,12 @@ from paintnet.export.robot import (
     identifier,
     program_tool_rotation,
     quaternions_wxyz,
-    stroke_stats,
     tcp_positions_mm,
 )
+from paintnet.export.timing import export_timing, move_speeds, stroke_times
 from paintnet.io.atomic import atomic_write_text
 from paintnet.postprocess.modifiers import approach_retract_poses
-from paintnet.program import Program
+from paintnet.program import Program, Timing
 
 _EXTAX = "[9E9,9E9,9E9,9E9,9E9,9E9]"
 
@@ -48,15 +54,24 @@ def _robtarget(pose, standoff_mm: float, q) -> str:  # noqa: ANN001
     return f"[[{pos}],[{quat}],[0,0,0,0],{_EXTAX}]"
 
 
-def _speed(v_mm_s: float) -> str:
-    return f"[{fmt(v_mm_s, 1)},500,5000,1000]"
+def _speed(v_mm_s: float, v_ori_deg_s: float = 500.0) -> str:
+    return f"[{fmt(v_mm_s, 3)},{fmt(max(500.0, v_ori_deg_s), 1)},5000,1000]"
+
+
+def _paint_speed(dur_s: float, tcp_mm_s: float, turn_deg_s: float) -> str:
+    """The speed argument of one painting move (see the module docstring)."""
+    if tcp_mm_s > 0:
+        return _speed(tcp_mm_s, 1.1 * turn_deg_s)
+    if dur_s > 0:  # the nozzle stands still for dur_s (held, or turning about the nozzle)
+        return f"vTravel\\T:={fmt(dur_s, 4)}"
+    return "vTravel"  # a repeated pose the timing gives no time
 
 
 def format_rapid(
     program: Program,
     module_name: str = "PaintNetProgram",
     gun_speed_mm_s: float = GUN_SPEED_MM_S,
-    travel_speed_mm_s: float = 1000.0,
+    travel_speed_mm_s: float | None = None,
     standoff_mm: float = STANDOFF_MM,
     clearance_mm: float = 100.0,
     zone: str = "z5",
@@ -65,12 +80,15 @@ def format_rapid(
     wobj: str = "wobjPart",
     gun_signal: str = "doSprayGun",
     tool_axis: str = "z",
+    timing: Timing | None = None,
 ) -> str:
     """The text of a RAPID module running ``program`` (see the module docstring)."""
     if program.num_poses == 0:
         raise ValueError("cannot export an empty program")
     name = identifier(module_name, 32)
-    stats = stroke_stats(program, gun_speed_mm_s)
+    t = export_timing(timing, gun_speed_mm_s, travel_speed_mm_s)
+    stats = stroke_times(program, t, standoff_mm)
+    dur, tcp, turn = move_speeds(program, t, standoff_mm)
     total_mm = sum(s["length_mm"] for s in stats)
     approach, retract = approach_retract_poses(program, clearance_mm)
     quats = quaternions_wxyz(program_tool_rotation(program, tool_axis))
@@ -84,10 +102,10 @@ def format_rapid(
         f"  ! Needs in the controller: tooldata {tool} (TCP at the nozzle), wobjdata {wobj} "
         f"(the part's mesh frame), digital output {gun_signal}.",
         f"  ! {program.num_strokes} strokes, {program.num_poses} poses, paint path "
-        f"{fmt(total_mm, 1)} mm, {fmt(total_mm / gun_speed_mm_s, 2)} s at "
-        f"{fmt(gun_speed_mm_s, 1)} mm/s.",
-        f"  CONST speeddata vPaint := {_speed(gun_speed_mm_s)};",
-        f"  CONST speeddata vTravel := {_speed(travel_speed_mm_s)};",
+        f"{fmt(total_mm, 1)} mm; timing {t.label()}: spray {fmt(t.spray_time_s(program), 2)} s, "
+        f"cycle {fmt(t.cycle_time_s(program, standoff_mm), 2)} s with straight air moves.",
+        "  ! Each painting MoveL has its own speeddata (TCP mm/s) from the timing.",
+        f"  CONST speeddata vTravel := {_speed(t.air_speed_mm_s)};",
     ]
     body = ["", "  PROC main()", "    ConfL \\Off;"]
     for k, (stroke, st) in enumerate(zip(program.strokes(), stats)):
@@ -105,7 +123,9 @@ def format_rapid(
                 f"  CONST robtarget s{k}_p{i} := {_robtarget(pose, standoff_mm, quats[starts[k] + i])};"
             )
             z = "fine" if i in (0, len(stroke) - 1) else zone
-            body.append(f"    MoveL s{k}_p{i}, vPaint, {z}, {where};")
+            j = starts[k] + i
+            v = "vTravel" if i == 0 else _paint_speed(dur[j], tcp[j], turn[j])
+            body.append(f"    MoveL s{k}_p{i}, {v}, {z}, {where};")
             if i == 0:
                 body.append(f"    SetDO {gun_signal}, 1;")
         body.append(f"    SetDO {gun_signal}, 0;")
