@@ -25,6 +25,7 @@ COMMANDS: dict[str, str] = {
     "generate": "generate",
     "simulate": "simulate",
     "plan-raster": "plan_raster",
+    "plan": "plan",
     "join": "join",
     "export": "export",
     "view": "view",

@@ -22,6 +22,7 @@ Public API::
     m = evaluate_coverage(mesh, program, reference_program, params)  # all metrics, one dict
     res = simulate_part(mesh, program, reference_program, params)    # films + metrics
     ms = simulate_many([(mesh, program, reference), ...], params)    # list of metric dicts
+    ok = paintable_mask(surface, params.standoff_mm)         # (V_eval,) gun fits along the normal
     prog = segments_program(segments)                        # (S, L, 6) -> one stroke each
     write_report(out_dir, res, mesh_path=...)                # report.json, thickness.npy, PLY, PNG
 
@@ -48,6 +49,7 @@ from paintnet.sim.api import (
     simulate_thickness,
 )
 from paintnet.sim.coverage import film_metrics, paint_coverage
+from paintnet.sim.paintable import paintable_mask, paintable_metrics
 from paintnet.sim.params import SprayParams
 from paintnet.sim.path import GunSamples, gun_samples, segments_program
 from paintnet.sim.report import write_report
@@ -64,6 +66,8 @@ __all__ = [
     "film_metrics",
     "gun_samples",
     "paint_coverage",
+    "paintable_mask",
+    "paintable_metrics",
     "prepare_surface",
     "segments_program",
     "simulate_many",

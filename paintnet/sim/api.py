@@ -13,6 +13,7 @@ import numpy as np
 from paintnet.program import Program, Timing
 from paintnet.sim.coverage import film_metrics, paint_coverage
 from paintnet.sim.film import simulate_film
+from paintnet.sim.paintable import paintable_mask, paintable_metrics
 from paintnet.sim.params import SprayParams
 from paintnet.sim.path import gun_samples
 from paintnet.sim.surface import Surface, prepare_surface
@@ -94,6 +95,10 @@ def simulate_part(
     metrics["gun_positions"] = len(samples)
     metrics["spray_time_s"] = float(samples.dt_s.sum())
     metrics.update(_timing_metrics(program, timing, params, metrics["spray_time_s"]))
+    paintable = paintable_mask(surface, params.standoff_mm)
+    metrics.update(
+        paintable_metrics(film.thickness_um, surface.vertex_areas, paintable, params.target_film_um)
+    )
     ref_film = None
     if reference_program is not None:
         ref_samples = gun_samples(reference_program, params, reference_timing)
@@ -117,6 +122,9 @@ def simulate_part(
         ref_metrics["spray_time_s"] = float(ref_samples.dt_s.sum())
         ref_metrics.update(
             _timing_metrics(reference_program, reference_timing, params, ref_metrics["spray_time_s"])
+        )
+        ref_metrics.update(
+            paintable_metrics(ref_film, surface.vertex_areas, paintable, params.target_film_um)
         )
         metrics["reference"] = ref_metrics
     else:

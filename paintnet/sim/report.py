@@ -183,6 +183,8 @@ def write_report(
                 "film_cv",
                 "overspray_percent",
                 "area_above_target_percent",
+                "paintable_area_percent",
+                "paintable_above_target_percent",
             )
         },
         "params": result.params.to_dict(),

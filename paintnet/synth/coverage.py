@@ -1,29 +1,17 @@
 """How much of a part's paintable surface its expert program paints, with the open simulator.
 
-*Paintable* surface: the evaluation vertices (the part subdivided by the simulator) from which
-a gun could paint at standoff, i.e. whose outward-normal segment of length ``standoff_mm``
-(120 mm, starting 1 mm off the surface) does not hit the part. That excludes nothing on
-a convex box, but excludes surfaces facing each other closer than the standoff (a slot a gun
-cannot face into); the open sides, the cells reached through a shelf's front, the reveals of a
-window and the inside of a bin are all paintable. A vertex is *covered* when its film reaches
-the simulator's default threshold ``SprayParams.target_film_um``.
+*Paintable* surface: the simulator's own notion (:mod:`paintnet.sim.paintable`): the
+evaluation vertices whose outward-normal segment of length ``standoff_mm`` does not hit the
+part. A vertex is *covered* when its film reaches the simulator's default threshold
+``SprayParams.target_film_um``.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
-
 from paintnet.program import Program
-
-
-def paintable_mask(surface: Any, standoff_mm: float, offset_mm: float = 1.0) -> np.ndarray:
-    """``(V,)`` bool over the simulator's evaluation vertices (see the module docstring)."""
-    origins = surface.vertices + offset_mm * surface.normals
-    lengths = np.full(len(origins), standoff_mm - offset_mm)
-    hit = surface.occluder.blocked(origins, surface.normals, lengths)
-    return ~np.asarray(hit, dtype=bool)
+from paintnet.sim.paintable import paintable_mask
 
 
 def expert_coverage(mesh: Any, program: Program, params: Any = None) -> dict[str, float]:

@@ -1,0 +1,142 @@
+"""``paintnet plan``: a learned sketch made into a program that paints the whole part."""
+
+from __future__ import annotations
+
+import argparse
+
+HELP = (
+    "plan a program that paints the whole part: learned sketch, surface-true strokes, "
+    "coverage completion, order, timing, report"
+)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    from paintnet.cli.options import add_units_argument, float_in, non_negative_int
+    from paintnet.cli.options import positive_float as pos
+    from paintnet.plan.complete import CompleteConfig
+    from paintnet.plan.refine import RefineConfig
+
+    c, r = CompleteConfig(), RefineConfig()
+    p.add_argument("--checkpoint", help="trained run folder or checkpoint file (the sketch)")
+    p.add_argument("--mesh", required=True, help="part mesh (OBJ, PLY, STL; mm unless --units)")
+    add_units_argument(p)
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--reference", help="expert trajectory.txt of the part: adds PC figures")
+    p.add_argument(
+        "--target-film-um", type=pos, default=c.target_film_um, help="film to reach (µm)"
+    )
+    p.add_argument(
+        "--max-added-passes",
+        type=non_negative_int,
+        default=c.max_added_passes,
+        help="most passes completion may add",
+    )
+    p.add_argument("--keep-out", help="JSON file of boxes and/or face indices to leave unpainted")
+    p.add_argument(
+        "--format", default="", help="also export: comma-separated paintnet,csv,json,rapid,krl"
+    )
+    p.add_argument(
+        "--min-speed-mm-s", type=pos, default=c.min_speed_mm_s, help="slowest stroke speed"
+    )
+    p.add_argument(
+        "--max-speed-mm-s", type=pos, default=c.max_speed_mm_s, help="fastest stroke speed"
+    )
+    p.add_argument(
+        "--max-tilt-deg",
+        type=float_in(0, 90, low_open=True),
+        default=r.max_tilt_deg,
+        help="gun tilt limit",
+    )
+    p.add_argument("--tau", type=pos, default=0.15, help="segment joining threshold τ")
+    p.add_argument(
+        "--no-sketch", action="store_true", help="ignore the model: completion plans everything"
+    )
+    p.add_argument("--no-baseline", action="store_true", help="skip the raster baseline")
+    p.add_argument("--no-report", action="store_true", help="skip report.html (pictures)")
+    p.add_argument("--device", default="cpu", help="device for the model (cpu, cuda, auto)")
+    p.add_argument("--no-progress", action="store_true", help="no per-stage progress lines")
+
+
+def run(args: argparse.Namespace) -> int:
+    import sys
+    import time
+    from dataclasses import replace
+    from pathlib import Path
+
+    from paintnet.cli.options import mesh_options
+    from paintnet.errors import InputError
+    from paintnet.export import EXPORTERS
+    from paintnet.io.atomic import ensure_outside
+    from paintnet.io.mesh import load_mesh
+    from paintnet.io.trajectory import read_trajectory
+    from paintnet.plan.complete import CompleteConfig
+    from paintnet.plan.keepout import load_keepout
+    from paintnet.plan.pipeline import PlanConfig, plan_part
+    from paintnet.plan.refine import RefineConfig
+    from paintnet.plan.report import write_plan
+    from paintnet.sim import SprayParams
+
+    if not args.checkpoint and not args.no_sketch:
+        raise InputError("give --checkpoint RUN (a trained model), or --no-sketch")
+    formats = tuple(f.strip() for f in args.format.split(",") if f.strip())
+    bad = sorted(set(formats) - set(EXPORTERS))
+    if bad:
+        raise InputError(f"unknown export format(s) {bad}; use {sorted(EXPORTERS)}")
+    out = Path(args.out)
+    inputs_given = [f for f in (args.mesh, args.reference, args.keep_out) if f]
+    ensure_outside(out, inputs_given, writes=("trajectory.txt", "plan.json", "report.html"))
+    cfg = PlanConfig(
+        tau=args.tau,
+        refine=RefineConfig(max_tilt_deg=args.max_tilt_deg),
+        complete=CompleteConfig(
+            target_film_um=args.target_film_um,
+            max_added_passes=args.max_added_passes,
+            min_speed_mm_s=args.min_speed_mm_s,
+            max_speed_mm_s=args.max_speed_mm_s,
+        ),
+        use_sketch=not args.no_sketch,
+        baseline=not args.no_baseline,
+    )
+    t0 = time.perf_counter()
+
+    def say(msg: str) -> None:
+        if not args.no_progress:
+            print(f"[{time.perf_counter() - t0:5.1f} s] {msg}", file=sys.stderr, flush=True)
+
+    mesh = load_mesh(args.mesh, **mesh_options(args))
+    keepout = load_keepout(args.keep_out, len(mesh.faces)) if args.keep_out else None
+    reference = read_trajectory(args.reference) if args.reference else None
+    run_ = None
+    if args.checkpoint and not args.no_sketch:
+        from paintnet.predict import load_run
+
+        if not Path(args.checkpoint).exists():
+            raise InputError("checkpoint not found", args.checkpoint)
+        run_ = load_run(args.checkpoint, device=args.device)
+    params = replace(SprayParams(), target_film_um=args.target_film_um)
+    result = plan_part(
+        mesh, run_, Path(args.mesh).stem, cfg, params, keepout, reference, progress=say
+    )
+    inputs = {
+        k: str(Path(v).resolve())
+        for k, v in {
+            "mesh": args.mesh,
+            "checkpoint": args.checkpoint,
+            "reference": args.reference,
+            "keep_out": args.keep_out,
+        }.items()
+        if v
+    }
+    if not args.no_report:
+        say("report: drawing pictures")
+    payload = write_plan(
+        out, result, cfg, params, inputs, formats, report=not args.no_report, mesh=mesh
+    )
+    f = payload["final"]
+    print(
+        f"plan: {f['strokes']} strokes ({payload['added_passes']} added), "
+        f"{f['paintable_above_target_percent']:.2f} % of the paintable area at >= "
+        f"{args.target_film_um:g} µm, film CV {f['film_cv']:.3f}, cycle {f['cycle_time_s']:.1f} s "
+        f"-> {out}"
+    )
+    return 0

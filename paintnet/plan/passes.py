@@ -1,0 +1,170 @@
+"""Added passes over a region of the evaluation surface: a raster laid on the region itself.
+
+The plane-slicer baseline (:mod:`paintnet.planners.slicing`) keeps only surface visible from
+*infinity* along a side's axis, so the inner walls of a bin, the cells of a shelf and the reveals
+of a window — paintable, since a gun fits at standoff — are never painted. Completion needs
+passes exactly there, so this module slices the region's own vertices instead of the mesh:
+
+1. region vertices are grouped by facing (nearest of 26 directions of the part's principal
+   frame: faces, edges, corners of a cube, ≤ 27° from any normal), then into connected patches
+   of the surface;
+2. each patch gets a travel direction (the hint, e.g. the learned strokes' dominant direction
+   there, else the patch's longest extent) and is cut into bands ``spacing_mm`` apart across it,
+   centred like the raster's planes (``offset`` shifts them by a share of the spacing);
+3. along each band, one deposit point per ``step_mm`` cell: the cell's vertex nearest the band's
+   centre line, so every point lies on the part; the spray direction is the smoothed inward
+   vertex normal; gaps longer than ``join_gap_mm`` split the pass;
+4. passes run on ``extend_mm`` past their ends (full film at the patch's borders), and every
+   pose whose nozzle segment (standoff) is blocked is dropped, splitting the pass.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable
+
+import numpy as np
+from scipy import sparse
+from scipy.ndimage import gaussian_filter1d
+from scipy.sparse.csgraph import connected_components
+
+from paintnet.plan.refine import nozzle_clear, split_runs, unit
+from paintnet.planners.slicing import plane_offsets
+
+TravelHint = Callable[[np.ndarray, np.ndarray], np.ndarray | None]
+"""``hint(patch_points (n, 3), patch_normal (3,)) -> unit travel direction or None``."""
+
+
+def facing_directions(axes: np.ndarray) -> np.ndarray:
+    """The 26 unit directions (cube faces, edges, corners) in the frame of ``axes`` (rows)."""
+    dirs = [np.array(c, float) for c in itertools.product((-1, 0, 1), repeat=3) if any(c)]
+    local = unit(np.array(dirs))
+    return local @ np.asarray(axes)
+
+
+def patches(surface, mask: np.ndarray, axes: np.ndarray) -> list[np.ndarray]:  # noqa: ANN001
+    """Vertex index sets of the masked surface, grouped by facing and connectivity."""
+    idx = np.flatnonzero(mask)
+    if len(idx) == 0:
+        return []
+    bins = np.argmax(surface.normals[idx] @ facing_directions(axes).T, axis=1)
+    label = np.full(surface.num_vertices, -1)
+    label[idx] = bins
+    f = surface.faces
+    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    same = (label[e[:, 0]] >= 0) & (label[e[:, 0]] == label[e[:, 1]])
+    e = e[same]
+    n = surface.num_vertices
+    g = sparse.coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n))
+    _, comp = connected_components(g, directed=False)
+    comp_of = comp[idx]
+    order = np.argsort(comp_of, kind="stable")
+    bounds = np.flatnonzero(np.diff(comp_of[order])) + 1
+    return [idx[order[s]] for s in np.split(np.arange(len(idx)), bounds)]
+
+
+def _patch_frame(
+    points: np.ndarray, normals: np.ndarray, areas: np.ndarray, hint: TravelHint | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(normal, travel, cut)`` unit vectors of one patch."""
+    nbar = unit((normals * areas[:, None]).sum(axis=0))
+    t = hint(points, nbar) if hint is not None else None
+    if t is None:
+        c = points - points.mean(axis=0)
+        c = c - np.outer(c @ nbar, nbar)
+        w, v = np.linalg.eigh(c.T @ (c * areas[:, None]) + 1e-9 * np.eye(3))
+        t = v[:, -1]
+    t = t - (t @ nbar) * nbar
+    if np.linalg.norm(t) < 1e-6:  # hint along the normal: any perpendicular
+        t = np.cross(nbar, np.eye(3)[np.argmin(np.abs(nbar))])
+    t = unit(t)
+    return nbar, t, np.cross(nbar, t)
+
+
+def _extend(points: np.ndarray, dirs: np.ndarray, dist_mm: float, step_mm: float):  # noqa: ANN202
+    n = max(1, math.ceil(dist_mm / step_mm))
+    f = (np.arange(n, 0, -1) / n * dist_mm)[:, None]
+    if len(points) >= 2:
+        t0 = unit(points[0] - points[min(3, len(points) - 1)])
+        t1 = unit(points[-1] - points[max(len(points) - 4, 0)])
+    else:
+        return points, dirs
+    head, tail = points[0] + f * t0, points[-1] + f[::-1] * t1
+    return (
+        np.concatenate([head, points, tail]),
+        np.concatenate([np.repeat(dirs[:1], n, 0), dirs, np.repeat(dirs[-1:], n, 0)]),
+    )
+
+
+def band_passes(
+    surface,  # noqa: ANN001
+    patch: np.ndarray,
+    spacing_mm: float,
+    step_mm: float,
+    standoff_mm: float,
+    hint: TravelHint | None = None,
+    offset: float = 0.0,
+    join_gap_mm: float = 40.0,
+    extend_mm: float = 0.0,
+) -> list[np.ndarray]:
+    """The passes (``(n, 6)`` poses) of one patch (module docstring)."""
+    pts = surface.vertices[patch]
+    nrm = surface.normals[patch]
+    areas = surface.vertex_areas[patch]
+    nbar, travel, cut = _patch_frame(pts, nrm, areas, hint)
+    w, u = pts @ cut, pts @ travel
+    offsets = plane_offsets(w, spacing_mm) + offset * spacing_mm
+    out: list[np.ndarray] = []
+    for off in offsets:
+        band = np.flatnonzero(np.abs(w - off) <= 0.5 * spacing_mm)
+        if len(band) == 0:
+            continue
+        cell = np.floor((u[band] - u[band].min()) / step_mm).astype(np.int64)
+        # per cell: the vertex nearest the band's centre line
+        order = np.lexsort((np.abs(w[band] - off), cell))
+        first = np.concatenate([[True], np.diff(cell[order]) > 0])
+        pick = band[order[first]]
+        cells = cell[order[first]]
+        p, n = pts[pick], nrm[pick]
+        gaps = np.concatenate([[False], np.diff(cells) * step_mm > join_gap_mm])
+        for run in split_runs(np.ones(len(p), dtype=bool), gaps):
+            q, m = p[run], n[run]
+            if len(q) == 1:  # a one-cell patch: a short pass across it
+                q = np.stack([q[0] - 0.5 * step_mm * travel, q[0] + 0.5 * step_mm * travel])
+                m = np.repeat(m, 2, axis=0)
+            d = -unit(gaussian_filter1d(m, 2.0, axis=0, mode="nearest"))
+            if extend_mm > 0:
+                q, d = _extend(q, d, extend_mm, step_mm)
+            ok = nozzle_clear(surface.occluder, q, d, standoff_mm)
+            retry = ~ok
+            if retry.any():  # fall back to the patch normal there
+                d[retry] = -nbar
+                ok[retry] = nozzle_clear(surface.occluder, q[retry], d[retry], standoff_mm)
+            for r in split_runs(ok, np.zeros(len(q), dtype=bool)):
+                if r.stop - r.start >= 2:
+                    out.append(np.concatenate([q[r], d[r]], axis=1))
+    return out
+
+
+def region_passes(
+    surface,  # noqa: ANN001
+    mask: np.ndarray,
+    axes: np.ndarray,
+    spacing_mm: float,
+    step_mm: float,
+    standoff_mm: float,
+    hint: TravelHint | None = None,
+    offset: float = 0.0,
+    extend_mm: float = 0.0,
+    min_vertices: int = 3,
+) -> list[np.ndarray]:
+    """Passes over every patch of ``mask`` (a ``(V,)`` bool over evaluation vertices)."""
+    out: list[np.ndarray] = []
+    for patch in patches(surface, mask, axes):
+        if len(patch) >= min_vertices:
+            out += band_passes(
+                surface, patch, spacing_mm, step_mm, standoff_mm, hint, offset,
+                extend_mm=extend_mm,
+            )  # fmt: skip
+    return out

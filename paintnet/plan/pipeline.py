@@ -1,0 +1,353 @@
+"""``paintnet plan`` as a library call: predict → join → refine → complete → order → timing.
+
+:func:`plan_part` turns a part (and a trained run, or a sketch program already in hand) into a
+program that paints the whole part, and scores the sketch, the plan and (optionally) the raster
+baseline on the same simulator. :func:`paintnet.plan.report.write_plan` writes it to disk.
+
+Stages (each can be switched off for ablations, :class:`PlanConfig`):
+
+1. *sketch*: the run's segments joined into strokes by τ (:func:`paintnet.predict.joined_program`);
+2. *refine*: surface-true strokes (:mod:`paintnet.plan.refine`);
+3. *complete*: added passes and per-stroke speeds (:mod:`paintnet.plan.complete`);
+4. *order*: stroke order and running directions (:mod:`paintnet.plan.order`);
+5. *timing*: ``Timing.per_stroke_speed`` with air moves at ``air_speed_mm_s``.
+
+The final figures are computed on the program as read back from its ``trajectory.txt`` text, so
+``paintnet simulate`` on the written files reproduces them.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from paintnet.config_keys import reject_unknown_keys
+from paintnet.conventions import AIR_SPEED_MM_S
+from paintnet.errors import InputError
+from paintnet.plan.complete import CompleteConfig, Completion, complete_coverage
+from paintnet.plan.film import FilmOperator
+from paintnet.plan.keepout import KeepOut
+from paintnet.plan.order import order_tour
+from paintnet.plan.refine import RefineConfig, refine_program, unit
+from paintnet.program import Program, Timing
+
+log = logging.getLogger(__name__)
+
+Progress = Callable[[str], None]
+
+STAGES = ("predict", "refine", "complete", "order", "simulate", "baseline")
+
+
+@dataclass(frozen=True)
+class PlanConfig:
+    """Everything :func:`plan_part` does; saved in ``plan.json``."""
+
+    tau: float = 0.15
+    refine: RefineConfig = field(default_factory=RefineConfig)
+    complete: CompleteConfig = field(default_factory=CompleteConfig)
+    air_speed_mm_s: float = AIR_SPEED_MM_S
+    use_sketch: bool = True
+    do_refine: bool = True
+    do_complete: bool = True
+    do_order: bool = True
+    baseline: bool = True
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.air_speed_mm_s) and self.air_speed_mm_s > 0):
+            raise InputError(f"air speed must be > 0 mm/s, got {self.air_speed_mm_s!r}")
+
+    @property
+    def target_film_um(self) -> float:
+        return self.complete.target_film_um
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> PlanConfig:
+        reject_unknown_keys(cls, d, "plan config")
+        d = dict(d)
+        d["refine"] = RefineConfig.from_dict(d.get("refine", {}))
+        d["complete"] = CompleteConfig.from_dict(d.get("complete", {}))
+        return cls(**d)
+
+
+@dataclass(eq=False)
+class PlanResult:
+    """The final program and timing, the sketch, what each stage did and every figure."""
+
+    program: Program
+    timing: Timing
+    sketch: Program
+    refined: Program
+    added: np.ndarray
+    """``(S,)`` bool per final stroke: added by completion."""
+    source_ids: np.ndarray
+    """``(S,)`` sketch stroke id each final stroke came from (-1: added pass)."""
+    metrics: dict[str, Any]
+    """``sketch``, ``final`` (simulator metrics), ``raster`` (when run), ``stages`` (ablation)."""
+    seconds: dict[str, float]
+    info: dict[str, Any]
+    surface: Any = None
+    films: dict[str, np.ndarray] = field(default_factory=dict)
+    baseline: Program | None = None
+
+
+def travel_hint(program: Program, radius_mm: float, min_samples: int = 5):  # noqa: ANN201
+    """``hint(points, normal)``: the dominant direction of the program's strokes near a patch.
+
+    Tangents of poses within ``radius_mm`` of the patch that spray roughly into it (within 45°
+    of its inward normal) are projected onto the patch plane; the main axis of their structure
+    tensor (sign-free) is the direction, if it is clearly dominant (eigenvalue ratio ≥ 2).
+    """
+    from scipy.spatial import cKDTree
+
+    pts, tans, dirs = [], [], []
+    for s in program.strokes():
+        if len(s) < 2:
+            continue
+        t = np.gradient(s[:, :3], axis=0)
+        pts.append(s[:, :3])
+        tans.append(unit(t))
+        dirs.append(s[:, 3:])
+    if not pts:
+        return None
+    P, T, D = np.concatenate(pts), np.concatenate(tans), np.concatenate(dirs)
+    tree = cKDTree(P)
+
+    def hint(points: np.ndarray, normal: np.ndarray) -> np.ndarray | None:
+        near = tree.query_ball_point(points, radius_mm)
+        idx = np.unique(np.concatenate([np.asarray(x, dtype=np.int64) for x in near]))
+        if len(idx) < min_samples:
+            return None
+        idx = idx[D[idx] @ -normal > math.cos(math.radians(45.0))]
+        if len(idx) < min_samples:
+            return None
+        t = T[idx] - np.outer(T[idx] @ normal, normal)
+        w, v = np.linalg.eigh(t.T @ t)
+        if w[-1] < 2.0 * max(w[-2], 1e-12):
+            return None
+        return v[:, -1]
+
+    return hint
+
+
+def _round_trip(program: Program) -> Program:
+    """The program as ``trajectory.txt`` stores it (what a replay reads)."""
+    from paintnet.io.trajectory import read_trajectory, write_trajectory
+
+    with tempfile.TemporaryDirectory() as d:
+        f = Path(d) / "trajectory.txt"
+        write_trajectory(f, program)
+        return read_trajectory(f)
+
+
+def _metrics_subset(m: dict[str, Any], timing: Timing, program: Program) -> dict[str, Any]:
+    out = dict(m)
+    out["cycle_time_s"] = timing.cycle_time_s(program)
+    out["air_time_s"] = timing.air_time_s(program)
+    out["strokes"] = program.num_strokes
+    return out
+
+
+def plan_part(
+    mesh,  # noqa: ANN001 - trimesh.Trimesh in mm
+    run=None,  # noqa: ANN001 - paintnet.predict.LoadedRun
+    name: str = "part",
+    cfg: PlanConfig | None = None,
+    params=None,  # noqa: ANN001 - paintnet.sim.SprayParams
+    keepout: KeepOut | None = None,
+    reference: Program | None = None,
+    reference_timing: Timing | None = None,
+    sketch: Program | None = None,
+    progress: Progress | None = None,
+) -> PlanResult:
+    """Plan one part (module docstring). Give ``run`` (a loaded model) or ``sketch``.
+
+    ``reference``: the expert program, for PC; ``params``: the simulator's spray parameters
+    (their ``target_film_um`` is replaced by the config's).
+    """
+    from paintnet.planners.slicing import principal_axes
+    from paintnet.sim import SprayParams, paintable_mask, prepare_surface, simulate_part
+
+    cfg = cfg or PlanConfig()
+    params = replace(params or SprayParams(), target_film_um=cfg.target_film_um)
+    say = progress or (lambda m: log.info("%s", m))
+    seconds: dict[str, float] = {}
+    t = time.perf_counter()
+    info: dict[str, Any] = {"name": name}
+
+    def lap(stage: str) -> None:
+        nonlocal t
+        now = time.perf_counter()
+        seconds[stage] = seconds.get(stage, 0.0) + now - t
+        t = now
+
+    # 1. the learned sketch
+    if sketch is None and run is not None and cfg.use_sketch:
+        from paintnet.predict import joined_program, predict_loaded_mesh
+
+        pred = predict_loaded_mesh(run, mesh, name)
+        sketch = joined_program(pred, run, cfg.tau)
+        info["predicted_segments"] = int(pred.segments.shape[0])
+        say(
+            f"predict: {info['predicted_segments']} segments joined into {sketch.num_strokes} strokes"
+        )
+    sketch = sketch if (sketch is not None and cfg.use_sketch) else Program.empty()
+    surface = prepare_surface(mesh, params)
+    paintable = paintable_mask(surface, params.standoff_mm)
+    if not paintable.any():
+        raise InputError(
+            "the mesh has no paintable surface (no vertex where a gun fits at standoff)"
+        )
+    ko = keepout.vertex_mask(surface, mesh) if keepout is not None else np.zeros_like(paintable)
+    forbidden = keepout.forbidden(mesh) if keepout is not None else None
+    targets = paintable & ~ko
+    if not targets.any():
+        raise InputError("the keep-out zones cover all of the paintable surface")
+    lap("predict")
+
+    # 2. surface-true strokes
+    if cfg.do_refine and sketch.num_strokes:
+        refined, rstats = refine_program(
+            sketch, mesh, surface, paintable, params.standoff_mm, cfg.refine, forbidden
+        )
+        info["refine"] = rstats
+        say(
+            f"refine: {sketch.num_strokes} sketch strokes -> {refined.num_strokes} surface-true "
+            f"strokes ({rstats['dropped']} of {rstats['poses_in']} poses dropped)"
+        )
+    else:
+        refined = sketch
+    lap("refine")
+
+    # 3. completion and speeds
+    _, axes, _ = principal_axes(mesh)
+    operator = FilmOperator(surface, params)
+    ccfg = cfg.complete if cfg.do_complete else replace(cfg.complete, rounds=0)
+    hint = travel_hint(refined, params.footprint_radius_mm) if refined.num_strokes else None
+    comp: Completion = complete_coverage(
+        operator,
+        refined.strokes(),
+        refined.stroke_ids,
+        targets,
+        axes,
+        ccfg,
+        hint,
+        ko if ko.any() else None,
+        forbidden,
+        say,
+    )
+    if not comp.strokes:
+        raise InputError("the planner found no stroke that paints this part")
+    info["complete"] = {"rounds": comp.rounds, "added_passes": int(comp.added.sum())}
+    lap("complete")
+
+    # 4. order and link
+    strokes, speeds, added, src = comp.strokes, comp.speeds_mm_s, comp.added, comp.source_ids
+    if cfg.do_order:
+        order, flip = order_tour(strokes, params.standoff_mm)
+        strokes = [
+            strokes[k][::-1].copy() if f else strokes[k] for k, f in zip(order, flip, strict=True)
+        ]
+        speeds, added, src = speeds[order], added[order], src[order]
+    program = _round_trip(Program.from_strokes(strokes))  # ids 0..S-1, as written
+    timing = Timing.per_stroke_speed(speeds.tolist(), cfg.air_speed_mm_s)
+    say(
+        f"order: {program.num_strokes} strokes, air moves {timing.air_time_s(program):.1f} s, "
+        f"cycle {timing.cycle_time_s(program):.1f} s"
+    )
+    lap("order")
+
+    # 5. the simulator's figures: sketch, final (and their films)
+    metrics: dict[str, Any] = {}
+    films: dict[str, np.ndarray] = {}
+    const = Timing.constant_speed(params.gun_speed_mm_s, cfg.air_speed_mm_s)
+    if sketch.num_strokes:
+        rs = simulate_part(surface, sketch, reference, params, const, reference_timing)
+        metrics["sketch"] = _metrics_subset(rs.metrics, const, sketch)
+        films["sketch"] = rs.film_um
+    else:
+        metrics["sketch"] = None
+    rf = simulate_part(surface, program, reference, params, timing, reference_timing)
+    metrics["final"] = _metrics_subset(rf.metrics, timing, program)
+    films["final"] = rf.film_um
+    if rf.reference_film_um is not None:
+        films["reference"] = rf.reference_film_um
+    if ko.any():
+        metrics["keep_out"] = keepout_figures(rf.film_um, surface.vertex_areas, ko, targets, params)
+    say(
+        f"simulate: {metrics['final']['paintable_above_target_percent']:.2f} % of the paintable "
+        f"area at >= {params.target_film_um:g} µm, film CV {metrics['final']['film_cv']:.3f}"
+    )
+    lap("simulate")
+
+    baseline = None
+    if cfg.baseline:
+        from paintnet.planners import plan_raster
+
+        baseline = plan_raster(mesh)
+        if baseline.num_poses:
+            rr = simulate_part(surface, baseline, reference, params, const, reference_timing)
+            metrics["raster"] = _metrics_subset(rr.metrics, const, baseline)
+            films["raster"] = rr.film_um
+            say(
+                f"baseline: raster {metrics['raster']['paintable_above_target_percent']:.2f} % "
+                f"at target, cycle {metrics['raster']['cycle_time_s']:.1f} s"
+            )
+        lap("baseline")
+    a = surface.vertex_areas
+    metrics["stages"] = {
+        "refined_strokes_only": _stage_coverage(operator, refined, targets, a, params),
+        "completion_rounds": comp.rounds,
+    }
+    info["strokes"] = {
+        "sketch": sketch.num_strokes,
+        "refined": refined.num_strokes,
+        "final": program.num_strokes,
+        "kept_from_sketch": int((~added).sum()),
+        "added_passes": int(added.sum()),
+    }
+    return PlanResult(
+        program, timing, sketch, refined, added, src, metrics, seconds, info, surface, films,
+        baseline,
+    )  # fmt: skip
+
+
+def _stage_coverage(
+    operator: FilmOperator, program: Program, targets: np.ndarray, areas: np.ndarray, params
+) -> float | None:  # noqa: ANN001
+    """Share of the target area at target with the program at the reference speed (ablation)."""
+    if program.num_strokes == 0:
+        return None
+    film = operator.stroke_films(program).film_um(
+        np.full(program.num_strokes, params.gun_speed_mm_s)
+    )
+    den = float(areas[targets].sum())
+    return 100.0 * float(areas[targets & (film >= params.target_film_um)].sum()) / den
+
+
+def keepout_figures(
+    film: np.ndarray, areas: np.ndarray, ko: np.ndarray, targets: np.ndarray, params
+) -> dict:  # noqa: ANN001
+    """How much paint lands on the keep-out zones, and the coverage of the paintable rest."""
+    a = areas[ko]
+    f = film[ko]
+    at = areas[targets]
+    return {
+        "paintable_outside_above_target_percent": 100.0
+        * float(at[film[targets] >= params.target_film_um].sum() / at.sum()),
+        "area_mm2": float(a.sum()),
+        "painted_area_percent": 100.0 * float(a[f > 1e-8].sum() / a.sum()),
+        "above_target_percent": 100.0 * float(a[f >= params.target_film_um].sum() / a.sum()),
+        "mean_film_um": float((a * f).sum() / a.sum()),
+        "max_film_um": float(f.max()),
+    }

@@ -1,0 +1,254 @@
+"""Surface-true strokes: the learned sketch's strokes put back on the part.
+
+The network's poses float: deposit points hover off or sink into the part, directions wander,
+strokes jitter. Each stroke is resampled at a fixed spacing and smoothed, then every pose is put
+back on the part:
+
+* deposit point: the first hit of the ray from the nozzle along the predicted direction, if it
+  lands within ``max_snap_mm`` of the predicted point on a face turned towards the gun; else the
+  nearest paintable evaluation vertex within ``max_snap_mm``; else the pose is dropped;
+* direction: pulled towards the local inward normal until it is within ``max_tilt_deg`` of it
+  (the learned tilt is kept when it is within that cone);
+* nozzle: the segment from the deposit point back to the nozzle (``standoff_mm``) must be clear
+  of the part; if not, the direction becomes the inward normal; if that is blocked too, the pose
+  is dropped.
+
+Strokes are then split where poses were dropped, where consecutive deposit points jump, at
+corners (surface normal turning by more than ``corner_deg`` between poses) and at reversals
+(the path turning by more than ``reversal_deg``: jitter), and pieces shorter than
+``min_length_mm`` are dropped. Stroke order and running direction are the sketch's.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from paintnet.config_keys import reject_unknown_keys
+from paintnet.errors import InputError
+from paintnet.postprocess.modifiers import resample_stroke
+from paintnet.program import Program
+
+
+@dataclass(frozen=True)
+class RefineConfig:
+    """Parameters of :func:`refine_program` (mm, degrees at this boundary)."""
+
+    spacing_mm: float = 20.0
+    smooth_sigma_poses: float = 1.5
+    max_snap_mm: float = 120.0
+    max_tilt_deg: float = 30.0
+    corner_deg: float = 60.0
+    reversal_deg: float = 100.0
+    jump_factor: float = 3.0
+    min_length_mm: float = 50.0
+
+    def __post_init__(self) -> None:
+        for name in ("spacing_mm", "max_snap_mm", "min_length_mm", "jump_factor"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise InputError(f"refine config: {name} must be positive, got {v!r}")
+        for name in ("max_tilt_deg", "corner_deg", "reversal_deg"):
+            if not 0 < getattr(self, name) <= 180:
+                raise InputError(f"refine config: {name} must be in (0, 180]")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> RefineConfig:
+        reject_unknown_keys(cls, d, "refine config")
+        return cls(**d)
+
+
+def unit(v: np.ndarray) -> np.ndarray:
+    """Rows scaled to unit length (zero rows stay zero)."""
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.where(n > 1e-12, n, 1.0)
+
+
+def limit_tilt(d: np.ndarray, inward: np.ndarray, max_tilt_rad: float) -> np.ndarray:
+    """Rotate each unit ``d`` towards unit ``inward`` until their angle is ≤ ``max_tilt_rad``."""
+    d, inward = unit(d), unit(inward)
+    cos = np.clip(np.einsum("ij,ij->i", d, inward), -1.0, 1.0)
+    ang = np.arccos(cos)
+    out = d.copy()
+    over = ang > max_tilt_rad
+    if over.any():
+        # the plane of d and inward; an antiparallel d has none: use inward itself
+        perp = d[over] - cos[over, None] * inward[over]
+        pn = np.linalg.norm(perp, axis=1, keepdims=True)
+        ok = pn[:, 0] > 1e-9
+        rot = np.where(
+            ok[:, None],
+            math.cos(max_tilt_rad) * inward[over]
+            + math.sin(max_tilt_rad) * perp / np.where(pn > 1e-9, pn, 1.0),
+            inward[over],
+        )
+        out[over] = rot
+    return unit(out)
+
+
+def nozzle_clear(occluder, points: np.ndarray, d: np.ndarray, standoff_mm: float) -> np.ndarray:  # noqa: ANN001
+    """``(n,)`` bool: the segment from 1 mm off each deposit point back to its nozzle is clear."""
+    if len(points) == 0:
+        return np.zeros(0, dtype=bool)
+    back = -unit(d)
+    origins = points + 1.0 * back
+    lengths = np.full(len(points), standoff_mm - 1.0)
+    return ~np.asarray(occluder.blocked(origins, back, lengths), dtype=bool)
+
+
+@dataclass(frozen=True)
+class Snap:
+    """Deposit points on the part, outward normals there, and which poses survived."""
+
+    points: np.ndarray
+    normals: np.ndarray
+    ok: np.ndarray
+    by_ray: np.ndarray
+
+
+def snap_to_surface(
+    mesh,  # noqa: ANN001 - trimesh.Trimesh
+    surface,  # noqa: ANN001 - paintnet.sim.Surface
+    paintable_tree,  # noqa: ANN001 - scipy cKDTree over paintable evaluation vertices
+    paintable_idx: np.ndarray,
+    poses: np.ndarray,
+    standoff_mm: float,
+    max_snap_mm: float,
+) -> Snap:
+    """Deposit points and outward normals on the part for ``(n, 6)`` poses (module docstring)."""
+    n = len(poses)
+    p, d = poses[:, :3], unit(poses[:, 3:])
+    out_p = np.zeros((n, 3))
+    out_n = np.zeros((n, 3))
+    ok = np.zeros(n, dtype=bool)
+    by_ray = np.zeros(n, dtype=bool)
+    if n == 0:
+        return Snap(out_p, out_n, ok, by_ray)
+    origins = p - standoff_mm * d
+    loc, ray, tri = mesh.ray.intersects_location(origins, d, multiple_hits=False)
+    if len(ray):
+        fn = np.asarray(mesh.face_normals)[tri]
+        good = (np.linalg.norm(loc - p[ray], axis=1) <= max_snap_mm) & (
+            np.einsum("ij,ij->i", fn, d[ray]) < 0
+        )
+        r = ray[good]
+        out_p[r], out_n[r], ok[r], by_ray[r] = loc[good], fn[good], True, True
+    rest = np.flatnonzero(~ok)
+    if len(rest) and len(paintable_idx):
+        dist, j = paintable_tree.query(p[rest], distance_upper_bound=max_snap_mm)
+        hit = np.isfinite(dist)
+        r, v = rest[hit], paintable_idx[j[hit]]
+        out_p[r], out_n[r], ok[r] = surface.vertices[v], surface.normals[v], True
+    return Snap(out_p, out_n, ok, by_ray)
+
+
+def split_runs(keep: np.ndarray, breaks: np.ndarray) -> list[slice]:
+    """Maximal runs of ``keep`` poses, also cut before every index where ``breaks`` is True."""
+    runs, start = [], None
+    for i, k in enumerate(keep.tolist()):
+        if k and start is not None and breaks[i]:
+            runs.append(slice(start, i))
+            start = i
+        elif k and start is None:
+            start = i
+        elif not k and start is not None:
+            runs.append(slice(start, i))
+            start = None
+    if start is not None:
+        runs.append(slice(start, len(keep)))
+    return runs
+
+
+def _smooth(stroke: np.ndarray, sigma: float) -> np.ndarray:
+    from scipy.ndimage import gaussian_filter1d
+
+    if sigma <= 0 or len(stroke) < 3:
+        return stroke
+    out = gaussian_filter1d(stroke, sigma, axis=0, mode="nearest")
+    out[[0, -1], :3] = stroke[[0, -1], :3]
+    out[:, 3:] = unit(out[:, 3:])
+    return out
+
+
+def _turn_breaks(pts: np.ndarray, normals: np.ndarray, cfg: RefineConfig) -> np.ndarray:
+    """``(n,)`` bool: cut the stroke before pose i (jump, corner or reversal at i)."""
+    n = len(pts)
+    br = np.zeros(n, dtype=bool)
+    if n < 2:
+        return br
+    step = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    br[1:] |= step > cfg.jump_factor * cfg.spacing_mm
+    cos_n = np.einsum("ij,ij->i", normals[1:], normals[:-1])
+    br[1:] |= cos_n < math.cos(math.radians(cfg.corner_deg))
+    if n >= 3:
+        t = unit(np.diff(pts, axis=0))
+        cos_t = np.einsum("ij,ij->i", t[1:], t[:-1])
+        moving = (step[1:] > 1e-6) & (step[:-1] > 1e-6)
+        br[1:-1] |= moving & (cos_t < math.cos(math.radians(cfg.reversal_deg)))
+    return br
+
+
+def refine_program(
+    sketch: Program,
+    mesh,  # noqa: ANN001 - trimesh.Trimesh
+    surface,  # noqa: ANN001 - paintnet.sim.Surface
+    paintable: np.ndarray,
+    standoff_mm: float,
+    cfg: RefineConfig | None = None,
+    forbidden: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> tuple[Program, dict]:
+    """Surface-true strokes from a joined sketch (module docstring); returns program + counts.
+
+    ``forbidden(points) -> bool`` marks deposit points no pass may aim at (keep-out zones).
+    Stroke ids record which sketch stroke each piece came from.
+    """
+    from scipy.spatial import cKDTree
+
+    cfg = cfg or RefineConfig()
+    idx = np.flatnonzero(paintable)
+    tree = cKDTree(surface.vertices[idx]) if len(idx) else None
+    max_tilt = math.radians(cfg.max_tilt_deg)
+    pieces: list[np.ndarray] = []
+    ids: list[int] = []
+    stats = {"poses_in": 0, "by_ray": 0, "by_nearest": 0, "dropped": 0, "tilt_limited": 0}
+    for sid, stroke in zip(sketch.stroke_ids.tolist(), sketch.strokes(), strict=True):
+        s = _smooth(resample_stroke(stroke, cfg.spacing_mm), cfg.smooth_sigma_poses)
+        stats["poses_in"] += len(s)
+        snap = snap_to_surface(
+            mesh, surface, tree, idx, s, standoff_mm, cfg.max_snap_mm
+        )  # fmt: skip
+        inward = -snap.normals
+        d = limit_tilt(s[:, 3:], np.where(snap.ok[:, None], inward, s[:, 3:]), max_tilt)
+        stats["tilt_limited"] += int(
+            (snap.ok & (np.einsum("ij,ij->i", unit(s[:, 3:]), inward) < math.cos(max_tilt))).sum()
+        )
+        clear = snap.ok & nozzle_clear(surface.occluder, snap.points, d, standoff_mm)
+        retry = snap.ok & ~clear
+        if retry.any():
+            d[retry] = inward[retry]
+            clear[retry] = nozzle_clear(surface.occluder, snap.points[retry], d[retry], standoff_mm)
+        keep = clear
+        if forbidden is not None and keep.any():
+            keep = keep & ~forbidden(snap.points)
+        stats["by_ray"] += int((keep & snap.by_ray).sum())
+        stats["by_nearest"] += int((keep & ~snap.by_ray).sum())
+        stats["dropped"] += int((~keep).sum())
+        breaks = _turn_breaks(snap.points, snap.normals, cfg)
+        for run in split_runs(keep, breaks):
+            piece = np.concatenate([snap.points[run], d[run]], axis=1)
+            if len(piece) < 2:
+                continue
+            piece[:, 3:] = _smooth(piece, 1.0)[:, 3:]
+            length = float(np.linalg.norm(np.diff(piece[:, :3], axis=0), axis=1).sum())
+            if length >= cfg.min_length_mm:
+                pieces.append(piece)
+                ids.append(int(sid))
+    stats["strokes_in"] = sketch.num_strokes
+    stats["strokes_out"] = len(pieces)
+    return Program.from_strokes(pieces, ids), stats

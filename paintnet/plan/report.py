@@ -1,0 +1,230 @@
+"""Writing a plan: ``trajectory.txt``, ``plan.json``, ``report.html`` and requested exports.
+
+``plan.json`` holds ``sketch`` and ``final`` — the simulator's metrics (the keys of
+``paintnet simulate``'s ``report.json`` ``metrics``, plus ``cycle_time_s``, ``air_time_s`` and
+``strokes``) of the joined prediction (constant gun speed) and of the final program — the raster
+baseline's (``raster``) when it ran, the strokes, the added passes, seconds per stage, the spray
+parameters and, under the top-level ``timing``, the program's :class:`~paintnet.program.Timing`
+(the sidecar contract), so ``paintnet simulate --trajectory DIR/trajectory.txt --timing-from
+DIR/plan.json`` replays it. ``report.html`` is one self-contained page (pictures inlined).
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import logging
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from paintnet.io.atomic import atomic_write_text
+
+log = logging.getLogger(__name__)
+
+MAX_PLOT_FACES = 12000
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, (np.floating, float)):
+        return None if not math.isfinite(float(x)) else float(x)
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x
+
+
+def plan_json(result: Any, cfg: Any, params: Any, inputs: dict[str, str]) -> dict[str, Any]:
+    """The ``plan.json`` payload of a :class:`~paintnet.plan.pipeline.PlanResult`."""
+    prog = result.program
+    lengths = prog.stroke_path_lengths_mm()
+    strokes = [
+        {
+            "stroke": k,
+            "poses": int(n),
+            "length_mm": float(lengths[k]),
+            "speed_mm_s": float(result.timing.stroke_speeds_mm_s[k]),
+            "added": bool(result.added[k]),
+            "sketch_stroke": int(result.source_ids[k]),
+        }
+        for k, n in enumerate(prog.stroke_lengths)
+    ]
+    return _jsonable(
+        {
+            "name": result.info.get("name"),
+            "sketch": result.metrics.get("sketch"),
+            "final": result.metrics["final"],
+            "raster": result.metrics.get("raster"),
+            "keep_out": result.metrics.get("keep_out"),
+            "stages": result.metrics.get("stages"),
+            "cycle_time_s": result.metrics["final"]["cycle_time_s"],
+            "spray_time_s": result.timing.spray_time_s(prog),
+            "air_time_s": result.timing.air_time_s(prog),
+            "added_passes": int(result.added.sum()),
+            "strokes": strokes,
+            "counts": result.info.get("strokes"),
+            "refine": result.info.get("refine"),
+            "complete": result.info.get("complete"),
+            "seconds": result.seconds,
+            "config": cfg.to_dict(),
+            "params": params.to_dict(),
+            "inputs": inputs,
+            "files": {"trajectory": "trajectory.txt", "report": "report.html"},
+            "timing": result.timing.to_dict(),
+        }
+    )
+
+
+def write_plan(
+    out_dir: str | Path,
+    result: Any,
+    cfg: Any,
+    params: Any,
+    inputs: dict[str, str],
+    formats: tuple[str, ...] = (),
+    export_options: dict[str, Any] | None = None,
+    report: bool = True,
+    mesh: Any = None,
+) -> dict[str, Any]:
+    """Write every output of a plan into ``out_dir``; returns the ``plan.json`` dict."""
+    from dataclasses import replace
+
+    from paintnet.io.trajectory import write_trajectory
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    write_trajectory(out / "trajectory.txt", result.program)
+    payload = plan_json(result, cfg, replace(params, target_film_um=cfg.target_film_um), inputs)
+    if formats:
+        from paintnet.export import export_programs
+
+        opts = dict(export_options or {})
+        # robot formats take one paint speed: the time-weighted mean keeps the cycle time
+        spray = result.timing.spray_time_s(result.program)
+        if spray > 0:
+            opts.setdefault(
+                "gun_speed_mm_s", float(result.program.stroke_path_lengths_mm().sum() / spray)
+            )
+        files = export_programs(result.program, out / "export", formats, **opts)
+        payload["files"]["exports"] = [str(f.relative_to(out)) for f in files]
+    if report and mesh is not None:
+        payload["files"]["report"] = "report.html"
+        write_html(out / "report.html", result, payload, mesh)
+    else:
+        payload["files"]["report"] = None
+    atomic_write_text(out / "plan.json", json.dumps(payload, indent=2) + "\n")
+    return payload
+
+
+def _png_b64(path: Path) -> str:
+    return base64.b64encode(path.read_bytes()).decode("ascii")
+
+
+def _fmt(v: Any, spec: str = "{:.1f}") -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "–"
+    return spec.format(v)
+
+
+ROWS = (
+    ("paintable area at ≥ target (%)", "paintable_above_target_percent", "{:.2f}"),
+    ("area at ≥ target (%)", "area_above_target_percent", "{:.2f}"),
+    ("PC vs expert (%)", "pc_percent", "{:.1f}"),
+    ("mean film (µm)", "mean_film_um", "{:.1f}"),
+    ("film CV", "film_cv", "{:.3f}"),
+    ("overspray (%)", "overspray_percent", "{:.1f}"),
+    ("spray time (s)", "spray_time_s", "{:.1f}"),
+    ("cycle time (s)", "cycle_time_s", "{:.1f}"),
+    ("strokes", "strokes", "{:d}"),
+)
+
+
+def write_html(path: Path, result: Any, payload: dict[str, Any], mesh: Any) -> None:
+    """``report.html``: figures table, strokes before/after, film maps (raster beside)."""
+    import tempfile
+
+    from paintnet.sim.report import render_png
+    from paintnet.viz.png import DEFAULT_VIEWS, render_panels
+
+    cols = [
+        ("sketch (joined prediction)", "sketch"),
+        ("plan", "final"),
+        ("raster baseline", "raster"),
+    ]
+    cols = [(c, k) for c, k in cols if payload.get(k)]
+    head = "".join(f"<th>{html.escape(c)}</th>" for c, _ in cols)
+    body = "".join(
+        f"<tr><td>{html.escape(label)}</td>"
+        + "".join(f"<td>{_fmt(payload[k].get(key), spec)}</td>" for _, k in cols)
+        + "</tr>"
+        for label, key, spec in ROWS
+    )
+    images: list[tuple[str, str]] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        t = Path(tmp)
+        panels = []
+        if result.sketch.num_strokes:
+            panels.append(("sketch", result.sketch, None))
+        panels.append(("plan (added passes included)", result.program, None))
+        if result.baseline is not None and result.baseline.num_poses:
+            panels.append(("raster baseline", result.baseline, None))
+        render_panels(
+            t / "strokes.png", panels, mesh.vertices, mesh.faces, DEFAULT_VIEWS[:2], dpi=60
+        )
+        images.append(("strokes: sketch, plan, raster baseline", _png_b64(t / "strokes.png")))
+        s = result.surface
+        faces = s.faces
+        if len(faces) > MAX_PLOT_FACES:
+            keep = np.random.default_rng(0).choice(len(faces), MAX_PLOT_FACES, replace=False)
+            faces = faces[np.sort(keep)]
+        for key, label in (("sketch", "sketch"), ("final", "plan"), ("raster", "raster baseline")):
+            film = result.films.get(key)
+            if film is None:
+                continue
+            f = t / f"film_{key}.png"
+            render_png(f, s.vertices, faces, film, f"film of the {label} (µm)")
+            images.append((f"film thickness: {label}", _png_b64(f)))
+    target = payload["params"]["target_film_um"]
+    ko = payload.get("keep_out")
+    ko_line = (
+        f"<p>Keep-out zones: {ko['area_mm2']:.0f} mm², {ko['painted_area_percent']:.1f} % of it "
+        f"gets some paint, {ko['above_target_percent']:.1f} % reaches the target, mean film "
+        f"{ko['mean_film_um']:.2f} µm.</p>"
+        if ko
+        else ""
+    )
+    secs = ", ".join(f"{k} {v:.1f} s" for k, v in payload["seconds"].items())
+    imgs = "".join(
+        f"<figure><img src='data:image/png;base64,{b}' alt='{html.escape(c)}'>"
+        f"<figcaption>{html.escape(c)}</figcaption></figure>"
+        for c, b in images
+    )
+    counts = payload.get("counts") or {}
+    page = f"""<!doctype html><html><head><meta charset="utf-8">
+<title>paintnet plan — {html.escape(str(payload.get("name")))}</title>
+<style>body{{font-family:sans-serif;max-width:1100px;margin:2em auto}}table{{border-collapse:collapse}}
+td,th{{border:1px solid #ccc;padding:4px 8px;text-align:right}}td:first-child{{text-align:left}}
+img{{max-width:100%}}</style></head><body>
+<h1>paintnet plan — {html.escape(str(payload.get("name")))}</h1>
+<p>Target film {target:g} µm. The plan keeps {counts.get("kept_from_sketch", 0)} strokes from the
+learned sketch and adds {counts.get("added_passes", 0)} passes; every stroke has its own speed.
+All films come from paintnet's open spray simulator; "paintable" is its notion of the surface a
+gun can face at standoff.</p>
+<table><tr><th></th>{head}</tr>{body}</table>
+{ko_line}<p>Seconds per stage: {html.escape(secs)}.</p>
+{imgs}
+<p>Replay: <code>paintnet simulate --mesh PART --trajectory trajectory.txt --timing-from plan.json
+--target-film-um {target:g} --out SIM</code></p>
+</body></html>
+"""
+    atomic_write_text(path, page)

@@ -1,0 +1,234 @@
+"""paintnet plan: film operator, refine, completion, order, keep-out, pipeline, CLI, replay."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+import trimesh
+
+from paintnet.errors import InputError
+from paintnet.program import Program, Timing
+from paintnet.sim import SprayParams, paintable_mask, prepare_surface, simulate_thickness
+
+
+@pytest.fixture(scope="module")
+def box():
+    return trimesh.creation.box((500.0, 360.0, 240.0))
+
+
+@pytest.fixture(scope="module")
+def surface(box):
+    return prepare_surface(box, SprayParams())
+
+
+def _noisy_sketch(rng, n_strokes=4):
+    """Wandering strokes floating 10-40 mm above the +z face of the box, tilted."""
+    strokes = []
+    for k in range(n_strokes):
+        x = np.linspace(-200, 200, 30)
+        y = np.full_like(x, -120 + 80 * k) + rng.normal(0, 8, len(x))
+        z = 120 + rng.uniform(10, 40, len(x))
+        d = np.stack([rng.normal(0, 0.4, len(x)), rng.normal(0, 0.4, len(x)), -np.ones(len(x))], 1)
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        strokes.append(np.concatenate([np.stack([x, y, z], 1), d], 1))
+    return Program.from_strokes(strokes)
+
+
+def test_film_operator_equals_simulator_under_per_stroke_speeds(box, surface, rng):
+    from paintnet.plan.film import FilmOperator
+    from paintnet.planners import RasterConfig, plan_raster
+
+    prog = plan_raster(box, RasterConfig(link_passes=False))
+    params = SprayParams()
+    sf = FilmOperator(surface, params).stroke_films(prog)
+    speeds = rng.uniform(100, 1000, prog.num_strokes)
+    slow = simulate_thickness(surface, prog, params, Timing.per_stroke_speed(speeds))
+    np.testing.assert_allclose(sf.film_um(speeds), slow, rtol=1e-9, atol=1e-9)
+    assert sf.matrix.shape == (surface.num_vertices, prog.num_strokes)
+
+
+def test_limit_tilt_keeps_directions_inside_the_cone(rng):
+    from paintnet.plan.refine import limit_tilt
+
+    d = rng.normal(size=(500, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    inward = np.tile([0.0, 0.0, -1.0], (500, 1))
+    out = limit_tilt(d, inward, math.radians(30))
+    ang = np.degrees(np.arccos(np.clip((out * inward).sum(1), -1, 1)))
+    assert np.allclose(np.linalg.norm(out, axis=1), 1.0)
+    assert ang.max() <= 30.0 + 1e-6
+    inside = np.degrees(np.arccos(np.clip((d * inward).sum(1), -1, 1))) <= 30
+    np.testing.assert_allclose(out[inside], d[inside])
+
+
+def test_refine_puts_poses_on_the_part_with_a_clear_nozzle(box, surface, rng):
+    from paintnet.plan.refine import RefineConfig, nozzle_clear, refine_program
+
+    params = SprayParams()
+    paintable = paintable_mask(surface, params.standoff_mm)
+    sketch = _noisy_sketch(rng)
+    cfg = RefineConfig()
+    refined, stats = refine_program(sketch, box, surface, paintable, params.standoff_mm, cfg)
+    assert refined.num_strokes >= 1 and stats["poses_in"] > 0
+    p, d = refined.poses[:, :3], refined.poses[:, 3:]
+    _, dist, _ = trimesh.proximity.closest_point(box, p)
+    assert dist.max() < 1.0  # deposit points on the surface
+    assert nozzle_clear(surface.occluder, p, d, params.standoff_mm).all()
+    tilt = np.degrees(np.arccos(np.clip(-d[:, 2], -1, 1)))  # all on the +z face
+    assert tilt.max() <= cfg.max_tilt_deg + 2.0  # + the light direction smoothing
+    assert (refined.stroke_path_lengths_mm() >= cfg.min_length_mm).all()
+    assert set(refined.stroke_ids.tolist()) <= set(sketch.stroke_ids.tolist())
+
+
+def test_completion_covers_the_box_within_speed_bounds_and_budget(box, surface):
+    from paintnet.plan.complete import CompleteConfig, complete_coverage
+    from paintnet.plan.film import FilmOperator
+    from paintnet.planners.slicing import principal_axes
+
+    params = SprayParams()
+    targets = paintable_mask(surface, params.standoff_mm)
+    op = FilmOperator(surface, params)
+    axes = principal_axes(box)[1]
+    cfg = CompleteConfig()
+    comp = complete_coverage(op, [], np.zeros(0, int), targets, axes, cfg)
+    a = surface.vertex_areas
+    assert comp.added.all() and len(comp.strokes) > 0
+    assert cfg.min_speed_mm_s - 1e-6 <= comp.speeds_mm_s.min()
+    assert comp.speeds_mm_s.max() <= cfg.max_speed_mm_s + 1e-6
+    # the simulator agrees with the operator, and the goal is met
+    prog = Program.from_strokes(comp.strokes)
+    film = simulate_thickness(surface, prog, params, Timing.per_stroke_speed(comp.speeds_mm_s))
+    np.testing.assert_allclose(film, comp.film_um, atol=1e-8)
+    share = 100 * a[targets & (film >= cfg.target_film_um)].sum() / a[targets].sum()
+    assert share >= cfg.coverage_goal_percent
+    small = complete_coverage(
+        op, [], np.zeros(0, int), targets, axes, CompleteConfig(max_added_passes=3)
+    )
+    assert 0 < small.added.sum() <= 3
+
+
+def test_order_tour_is_no_longer_than_the_given_order(rng):
+    from paintnet.plan.order import order_tour, tour_length_mm
+
+    strokes = []
+    for _ in range(25):
+        a = rng.uniform(-500, 500, 3)
+        b = a + rng.uniform(-200, 200, 3)
+        t = np.linspace(0, 1, 5)[:, None]
+        d = np.tile([0.0, 0.0, -1.0], (5, 1))
+        strokes.append(np.concatenate([a + t * (b - a), d], 1))
+    order, flip = order_tour(strokes)
+    assert sorted(order) == list(range(25)) and order[0] == 0
+    given = tour_length_mm(strokes, list(range(25)), [False] * 25)
+    assert tour_length_mm(strokes, order, flip) < given
+    # the timing's own air-move count agrees with the tour length
+    prog = Program.from_strokes(
+        [strokes[k][::-1] if f else strokes[k] for k, f in zip(order, flip)]
+    )
+    air = Timing.constant_speed().air_moves_mm(prog).sum()
+    assert air == pytest.approx(tour_length_mm(strokes, order, flip))
+
+
+def test_keepout_file_errors(tmp_path):
+    from paintnet.plan.keepout import load_keepout
+
+    f = tmp_path / "ko.json"
+    for text, msg in [
+        ("", "cannot read"),
+        ("{}", "no boxes and no faces"),
+        ('{"boxes": []}', "no boxes and no faces"),
+        ('{"boxes": [{"min": [0, 0, 0]}]}', "needs numeric"),
+        ('{"boxes": [{"min": [1, 1, 1], "max": [0, 0, 0]}]}', "below"),
+        ('{"faces": [99]}', "out of range"),
+        ('{"zones": []}', "unknown"),
+    ]:
+        f.write_text(text)
+        with pytest.raises(InputError, match=msg) as e:
+            load_keepout(f, num_faces=12)
+        assert "\n" not in str(e.value) and str(f) in str(e.value)
+    with pytest.raises(InputError, match="not found"):
+        load_keepout(tmp_path / "missing.json", 12)
+    f.write_text('{"boxes": [{"min": [0, 0, 0], "max": [1, 1, 1]}], "faces": [3, 3]}')
+    ko = load_keepout(f, 12)
+    assert ko.faces.tolist() == [3] and ko.in_boxes(
+        np.array([[0.5, 0.5, 0.5], [2, 0, 0]])
+    ).tolist() == [True, False]
+
+
+def test_plan_part_from_a_sketch_with_keepout_and_replay(box, tmp_path, rng):
+    from paintnet.io.trajectory import read_trajectory
+    from paintnet.plan.keepout import KeepOut
+    from paintnet.plan.pipeline import PlanConfig, plan_part
+    from paintnet.plan.report import write_plan
+    from paintnet.sim import simulate_part
+
+    lo, hi = np.array([-250.0, -180.0, 100.0]), np.array([-150.0, -80.0, 130.0])
+    ko = KeepOut(np.stack([lo, hi])[None], np.zeros(0, np.int64))
+    cfg = PlanConfig(baseline=False)
+    params = SprayParams()
+    res = plan_part(box, sketch=_noisy_sketch(rng), cfg=cfg, params=params, keepout=ko)
+    final = res.metrics["final"]
+    # paint still reaches the zone's rim (the cone is wide); the zone is priced, not forbidden
+    assert res.metrics["keep_out"]["paintable_outside_above_target_percent"] >= 95.0
+    assert res.metrics["keep_out"]["above_target_percent"] < 5.0
+    assert final["paintable_above_target_percent"] >= 90.0
+    assert res.info["strokes"]["kept_from_sketch"] >= 1  # the sketch's style survives
+    assert not ko.in_boxes(res.program.poses[:, :3]).any()  # no pass aims at the zone
+    assert res.metrics["keep_out"]["area_mm2"] > 0
+    assert res.metrics["sketch"]["paintable_above_target_percent"] < 50
+    payload = write_plan(tmp_path / "out", res, cfg, params, {"mesh": "box"}, ("rapid",))
+    plan = json.loads((tmp_path / "out" / "plan.json").read_text())
+    assert plan["timing"] == res.timing.to_dict() and payload["files"]["exports"]
+    # replay: the written trajectory under the plan's timing gives the same figures
+    prog = read_trajectory(tmp_path / "out" / "trajectory.txt")
+    timing = Timing.from_dict(plan["timing"])
+    again = simulate_part(box, prog, params=params, timing=timing).metrics
+    for key in ("paintable_above_target_percent", "area_above_target_percent", "film_cv",
+                "mean_film_um", "spray_time_s"):  # fmt: skip
+        assert again[key] == pytest.approx(plan["final"][key], rel=1e-9, abs=1e-9)
+    assert timing.cycle_time_s(prog) == pytest.approx(plan["cycle_time_s"])
+
+
+def test_plan_refuses_a_mesh_without_paintable_surface():
+    from paintnet.plan.pipeline import PlanConfig, plan_part
+
+    inside_out = trimesh.creation.box((60.0, 60.0, 60.0))
+    inside_out.invert()  # normals point in: a gun can stand nowhere
+    with pytest.raises(InputError, match="no paintable surface"):
+        plan_part(inside_out, cfg=PlanConfig(baseline=False))
+
+
+def test_cli_bad_inputs_one_line(tmp_path, box):
+    from paintnet.cli import main
+
+    mesh = tmp_path / "part.obj"
+    box.export(mesh)
+    ko = tmp_path / "ko.json"
+    ko.write_text("{}")
+    cases = [
+        ["--mesh", str(mesh), "--out", str(tmp_path / "o")],  # no checkpoint
+        ["--mesh", str(mesh), "--out", str(tmp_path / "o"), "--checkpoint", str(tmp_path / "nope")],
+        ["--mesh", str(mesh), "--out", str(tmp_path / "o"), "--no-sketch", "--keep-out", str(ko)],
+    ]
+    for argv in cases:
+        assert main(["plan", *argv]) == 2
+    assert not (tmp_path / "o" / "plan.json").exists()
+
+
+def test_cli_plans_a_part_without_a_model(tmp_path, box, capsys):
+    from paintnet.cli import main
+
+    mesh = tmp_path / "part.obj"
+    box.export(mesh)
+    out = tmp_path / "plan"
+    argv = ["plan", "--mesh", str(mesh), "--out", str(out), "--no-sketch", "--no-report",
+            "--no-baseline", "--format", "krl", "--no-progress"]  # fmt: skip
+    assert main(argv) == 0
+    plan = json.loads((out / "plan.json").read_text())
+    assert plan["final"]["paintable_above_target_percent"] >= 99.0
+    assert plan["sketch"] is None and plan["added_passes"] == len(plan["strokes"])
+    assert (out / "trajectory.txt").is_file() and plan["files"]["exports"]
+    assert "plan:" in capsys.readouterr().out
