@@ -13,7 +13,10 @@ outputs and per-part PCD) that validation, ``paintnet evaluate`` and the experim
 
 Outputs (:func:`write_prediction`): ``trajectory.txt`` (PaintNet format, each predicted segment
 its own stroke id), ``segments.npy`` (raw normalised model output), ``prediction.json``
-(normalisation, run, K*, λ, ...), plus optionally the joined strokes and exported programs.
+(normalisation, run, K*, λ, ..., and ``timing``: how the programs run — per-pose at the run's
+train-split seconds per pose, :meth:`~paintnet.train.config.TrainConfig.program_timing` — with
+the final program's ``spray_time_s`` and ``cycle_time_s``), plus optionally the joined strokes
+and exported programs (which carry the same timing).
 """
 
 from __future__ import annotations
@@ -288,6 +291,7 @@ def write_prediction(
     write_trajectory(written[0], program)
     atomic_save_npy(written[1], pred.segments.astype(np.float32))
     info = prediction_info(pred, run)
+    timing = run.config.program_timing()
     final = program
     if join:
         from paintnet.postprocess import DEFAULT_TAU
@@ -300,12 +304,18 @@ def write_prediction(
     if formats:
         from paintnet.export import export_programs
 
-        files = export_programs(final, out / "export", formats, **(export_options or {}))
+        options = {"timing": timing, **(export_options or {})}
+        files = export_programs(final, out / "export", formats, **options)
         written += files
         info["exported"] = {
             "formats": list(formats),
             "files": [str(f.relative_to(out)) for f in files],
             "program": "joined" if join else "segments",
         }
+    # the sidecar contract: the timing every program here runs with, and the final one's times
+    info["timing"] = timing.to_dict()
+    info["timing_program"] = "joined" if join else "segments"
+    info["spray_time_s"] = timing.spray_time_s(final)
+    info["cycle_time_s"] = timing.cycle_time_s(final)
     atomic_write_text(written[2], json.dumps(info, indent=2, sort_keys=True) + "\n")
     return written

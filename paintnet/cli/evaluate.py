@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import argparse
 
-HELP = "evaluate a trained run on a split: per-part and mean PCD and paint coverage"
+HELP = (
+    "evaluate a trained run on a split: per-part and mean PCD (at the run's L) and paint "
+    "coverage under per-pose timing and at constant speed"
+)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -32,7 +35,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from paintnet.eval.evaluate import evaluate_run, simulated_coverage, write_metrics
+    from paintnet.eval.evaluate import (
+        evaluate_run,
+        simulated_coverage,
+        summary_line,
+        write_metrics,
+    )
     from paintnet.io.atomic import ensure_outside
     from paintnet.io.layout import parse_categories, resolve_root
 
@@ -50,7 +58,5 @@ def run(args: argparse.Namespace) -> int:
         precision=args.precision,
     )
     files = write_metrics(args.out, m)
-    mean = m["mean"]
-    pc = "n/a" if mean["pc_percent"] is None else f"{mean['pc_percent']:.2f} %"
-    print(f"{len(m['parts'])} parts: mean PCD {mean['pcd']:.2f}, mean PC {pc} -> {files[0]}")
+    print(summary_line(m, files[0]))
     return 0

@@ -9,8 +9,16 @@ program (paper §IV); film deposition is additive, so the paper's random executi
 change the result. The simulator is an approximation of the authors' proprietary one, so PC
 values are not comparable with the paper's.
 
-Outputs: ``DIR/metrics.json`` — ``{"mean": {"pcd", "pc_percent"}, "parts": [{"name", "category",
-"pcd", "pc_percent"}], ...}`` — and ``DIR/metrics.md`` (a Markdown table).
+PC is reported under two timing rules (docs/TRAINING.md): ``pc_percent`` under the run's
+per-pose timing (each predicted pose keeps the train split's spray seconds per resampled pose,
+the data's own semantics, and the expert runs at its recording interval), and
+``pc_constant_speed_percent`` with prediction and expert both at the constant gun speed. A run
+that predates per-pose timing has only constant speed (``pc_timing`` says which rule
+``pc_percent`` used). PCD depends on the number of resampled GT poses L (``pcd_traj_points``).
+
+Outputs: ``DIR/metrics.json`` — ``{"mean": {"pcd", "pc_percent", "pc_constant_speed_percent"},
+"parts": [{"name", "category", "pcd", "pc_percent", "pc_constant_speed_percent"}], "pc_timing",
+"pcd_traj_points", ...}`` — and ``DIR/metrics.md`` (a Markdown table).
 """
 
 from __future__ import annotations
@@ -31,29 +39,66 @@ from paintnet.io.atomic import atomic_write_text
 from paintnet.io.layout import SamplePaths
 from paintnet.model.samples import load_samples
 from paintnet.predict import INFER_BATCH, LoadedRun, infer_batches, load_run
-from paintnet.program import Program
+from paintnet.program import Program, Timing
 
 log = logging.getLogger(__name__)
 
-Coverage = Callable[[SamplePaths, Program], float | None]
-"""PC (%) of a program (mm) on one dataset sample relative to its expert program, or None."""
+Coverage = Callable[[SamplePaths, Program, Timing, Timing], float | None]
+"""PC (%) of a program (mm) run with a timing on one dataset sample, relative to its expert
+program run with the reference timing, or None."""
 
 
 def simulated_coverage(params: Any = None) -> Coverage:
-    """The open simulator's PC, with ``params`` (default :class:`paintnet.sim.SprayParams`)."""
+    """The open simulator's PC, with ``params`` (default :class:`paintnet.sim.SprayParams`).
+
+    The part's evaluation surface and expert program are kept for the last sample, so scoring
+    one sample under several timings prepares it once.
+    """
     from paintnet.io.mesh import load_mesh
     from paintnet.io.trajectory import read_trajectory
-    from paintnet.sim import SprayParams, evaluate_coverage
+    from paintnet.sim import SprayParams, evaluate_coverage, prepare_surface
 
     spray = params if params is not None else SprayParams()
+    cache: dict[str, Any] = {}
 
-    def coverage(sample: SamplePaths, program: Program) -> float | None:
-        mesh = load_mesh(sample.mesh, check_scale=False)
-        metrics = evaluate_coverage(mesh, program, read_trajectory(sample.trajectory), spray)
+    def coverage(
+        sample: SamplePaths, program: Program, timing: Timing, reference_timing: Timing
+    ) -> float | None:
+        if cache.get("key") != sample.mesh:
+            mesh = load_mesh(sample.mesh, check_scale=False)
+            cache.update(
+                key=sample.mesh,
+                surface=prepare_surface(mesh, spray),
+                reference=read_trajectory(sample.trajectory),
+            )
+        metrics = evaluate_coverage(
+            cache["surface"], program, cache["reference"], spray, timing, reference_timing
+        )
         pc = metrics.get("pc_percent")
         return None if pc is None or math.isnan(pc) else float(pc)
 
     return coverage
+
+
+def pc_timings(cfg: Any, params: Any = None) -> dict[str, tuple[Timing, Timing]]:
+    """The (prediction, expert) timing behind each PC column of a run (``cfg``: TrainConfig).
+
+    ``pc_percent``: the run's timing (per-pose; the expert at the data's recording interval);
+    ``pc_constant_speed_percent``: both at the constant gun speed.
+    """
+    from paintnet.sim import SprayParams
+
+    v = (params if params is not None else SprayParams()).gun_speed_mm_s
+    const = Timing.constant_speed(v)
+    timing = cfg.program_timing()
+    if timing.rule == "per-pose":
+        per_pose = (timing, Timing.per_pose(cfg.data.sample_dt_s))
+    else:
+        per_pose = (const, const)
+    return {"pc_percent": per_pose, "pc_constant_speed_percent": (const, const)}
+
+
+PC_COLUMNS = ("pc_percent", "pc_constant_speed_percent")
 
 
 def evaluate_run(
@@ -77,6 +122,7 @@ def evaluate_run(
 
     run = run or load_run(checkpoint, device, precision)
     cfg = run.config
+    timings = pc_timings(cfg)
     cats = list(categories) if categories else list(cfg.categories)
     ds = PaintNetDataset(data_root, cats, split, cfg.data, cfg.dataset_scale_mm)
     n = len(ds) if max_parts is None else min(len(ds), max_parts)
@@ -91,17 +137,18 @@ def evaluate_run(
                 "name": item["name"],
                 "category": item["category"],
                 "pcd": float(out.pcd[j]),
-                "pc_percent": None,
+                **dict.fromkeys(PC_COLUMNS),
                 "num_gt_poses": int(out.batch["num_poses"][j]),
             }
             if coverage is not None:
                 norm = Normalization.from_dict(item["normalization"])
                 program = segments_program(norm.poses_from_model(pred_np[j]))
-                row["pc_percent"] = coverage(ds.samples[i], program)
+                for col, (t_pred, t_ref) in timings.items():
+                    row[col] = coverage(ds.samples[i], program, t_pred, t_ref)
             parts.append(row)
     pcds = [p["pcd"] for p in parts]
-    pcs = [p["pc_percent"] for p in parts if p["pc_percent"] is not None]
     items, per_item = cfg.model.output_shape
+    time_uniform = cfg.data.traj_sampling == "time-uniform"
     return {
         "run": run.run_dir,
         "checkpoint": run.checkpoint,
@@ -114,40 +161,74 @@ def evaluate_run(
         "dataset_scale_mm": cfg.dataset_scale_mm,
         "precision": run.precision,
         "pcd_definition": "1e4 x pose-wise Chamfer, normalised 6-D space, vs all resampled GT poses",
+        # PCD shrinks as L grows (denser GT), so every PCD is stated with its L
+        "pcd_traj_points": cfg.data.traj_points if time_uniform else None,
+        "pcd_traj_sampling": cfg.data.traj_sampling,
         "pc_source": "paintnet.sim (open approximation)" if coverage is not None else None,
+        "pc_timing": {
+            col: {"prediction": tp.describe(), "expert": tr.describe()}
+            for col, (tp, tr) in timings.items()
+        },
         "seconds": time.perf_counter() - t0,
         "mean": {
             "pcd": float(np.mean(pcds)) if pcds else None,
-            "pc_percent": float(np.mean(pcs)) if pcs else None,
+            **{col: _mean([p[col] for p in parts]) for col in PC_COLUMNS},
         },
         "parts": parts,
     }
+
+
+def _mean(values: list[float | None]) -> float | None:
+    kept = [v for v in values if v is not None]
+    return float(np.mean(kept)) if kept else None
+
+
+def pcd_label(metrics: dict[str, Any]) -> str:
+    """``PCD (L=1000)``: the ruler a PCD was measured at."""
+    L = metrics.get("pcd_traj_points")
+    return f"PCD (L={L})" if L else f"PCD ({metrics.get('pcd_traj_sampling', 'L unknown')})"
 
 
 def _fmt(v: Any, digits: int = 2) -> str:
     return "—" if v is None else f"{v:.{digits}f}"
 
 
+def _rule(metrics: dict[str, Any], col: str) -> str:
+    """``per-pose 0.0123 s/pose`` / ``constant speed 400 mm/s``: how a PC column was timed."""
+    t = (metrics.get("pc_timing") or {}).get(col, {}).get("prediction") or {}
+    if t.get("timing") == "per-pose":
+        return f"per-pose {t['seconds_per_pose']:.4g} s/pose"
+    if t.get("timing") == "constant-speed":
+        return f"constant speed {t['gun_speed_mm_s']:.4g} mm/s"
+    return "timing unknown"
+
+
 def metrics_markdown(metrics: dict[str, Any]) -> str:
-    """A Markdown table: one row per part, then the mean."""
+    """A Markdown table: one row per part, then the mean; every column says its rule."""
+    pcd = pcd_label(metrics)
+    pc1, pc2 = (f"PC % ({_rule(metrics, c)})" for c in PC_COLUMNS)
     lines = [
         f"# Evaluation of `{metrics['run']}` on {'+'.join(metrics['categories'])} / {metrics['split']}",
         "",
         f"Checkpoint `{Path(metrics['checkpoint']).name}` (epoch {metrics['epoch']}), "
         f"{metrics['kind']} K*={metrics['k_star']} λ={metrics['lambda_points']}. "
-        "PCD ×10⁴ in the normalised space against all resampled GT poses; "
-        "PC from the open simulator (not comparable with the paper's).",
+        f"{pcd}: ×10⁴ in the normalised space against all L resampled GT poses; "
+        "PC from the open simulator (not comparable with the paper's), under per-pose timing "
+        "(each predicted pose keeps the train split's seconds per pose) and at constant speed "
+        "(docs/TRAINING.md).",
         "",
-        "| part | category | PCD | PC % |",
-        "|---|---|---:|---:|",
+        f"| part | category | {pcd} | {pc1} | {pc2} |",
+        "|---|---|---:|---:|---:|",
     ]
     for p in metrics["parts"]:
         lines.append(
-            f"| {p['name']} | {p['category']} | {_fmt(p['pcd'])} | {_fmt(p['pc_percent'])} |"
+            f"| {p['name']} | {p['category']} | {_fmt(p['pcd'])} | "
+            f"{_fmt(p.get('pc_percent'))} | {_fmt(p.get('pc_constant_speed_percent'))} |"
         )
     m = metrics["mean"]
     lines.append(
-        f"| **mean** ({len(metrics['parts'])} parts) | | **{_fmt(m['pcd'])}** | **{_fmt(m['pc_percent'])}** |"
+        f"| **mean** ({len(metrics['parts'])} parts) | | **{_fmt(m['pcd'])}** | "
+        f"**{_fmt(m.get('pc_percent'))}** | **{_fmt(m.get('pc_constant_speed_percent'))}** |"
     )
     return "\n".join(lines) + "\n"
 
@@ -160,3 +241,16 @@ def write_metrics(out_dir: str | Path, metrics: dict[str, Any]) -> list[Path]:
     atomic_write_text(js, json.dumps(metrics, indent=2) + "\n")
     atomic_write_text(md, metrics_markdown(metrics))
     return [js, md]
+
+
+def summary_line(metrics: dict[str, Any], path: str | Path) -> str:
+    """One line for the CLI: mean PCD at its L and both PC columns with their rules."""
+    m = metrics["mean"]
+    pcs = ", ".join(
+        f"{'n/a' if m.get(c) is None else f'{m[c]:.2f} %'} ({_rule(metrics, c)})"
+        for c in PC_COLUMNS
+    )
+    return (
+        f"{len(metrics['parts'])} parts: mean {pcd_label(metrics)} {_fmt(m['pcd'])}, "
+        f"mean PC {pcs} -> {path}"
+    )

@@ -32,6 +32,7 @@ from typing import Any
 import torch
 from torch import nn
 
+from paintnet.data.dataset import mean_seconds_per_pose
 from paintnet.errors import InputError
 from paintnet.io.atomic import atomic_write_text, ensure_outside
 from paintnet.losses import multipath_loss, paintnet_loss
@@ -212,6 +213,8 @@ def _load_data(
     else:
         splits = RunSplits(**json.loads((run_dir / "splits.json").read_text(encoding="utf-8")))
     train_set, val_set = build_sample_sets(root, cfg, splits)
+    if cfg.seconds_per_pose is None:  # the train split's time per pose (train + val carve-out)
+        cfg = replace(cfg, seconds_per_pose=mean_seconds_per_pose(train_set.items + val_set.items))
     return cfg, splits, train_set, val_set
 
 
