@@ -11,8 +11,8 @@ import trimesh
 
 from paintnet.cli import main
 from paintnet.errors import InputError
-from paintnet.io.mesh import choose_units, load_mesh, load_point_cloud
-from tests.helpers.step import box_step
+from paintnet.io.mesh import STEP_TOLERANCE_MM, choose_units, load_mesh, load_point_cloud
+from tests.helpers.step import box_step, cylinder_step
 
 
 def _extent(mesh) -> np.ndarray:
@@ -79,6 +79,27 @@ def test_step_files_load_in_millimetres(tmp_path, unit, size):
     assert mesh.is_watertight and mesh.volume > 0  # B-rep faces stitched, outward
     np.testing.assert_allclose(mesh.area, 2 * (800 * 400 + 800 * 300 + 400 * 300), rtol=1e-5)
     assert mesh.metadata["paintnet"]["units"] == "step"
+
+
+@pytest.mark.parametrize(("unit", "r", "h"), [("mm", 100.0, 200.0), ("m", 0.1, 0.2)])
+def test_step_curves_are_tessellated_within_the_stated_tolerance(tmp_path, unit, r, h):
+    """The chord error is in millimetres whatever unit the file declares."""
+    pytest.importorskip("cascadio")
+    path = tmp_path / "cyl.step"
+    path.write_text(cylinder_step(r, h, unit))
+    mesh = load_mesh(path)
+    v = np.asarray(mesh.vertices)
+    np.testing.assert_allclose(np.linalg.norm(v[:, :2], axis=1), 100.0, atol=1e-3)  # on the CAD
+    np.testing.assert_allclose(np.ptp(v[:, 2]), 200.0, rtol=1e-6)
+    # the worst gap between a triangle and the surface: at the middle of each rim chord
+    rim = v[np.abs(v[:, 2]) < 1e-6]
+    angles = np.sort(np.arctan2(rim[:, 1], rim[:, 0]))
+    gaps = np.diff(np.concatenate([angles, angles[:1] + 2 * np.pi]))
+    chord_error_mm = 100.0 * (1 - np.cos(gaps.max() / 2))
+    assert chord_error_mm <= STEP_TOLERANCE_MM
+    assert chord_error_mm > STEP_TOLERANCE_MM / 10  # not absurdly fine either (a big mesh)
+    assert mesh.is_watertight and mesh.volume > 0
+    np.testing.assert_allclose(mesh.volume, np.pi * 100.0**2 * 200.0, rtol=1e-3)
 
 
 def test_step_through_the_cli(tmp_path, capsys):
