@@ -343,3 +343,30 @@ def _choose_timing(
     if rule == "per-stroke-speed" and f is not None and f.rule == rule:
         return f
     raise InputError(f"timing {rule!r} can only come from a sidecar (--timing-from)")
+
+
+def carry_timing(before: Program, after: Program, timing: Timing) -> Timing:
+    """The timing of ``after``, a program derived from ``before`` by stroke modifiers.
+
+    Per-pose timing survives modifiers that keep every stroke's pose count (reordering,
+    dropping, smoothing); when a stroke's poses change (resampling), per-pose time would change
+    its speed, so each stroke keeps its mean speed instead (``per-stroke-speed``, matched by
+    stroke id). Constant speed needs no change; per-stroke speeds follow their stroke ids.
+    """
+    if timing.rule == "constant-speed":
+        return timing
+    ids = {int(i): k for k, i in enumerate(before.stroke_ids)}
+    if any(int(i) not in ids for i in after.stroke_ids):
+        raise ValueError("modified program has strokes its source did not have")
+    n_before = before.stroke_lengths
+    keep = [ids[int(i)] for i in after.stroke_ids]
+    if timing.rule == "per-pose" and np.array_equal(n_before[keep], after.stroke_lengths):
+        return timing
+    dur = timing.interval_durations_s(before)
+    per_stroke = np.bincount(before.stroke_index[1:], weights=dur, minlength=before.num_strokes)
+    length = before.stroke_path_lengths_mm()
+    fallback = GUN_SPEED_MM_S
+    speed = np.where(
+        (per_stroke > 0) & (length > 0), length / np.where(per_stroke > 0, per_stroke, 1), fallback
+    )
+    return Timing.per_stroke_speed([float(speed[k]) for k in keep], timing.air_speed_mm_s)

@@ -114,3 +114,23 @@ def test_summary_states_rule_value_and_times():
     assert s["timing"] == "per-pose" and s["seconds_per_pose"] == 0.1
     assert s["spray_time_s"] == pytest.approx(0.4)
     assert s["cycle_time_s"] == pytest.approx(0.4 + np.hypot(70, 40) / 1000.0)
+
+
+def test_carry_timing_keeps_per_pose_unless_a_stroke_is_resampled():
+    from paintnet.postprocess.modifiers import order_strokes, resample_strokes
+    from paintnet.program import carry_timing
+
+    prog = _program()
+    t = Timing.per_pose(0.1, air_speed_mm_s=500.0)
+
+    assert carry_timing(prog, order_strokes(prog), t) == t
+    dense = resample_strokes(prog, spacing_mm=5.0)
+    moved = carry_timing(prog, dense, t)
+    assert moved.rule == "per-stroke-speed" and moved.air_speed_mm_s == 500.0
+    # each stroke keeps its duration: 70 mm in 0.2 s, 60 mm (plus a swing) in 0.2 s
+    np.testing.assert_allclose(moved.stroke_speeds_mm_s, [70 / 0.2, 60 / 0.2])
+    dur = moved.interval_durations_s(dense)
+    for k in range(2):  # resampling keeps each stroke's length, so its duration is kept too
+        assert dur[dense.stroke_index[1:] == k].sum() == pytest.approx(0.2)
+    c = Timing.constant_speed(300.0)
+    assert carry_timing(prog, dense, c) == c

@@ -70,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
     from paintnet.export import EXPORTERS, export_program, export_programs, planned_files
     from paintnet.io.atomic import ensure_outside
     from paintnet.io.trajectory import read_trajectory
-    from paintnet.program import choose_timing, read_timing
+    from paintnet.program import carry_timing, choose_timing, read_timing
 
     formats = list(EXPORTERS) if args.format == "all" else args.format.split(",")
     unknown = [f for f in formats if f not in EXPORTERS]
@@ -78,7 +78,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"unknown format(s) {unknown}; expected {sorted(EXPORTERS)} or 'all'")
     inputs = [x for x in (args.trajectory, args.timing_from) if x]
     ensure_outside(args.out, inputs, writes=planned_files(formats, args.out))
-    program = modifiers_from_args(args)(read_trajectory(args.trajectory))
+    source = read_trajectory(args.trajectory)
+    program = modifiers_from_args(args)(source)
     if program.num_poses == 0:
         raise InputError("no poses left to export after the stroke modifiers", args.trajectory)
     timing = choose_timing(
@@ -87,6 +88,7 @@ def run(args: argparse.Namespace) -> int:
         args.gun_speed_mm_s,
         read_timing(args.timing_from) if args.timing_from else None,
     )
+    timing = carry_timing(source, program, timing)  # resampled strokes keep their speed
     options = {
         "timing": timing,
         "travel_speed_mm_s": args.travel_speed_mm_s,

@@ -24,7 +24,7 @@ def add_modifier_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--order", action="store_true", help="reorder strokes to cut gun-off travel")
 
 
-def modifiers_from_args(args: argparse.Namespace):  # noqa: ANN201
+def modifiers_from_args(args: argparse.Namespace):
     from paintnet.postprocess.modifiers import build_modifiers
 
     return build_modifiers(args.min_length_mm, args.resample_mm, args.smooth_sigma, args.order)
@@ -37,6 +37,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         non_negative_int,
         positive_float,
     )
+    from paintnet.cli.timing_flags import add_timing_arguments
     from paintnet.conventions import WEIGHT_ORIENT
     from paintnet.postprocess.concatenate import DEFAULT_TAU
 
@@ -65,10 +66,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", required=True, help="output folder for trajectory.txt and join.json")
     add_units_argument(p)
     add_modifier_arguments(p)
+    add_timing_arguments(p, "prediction.json")
 
 
 def run(args: argparse.Namespace) -> int:
     from paintnet.cli.options import mesh_options
+    from paintnet.cli.timing_flags import timing_from_args
     from paintnet.errors import InputError
     from paintnet.postprocess.join_files import join_trajectory_file
 
@@ -84,6 +87,8 @@ def run(args: argparse.Namespace) -> int:
         weight_orient=args.weight_orient,
         modifiers=modifiers_from_args(args),
         mesh_options=mesh_options(args),
+        timing=timing_from_args(args, args.segments, "prediction.json"),
+        protected=[args.timing_from] if args.timing_from else (),
     )
     print(f"{joined.num_strokes} strokes, {joined.num_poses} poses -> {out}")
     return 0

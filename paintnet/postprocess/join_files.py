@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import logging
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +23,7 @@ from paintnet.io.atomic import atomic_write_text, ensure_outside
 from paintnet.io.trajectory import read_trajectory, write_trajectory
 from paintnet.postprocess.concatenate import DEFAULT_TAU, join_program
 from paintnet.postprocess.modifiers import Modifier
-from paintnet.program import Program
+from paintnet.program import Program, Timing, carry_timing
 
 log = logging.getLogger(__name__)
 
@@ -54,14 +55,18 @@ def join_trajectory_file(
     weight_orient: float = WEIGHT_ORIENT,
     modifiers: Modifier | None = None,
     mesh_options: dict | None = None,
+    timing: Timing | None = None,
+    protected: Sequence[str | Path] = (),
 ) -> tuple[Program, Path]:
     """Join ``segments_path`` (one stroke per segment) into ``out_dir/trajectory.txt``.
 
     ``mesh_options`` are passed to :func:`paintnet.io.mesh.load_mesh` (``units``, ``strict``).
-    Also writes ``out_dir/join.json`` (τ, normalisation, counts) for provenance. Returns the
-    joined program and the trajectory path.
+    Also writes ``out_dir/join.json`` (τ, normalisation, counts, and ``timing``: the segments'
+    timing — default constant speed — carried through the joining, which keeps every pose's
+    share of time, and through the modifiers, :func:`paintnet.program.carry_timing`, with the
+    joined program's spray and cycle time). Returns the joined program and the trajectory path.
     """
-    protected = [segments_path] + ([mesh_path] if mesh_path else [])
+    protected = [segments_path, *protected] + ([mesh_path] if mesh_path else [])
     ensure_outside(out_dir, protected, writes=("trajectory.txt", "join.json"))
     vertices = None
     if mesh_path is not None:
@@ -77,8 +82,11 @@ def join_trajectory_file(
         "%s: %d segments -> %d strokes (tau=%g, scale %.1f mm)",
         segments_path, segments.num_strokes, joined.num_strokes, tau, norm.scale_mm,
     )  # fmt: skip
+    timing = timing or Timing.constant_speed()
     if modifiers is not None:
+        unmodified = joined
         joined = modifiers(joined)
+        timing = carry_timing(unmodified, joined, timing)
     out = Path(out_dir) / "trajectory.txt"
     write_trajectory(out, joined)
     info = {
@@ -90,6 +98,9 @@ def join_trajectory_file(
         "num_segments": segments.num_strokes,
         "num_strokes": joined.num_strokes,
         "num_poses": joined.num_poses,
+        "timing": timing.to_dict(),
+        "spray_time_s": timing.spray_time_s(joined),
+        "cycle_time_s": timing.cycle_time_s(joined),
     }
     atomic_write_text(Path(out_dir) / "join.json", json.dumps(info, indent=2) + "\n")
     return joined, out
