@@ -72,6 +72,7 @@ def run(args: argparse.Namespace) -> int:
     from paintnet.io.mesh import load_mesh
     from paintnet.io.trajectory import write_trajectory
     from paintnet.planners.raster import RasterConfig, plan_raster_detailed, plan_summary
+    from paintnet.program import Timing
 
     out = Path(args.out)
     ensure_outside(out, [args.mesh], writes=("trajectory.txt", "plan.json"))
@@ -95,6 +96,9 @@ def run(args: argparse.Namespace) -> int:
     mesh = load_mesh(args.mesh, **mesh_options(args))
     plan = plan_raster_detailed(mesh, cfg)
     summary = {"mesh": str(Path(args.mesh).resolve()), **plan_summary(plan, cfg)}
+    # the sidecar contract: raster passes run at the constant speed they were sampled at
+    timing = Timing.constant_speed(cfg.speed_mm_s)
+    summary.update(timing=timing.to_dict(), cycle_time_s=timing.cycle_time_s(plan.program))
     if plan.program.num_poses == 0:
         from paintnet.errors import InputError
 
