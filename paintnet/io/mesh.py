@@ -195,8 +195,21 @@ def non_manifold_edges(faces: np.ndarray) -> int:
     """Number of undirected edges used by more than two faces (0 for any 2-manifold)."""
     f = np.asarray(faces, dtype=np.int64)
     e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
-    _, counts = np.unique(e, axis=0, return_counts=True)
+    _, counts = np.unique(_row_keys(e), return_counts=True)
     return int((counts > 2).sum())
+
+
+def _row_keys(rows: np.ndarray) -> np.ndarray:
+    """One integer per row of small non-negative integers, equal exactly when the rows are
+    (``np.unique`` on 1-D keys is many times faster than with ``axis=0``)."""
+    rows = np.asarray(rows, dtype=np.int64)
+    base = int(rows.max()) + 1 if rows.size else 1
+    if base ** rows.shape[1] >= 2**63:  # too many vertices to pack: compare rows as bytes
+        return np.ascontiguousarray(rows).view(np.dtype((np.void, 8 * rows.shape[1]))).ravel()
+    key = np.zeros(len(rows), dtype=np.int64)
+    for j in range(rows.shape[1]):
+        key = key * base + rows[:, j]
+    return key
 
 
 @dataclass(frozen=True)
@@ -262,17 +275,17 @@ def repair_mesh(mesh) -> MeshCheck:  # mesh: trimesh.Trimesh, changed in place
         | (f[:, 1] == f[:, 2])
         | (f[:, 0] == f[:, 2])
     )
-    _, first = np.unique(np.sort(f, axis=1), axis=0, return_index=True)
+    _, first = np.unique(_row_keys(np.sort(f, axis=1)), return_index=True)
     unique = np.zeros(len(f), dtype=bool)
     unique[first] = True
     duplicate = ~unique & ~degenerate
     keep = unique & ~degenerate
     f = f[keep]
-    non_manifold = non_manifold_edges(f)
-    flip, inconsistent, labels = _orientation(f)
+    a, b, same, interior, non_manifold = _manifold_pairs(f)  # winding-independent but `same`
+    flip, inconsistent, labels = _orientation(len(f), a, b, same)
     f = np.where(flip[:, None], f[:, ::-1], f)
     flipped = int(flip.sum())
-    outward = _outward_flips(v, f, labels)
+    outward = _outward_flips(v, f, labels, interior)
     f = np.where(outward[:, None], f[:, ::-1], f)
     if not keep.all() or flip.any() or outward.any():
         mesh.faces = f
@@ -286,27 +299,30 @@ def repair_mesh(mesh) -> MeshCheck:  # mesh: trimesh.Trimesh, changed in place
     )
 
 
-def _manifold_pairs(f: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _manifold_pairs(f: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
     """Face pairs across each edge shared by exactly two faces, whether they run the same way,
-    and per face edge whether that edge is such an interior edge."""
+    per face edge whether it is such an interior edge, and the count of non-manifold edges."""
     e = f[:, [[0, 1], [1, 2], [2, 0]]].reshape(-1, 2)
-    _, inv, counts = np.unique(np.sort(e, axis=1), axis=0, return_inverse=True, return_counts=True)
+    _, inv, counts = np.unique(
+        _row_keys(np.sort(e, axis=1)), return_inverse=True, return_counts=True
+    )
     inv = inv.reshape(-1)
     interior = counts[inv] == 2
     idx = np.flatnonzero(interior)
     pairs = idx[np.argsort(inv[idx], kind="stable")].reshape(-1, 2)
     same = e[pairs[:, 0], 0] == e[pairs[:, 1], 0]
-    return pairs[:, 0] // 3, pairs[:, 1] // 3, same, interior.reshape(-1, 3)
+    non_manifold = int((counts > 2).sum())
+    return pairs[:, 0] // 3, pairs[:, 1] // 3, same, interior.reshape(-1, 3), non_manifold
 
 
-def _orientation(f: np.ndarray) -> tuple[np.ndarray, int, np.ndarray]:
-    """Which faces to flip so that neighbours agree, the count of disagreeing edges, and the
-    body (connected component over shared edges) of each face."""
+def _orientation(
+    n: int, a: np.ndarray, b: np.ndarray, same: np.ndarray
+) -> tuple[np.ndarray, int, np.ndarray]:
+    """Which of ``n`` faces to flip so that neighbours agree, the count of disagreeing edges,
+    and the body (connected component over shared edges) of each face."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import breadth_first_order, connected_components
 
-    n = len(f)
-    a, b, same, _ = _manifold_pairs(f)
     inconsistent = int(same.sum())
     _, first = np.unique(np.minimum(a, b) * n + np.maximum(a, b), return_index=True)
     a, b, same = a[first], b[first], same[first]  # two faces sharing two edges: count once
@@ -330,9 +346,10 @@ def _orientation(f: np.ndarray) -> tuple[np.ndarray, int, np.ndarray]:
     return acc.astype(bool), inconsistent, labels
 
 
-def _outward_flips(v: np.ndarray, f: np.ndarray, labels: np.ndarray) -> np.ndarray:
+def _outward_flips(
+    v: np.ndarray, f: np.ndarray, labels: np.ndarray, interior: np.ndarray
+) -> np.ndarray:
     """Faces of closed bodies (every edge interior) whose signed volume is negative."""
-    _, _, _, interior = _manifold_pairs(f)
     closed_face = interior.all(axis=1)
     body_open = np.zeros(labels.max() + 1, dtype=bool)
     np.logical_or.at(body_open, labels, ~closed_face)
