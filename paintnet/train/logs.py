@@ -31,9 +31,12 @@ class MetricsLog:
             from paintnet.optional import available
 
             if available("tensorboard", f"TensorBoard event files (logging to {self.path} only)"):
-                from torch.utils.tensorboard import SummaryWriter
+                try:
+                    from torch.utils.tensorboard import SummaryWriter
 
-                self._tb = SummaryWriter(str(Path(run_dir) / "tb"))
+                    self._tb = SummaryWriter(str(Path(run_dir) / "tb"))
+                except Exception as e:  # e.g. a protobuf that this tensorboard cannot use
+                    log.warning("tensorboard cannot start (%s): logging to %s only", e, self.path)
 
     def truncate_after(self, epoch: int) -> None:
         """Drop rows logged after ``epoch`` (a resumed run repeats them)."""
