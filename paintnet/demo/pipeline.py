@@ -1,4 +1,5 @@
-"""``paintnet demo``: generate → train → plan → join → simulate → export → report, resumable.
+"""``paintnet demo``: generate → train → predict → join → simulate → export → plan → report,
+resumable.
 
 Every stage writes into its own folder under ``out`` and finishes by writing ``.done`` (a small
 JSON of what it produced). Running the demo again skips finished stages, and an interrupted
@@ -26,9 +27,15 @@ log = logging.getLogger(__name__)
 
 BUDGETS: dict[str, dict[str, Any]] = {
     # ≤ 10 min on 2 CPU cores, end to end.
-    "default": {"num_samples": 120, "epochs": None, "preset": "quick", "test_parts": 6},
+    "default": {
+        "num_samples": 120,
+        "epochs": None,
+        "preset": "quick",
+        "test_parts": 6,
+        "plan_parts": 2,
+    },
     # Seconds: the test suite runs the whole demo at this budget.
-    "tiny": {"num_samples": 5, "epochs": 2, "preset": "tiny", "test_parts": 1},
+    "tiny": {"num_samples": 5, "epochs": 2, "preset": "tiny", "test_parts": 1, "plan_parts": 1},
 }
 
 
@@ -294,12 +301,65 @@ def stage_figures(
     return [(c, folder / f) for c, f in images]
 
 
+def stage_plan(
+    cfg: DemoConfig, data: Path, run_dir: Path, out: Path, say: Progress
+) -> list[dict[str, Any]]:
+    """``paintnet plan`` on the first held-out parts: the sketch made into a full program."""
+    from paintnet.conventions import SAMPLE_DT_S
+    from paintnet.io.layout import list_samples
+    from paintnet.io.mesh import load_mesh
+    from paintnet.io.trajectory import read_trajectory
+    from paintnet.plan import PlanConfig, plan_part, write_plan
+    from paintnet.predict import load_run
+    from paintnet.program import Timing
+    from paintnet.sim import SprayParams
+
+    folder = _stage(out, "plan")
+    done = _done(folder)
+    if done:
+        say("plan: already done")
+        return done["parts"]
+    run = load_run(run_dir)
+    n = cfg.resolved().get("plan_parts", 1)
+    samples = list_samples(data, cfg.category, "test")[:n]
+    pcfg, params = PlanConfig(baseline=False), SprayParams()
+    rows: list[dict[str, Any]] = []
+    for k, sp in enumerate(samples):
+        mesh = load_mesh(sp.mesh)
+        expert = read_trajectory(sp.trajectory)
+        et = Timing.per_pose(SAMPLE_DT_S)
+        res = plan_part(
+            mesh, run, sp.name, pcfg, params, None, expert, et,
+            progress=lambda m, k=k: say(f"part {k + 1}/{len(samples)} {m}"),
+        )  # fmt: skip
+        write_plan(
+            folder / sp.name, res, pcfg, params, {"mesh": str(sp.mesh)}, report=k == 0, mesh=mesh
+        )
+        sk, fi = res.metrics["sketch"] or {}, res.metrics["final"]
+        rows.append(
+            {
+                "name": sp.name,
+                "sketch_at_target": sk.get("paintable_above_target_percent"),
+                "plan_at_target": fi["paintable_above_target_percent"],
+                "plan_pc": fi.get("pc_percent"),
+                "plan_cv": fi["film_cv"],
+                "plan_cycle_s": fi["cycle_time_s"],
+                "expert_spray_s": et.spray_time_s(expert),
+                "kept_from_sketch": res.info["strokes"]["kept_from_sketch"],
+                "added_passes": res.info["strokes"]["added_passes"],
+            }
+        )
+    _mark_done(folder, {"parts": rows})
+    return rows
+
+
 def stage_report(
     cfg: DemoConfig,
     out: Path,
     run_dir: Path,
     parts: list[PartRow],
     images: list[tuple[str, Path]],
+    plans: list[dict[str, Any]] | None = None,
 ) -> tuple[Path, Path]:
     from paintnet.demo.report import Report, write_report
     from paintnet.sim import SprayParams
@@ -323,6 +383,15 @@ def stage_report(
             "its film that the plan paints as thickly. The synthetic experts lay a very even film, so "
             "that threshold is ~85 % of their mean film and PC is strict; all films come from "
             "paintnet's open spray model, not the paper's proprietary simulator",
+            *[
+                f"paintnet plan on {p['name']}: the sketch's "
+                f"{p['sketch_at_target'] or 0:.0f} % of the paintable area at target becomes "
+                f"{p['plan_at_target']:.1f} % (PC {p['plan_pc'] or 0:.0f} %, film CV "
+                f"{p['plan_cv']:.2f}), {p['kept_from_sketch']} strokes kept from the sketch, "
+                f"{p['added_passes']} passes added, cycle {p['plan_cycle_s']:.0f} s (expert spray "
+                f"{p['expert_spray_s']:.0f} s); report in {out / 'plan' / plans[0]['name']}"
+                for p in plans or []
+            ],
         ],
         rows=parts,
         images=images,
@@ -330,6 +399,7 @@ def stage_report(
             f"paintnet inspect {out / 'data'}",
             f"paintnet evaluate --checkpoint {run_dir} --data {out / 'data'} --category {cfg.category} --split test --out {out / 'eval'}",
             f"paintnet predict --checkpoint {run_dir} --mesh PART.obj --join --format rapid --out OUT",
+            f"paintnet plan --checkpoint {run_dir} --mesh PART.obj --format rapid --out PLAN",
             "paintnet simulate --mesh PART.obj --trajectory OUT/trajectory_joined.txt --reference EXPERT.txt --out SIM",
             "paintnet view --mesh PART.obj --trajectory OUT/trajectory_joined.txt --out view.html",
             "paintnet generate --category windows --out DATA   # then train --preset quick on it",
@@ -345,7 +415,7 @@ def stage_report(
     return write_report(rep, out)
 
 
-STAGES = ("data", "train", "plan + simulate", "export", "figures", "report")
+STAGES = ("data", "train", "plan + simulate", "export", "figures", "plan", "report")
 
 
 def run_demo(cfg: DemoConfig, say: Progress | None = None) -> dict[str, Any]:
@@ -365,8 +435,9 @@ def run_demo(cfg: DemoConfig, say: Progress | None = None) -> dict[str, Any]:
     parts = stage_plan_and_score(cfg, data, run, out, lambda m: step(3, m))
     stage_export(cfg, out, parts, lambda m: step(4, m))
     images = stage_figures(cfg, data, out, parts, lambda m: step(5, m))
-    md, page = stage_report(cfg, out, run, parts, images)
-    step(6, f"report: {page} and {md}")
+    plans = stage_plan(cfg, data, run, out, lambda m: step(6, m))
+    md, page = stage_report(cfg, out, run, parts, images, plans)
+    step(7, f"report: {page} and {md}")
     return {
         "out": str(out),
         "report_html": str(page),

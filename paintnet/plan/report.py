@@ -109,12 +109,7 @@ def write_plan(
         from paintnet.export import export_programs
 
         opts = dict(export_options or {})
-        # robot formats take one paint speed: the time-weighted mean keeps the cycle time
-        spray = result.timing.spray_time_s(result.program)
-        if spray > 0:
-            opts.setdefault(
-                "gun_speed_mm_s", float(result.program.stroke_path_lengths_mm().sum() / spray)
-            )
+        opts.setdefault("timing", result.timing)  # per-stroke speeds into every format
         files = export_programs(result.program, out / "export", formats, **opts)
         payload["files"]["exports"] = [str(f.relative_to(out)) for f in files]
     if report and mesh is not None:

@@ -15,6 +15,10 @@ def test_demo_tiny_end_to_end_and_rerun(tmp_path):
     assert "| part |" in md and "**mean**" in md
     part = res["parts"][0]
     assert 0.0 <= part["pc_joined"] <= 100.0 and part["pcd"] > 0
+    # The last stage plans the held-out part with paintnet plan.
+    plan = json.loads((out / "plan" / part["name"] / "plan.json").read_text())
+    assert plan["final"]["paintable_above_target_percent"] > 90 and "timing" in plan
+    assert "paintnet plan on" in md
     # Every export format was written for the first held-out part.
     files = json.loads((out / "export" / ".done").read_text())["files"]
     for suffix in (".txt", ".csv", ".json", ".mod", ".src", ".dat"):
@@ -22,7 +26,7 @@ def test_demo_tiny_end_to_end_and_rerun(tmp_path):
     # A second run skips every finished stage.
     again: list[str] = []
     run_demo(DemoConfig(out=str(out), budget="tiny"), say=again.append)
-    assert sum("already" in m for m in again) == 5
+    assert sum("already" in m for m in again) == 6
     # An interruption after training (parts stage not finished) is picked up where it stopped.
     (out / "parts" / ".done").unlink()
     (out / "export" / ".done").unlink()

@@ -232,3 +232,25 @@ def test_cli_plans_a_part_without_a_model(tmp_path, box, capsys):
     assert plan["sketch"] is None and plan["added_passes"] == len(plan["strokes"])
     assert (out / "trajectory.txt").is_file() and plan["files"]["exports"]
     assert "plan:" in capsys.readouterr().out
+
+
+def test_simulate_timing_from_plan_json_replays_the_final_figures(tmp_path, box):
+    from paintnet.cli import main
+
+    mesh = tmp_path / "part.obj"
+    box.export(mesh)
+    out = tmp_path / "plan"
+    argv = ["plan", "--mesh", str(mesh), "--out", str(out), "--no-sketch", "--no-report",
+            "--no-baseline", "--no-progress", "--target-film-um", "18"]  # fmt: skip
+    assert main(argv) == 0
+    sim = tmp_path / "sim"
+    argv = ["simulate", "--mesh", str(mesh), "--trajectory", str(out / "trajectory.txt"),
+            "--timing-from", str(out / "plan.json"), "--target-film-um", "18", "--no-png",
+            "--reference-timing", "constant-speed",
+            "--out", str(sim)]  # fmt: skip
+    assert main(argv) == 0
+    final = json.loads((out / "plan.json").read_text())["final"]
+    replay = json.loads((sim / "report.json").read_text())["metrics"]
+    for key in ("paintable_above_target_percent", "area_above_target_percent", "film_cv",
+                "mean_film_um", "overspray_percent", "spray_time_s"):  # fmt: skip
+        assert replay[key] == pytest.approx(final[key], rel=1e-9, abs=1e-9), key
