@@ -92,6 +92,10 @@ class Prediction:
     """``mesh-vertex-mean`` (as in training) or ``cloud-mean`` (point-cloud input)."""
     name: str = "part"
     info: dict[str, Any] = field(default_factory=dict)
+    mask_logits: np.ndarray | None = None
+    """``(K, Q)`` path-mask logits of a ``kind="masks"`` run (:mod:`paintnet.model.masks`)."""
+    conf_logits: np.ndarray | None = None
+    """``(Q,)`` path-confidence logits of a ``kind="masks"`` run."""
 
     def segments_mm(self) -> np.ndarray:
         """``(K, L, 6)`` poses in mm, unit spray directions, in the part's own frame."""
@@ -202,6 +206,37 @@ def predict_normalized(run: LoadedRun, points: np.ndarray) -> np.ndarray:
     return arr[0] if single else arr
 
 
+def predict_normalized_paths(
+    run: LoadedRun, points: np.ndarray
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """``(segments (B, K, L, 6), mask_logits (B, K, Q), conf_logits (B, Q))`` float32 for
+    normalised clouds ``(B, N, 3)``, in one forward pass; the masks are None unless the run is
+    ``kind="masks"``."""
+    pts = np.asarray(points, dtype=np.float32)
+    if run.config.model.kind != "masks":
+        return predict_normalized(run, pts), None, None
+    groups = compute_groups(pts, run.config.model).to_torch(run.device)
+    x = torch.from_numpy(pts).to(run.device)
+    with torch.no_grad(), autocast(run.device, run.precision):
+        out = run.model(x, groups=groups, with_masks=True)
+    return tuple(t.float().cpu().numpy() for t in out)  # type: ignore[return-value]
+
+
+def _prediction(
+    run: LoadedRun, pts: np.ndarray, norm: Normalization, source: str, center: str, name: str
+) -> Prediction:
+    segs, logits, conf = predict_normalized_paths(run, pts[None])
+    return Prediction(
+        segs[0],
+        norm,
+        source,
+        center,
+        name,
+        mask_logits=None if logits is None else logits[0],
+        conf_logits=None if conf is None else conf[0],
+    )
+
+
 def predict_mesh(
     run: LoadedRun, mesh_path: str | Path, units: str = "mm", strict: bool = False
 ) -> Prediction:
@@ -215,7 +250,7 @@ def predict_mesh(
 def predict_loaded_mesh(run: LoadedRun, mesh: Any, name: str) -> Prediction:
     """Predict for a mesh already in memory (mm); ``name`` seeds its point sampling."""
     pts, norm = mesh_input(run.config, mesh, name)
-    return Prediction(predict_normalized(run, pts), norm, "mesh", "mesh-vertex-mean", name)
+    return _prediction(run, pts, norm, "mesh", "mesh-vertex-mean", name)
 
 
 def predict_cloud(run: LoadedRun, cloud_path: str | Path, units: str = "mm") -> Prediction:
@@ -225,18 +260,50 @@ def predict_cloud(run: LoadedRun, cloud_path: str | Path, units: str = "mm") -> 
 
     path = Path(cloud_path)
     pts, norm = cloud_input(run.config, load_point_cloud(path, units=units))
-    return Prediction(predict_normalized(run, pts), norm, "points", "cloud-mean", path.stem)
+    return _prediction(run, pts, norm, "points", "cloud-mean", path.stem)
 
 
-def joined_program(pred: Prediction, run: LoadedRun, tau: float) -> Program:
-    """Intra-stroke concatenation of the predicted segments (paper §IV-C), in mm."""
+JOIN_METHODS = ("auto", "tau", "masks")
+"""``tau``: intra-stroke concatenation (paper §IV-C); ``masks``: the run's path masks
+(:mod:`paintnet.postprocess.masks`); ``auto``: masks for a ``kind="masks"`` run, else tau."""
+
+
+def resolve_join_method(method: str, run: LoadedRun) -> str:
+    """``tau`` or ``masks`` for ``method`` (one of :data:`JOIN_METHODS`) and this run."""
+    if method not in JOIN_METHODS:
+        raise InputError(f"join method must be one of {JOIN_METHODS}, got {method!r}")
+    kind = run.config.model.kind
+    if method == "auto":
+        return "masks" if kind == "masks" else "tau"
+    if method == "masks" and kind != "masks":
+        raise InputError(f"joining by masks needs a run trained with --kind masks (this: {kind})")
+    return method
+
+
+def joined_program(pred: Prediction, run: LoadedRun, tau: float, method: str = "tau") -> Program:
+    """The predicted segments joined into strokes, in mm: by τ-concatenation (paper §IV-C) or,
+    with ``method="masks"``, by the run's path masks (``auto`` picks as :data:`JOIN_METHODS`)."""
     from paintnet.postprocess import join_segments
 
-    if run.config.model.kind != "segments" or pred.segments.shape[1] < 2:
+    method = resolve_join_method(method, run)
+    if run.config.model.kind not in ("segments", "masks") or pred.segments.shape[1] < 2:
         raise InputError(
             "--join needs a segment model with λ >= 2 (this run predicts "
             f"{run.config.model.kind}, {pred.segments.shape[1]} poses each)"
         )
+    if method == "masks":
+        from paintnet.postprocess.masks import join_by_masks
+
+        if pred.mask_logits is None or pred.conf_logits is None:
+            raise InputError("this prediction holds no path masks to join by")
+        strokes = join_by_masks(
+            pred.segments.astype(np.float64),
+            pred.mask_logits,
+            pred.conf_logits,
+            pred.normalization.weight_orient,
+            run.config.data.overlap,
+        )
+        return Program.from_strokes([pred.normalization.poses_from_model(s) for s in strokes])
     strokes = join_segments(
         pred.segments.astype(np.float64),
         tau,
@@ -279,10 +346,13 @@ def write_prediction(
     formats: tuple[str, ...] = (),
     export_options: dict[str, Any] | None = None,
     joined: Program | None = None,
+    join_method: str = "tau",
 ) -> list[Path]:
     """Write trajectory.txt, segments.npy and prediction.json (+ joined / exported programs).
 
     ``joined`` passes strokes the caller already joined with ``tau``, so they are not joined again.
+    ``join_method`` (:data:`JOIN_METHODS`) picks τ-concatenation or the path masks; a masks run
+    also writes its mask logits (``mask_logits.npy``, ``(K, Q)``) and path confidences.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -292,15 +362,25 @@ def write_prediction(
     atomic_save_npy(written[1], pred.segments.astype(np.float32))
     info = prediction_info(pred, run)
     timing = run.config.program_timing()
+    if pred.mask_logits is not None and pred.conf_logits is not None:
+        atomic_save_npy(out / "mask_logits.npy", pred.mask_logits.astype(np.float32))
+        written.append(out / "mask_logits.npy")
+        info["path_confidence"] = (1.0 / (1.0 + np.exp(-pred.conf_logits))).round(4).tolist()
     final = program
     if join:
         from paintnet.postprocess import DEFAULT_TAU
 
         t = DEFAULT_TAU if tau is None else float(tau)
-        final = joined if joined is not None else joined_program(pred, run, t)
+        method = resolve_join_method(join_method, run) if joined is None else "tau"
+        final = joined if joined is not None else joined_program(pred, run, t, method)
         write_trajectory(out / "trajectory_joined.txt", final)
         written.append(out / "trajectory_joined.txt")
-        info["joined"] = {"tau": t, "strokes": final.num_strokes, "file": "trajectory_joined.txt"}
+        info["joined"] = {
+            "method": method,
+            "strokes": final.num_strokes,
+            "file": "trajectory_joined.txt",
+            **({"tau": t} if method == "tau" else {}),
+        }
     if formats:
         from paintnet.export import export_programs
 

@@ -30,6 +30,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--no-coverage", dest="coverage", action="store_false", help="PCD only (much faster)"
     )
     p.add_argument("--max-parts", type=positive_int, default=None, help="evaluate at most N parts")
+    p.add_argument(
+        "--strokes",
+        action="store_true",
+        help="also count joined strokes against the expert's (tau, and path masks for a "
+        "--kind masks run) into strokes.json",
+    )
     p.add_argument("--device", default="auto", help="auto (CUDA when available), cpu, cuda")
     p.add_argument("--precision", default="auto", help="auto, fp32 or bf16")
 
@@ -59,4 +65,16 @@ def run(args: argparse.Namespace) -> int:
     )
     files = write_metrics(args.out, m)
     print(summary_line(m, files[0]))
+    if args.strokes:
+        from paintnet.eval.strokes import stroke_counts, write_stroke_counts
+        from paintnet.predict import load_run
+
+        run_ = load_run(args.checkpoint, args.device, args.precision)
+        counts = stroke_counts(run_, root, cats, args.split, max_parts=args.max_parts)
+        path = write_stroke_counts(args.out, counts)
+        for method, s in counts["summary"].items():
+            print(
+                f"strokes by {method}: {100 * s['exact_share']:.0f} % of parts have the expert's "
+                f"count, mean |error| {s['mean_abs_error']:.2f} -> {path}"
+            )
     return 0

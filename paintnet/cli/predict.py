@@ -18,8 +18,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument(
         "--join",
-        action="store_true",
-        help="also join segments into strokes (trajectory_joined.txt)",
+        nargs="?",
+        const="auto",
+        default=None,
+        choices=("auto", "tau", "masks"),
+        help="also join segments into strokes (trajectory_joined.txt): by the path masks of a "
+        "--kind masks run, else by tau-concatenation; --join tau / --join masks to choose",
     )
     p.add_argument(
         "--tau", type=non_negative_float, default=None, help="joining threshold (default 0.15)"
@@ -33,7 +37,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--precision", default="auto", help="auto, fp32 or bf16")
 
 
-PREDICT_FILES = ("trajectory.txt", "segments.npy", "prediction.json", "trajectory_joined.txt")
+PREDICT_FILES = (
+    "trajectory.txt",
+    "segments.npy",
+    "prediction.json",
+    "trajectory_joined.txt",
+    "mask_logits.npy",
+)
 """What ``paintnet predict`` writes into ``--out`` (exports go to ``--out/export``)."""
 
 
@@ -58,7 +68,15 @@ def run(args: argparse.Namespace) -> int:
         pred = predict_mesh(run_, args.mesh, **opts)
     else:
         pred = predict_cloud(run_, args.points, units=opts["units"])
-    files = write_prediction(args.out, pred, run_, join=args.join, tau=args.tau, formats=formats)
+    files = write_prediction(
+        args.out,
+        pred,
+        run_,
+        join=args.join is not None,
+        tau=args.tau,
+        formats=formats,
+        join_method=args.join or "auto",
+    )
     note = " (centred on the cloud mean)" if args.points else ""
     print(f"{pred.segments.shape[0]} segments{note} -> {files[0]}")
     return 0

@@ -43,6 +43,10 @@ class TrainConfig:
     """Weight of the attraction loss L_b2e (paper's α)."""
     legacy_start_velocity: bool = False
     """Reproduce the reference code's end-velocity bug in L_b2e (comparisons only)."""
+    mask_weight: float = 1.0
+    """``kind="masks"``: weight of the path-mask BCE (:mod:`paintnet.losses.masks`)."""
+    mask_conf_weight: float = 1.0
+    """``kind="masks"``: weight of the path-confidence BCE."""
     grad_clip: float = 0.0
     """Clip the gradient norm to this (0: off; the paper does not clip)."""
     val_fraction: float = 0.1
@@ -93,11 +97,14 @@ class TrainConfig:
             raise InputError(f"train_fraction must be in (0, 1], got {self.train_fraction}")
         if self.head_init not in ("default", "template"):
             raise InputError(f"head_init must be default or template, got {self.head_init!r}")
-        if self.head_init == "template" and self.model.kind != "segments":
-            raise InputError("head_init=template needs a segment model (kind=segments)")
+        if self.head_init == "template" and self.model.kind not in ("segments", "masks"):
+            raise InputError("head_init=template needs a segment model (kind=segments or masks)")
         if self.select_on not in ("val_pcd", "val_loss"):
             raise InputError(f"select_on must be val_pcd or val_loss, got {self.select_on!r}")
-        if self.model.kind == "segments" and self.model.lambda_points != self.data.lambda_points:
+        if (
+            self.model.kind in ("segments", "masks")
+            and self.model.lambda_points != self.data.lambda_points
+        ):
             raise InputError(
                 f"model λ={self.model.lambda_points} differs from data λ={self.data.lambda_points}"
             )
@@ -140,7 +147,17 @@ class TrainConfig:
 
 # Flat override names understood by build_config (CLI flags map onto these 1:1).
 DATA_KEYS = tuple(f.name for f in fields(PreprocessConfig))
-MODEL_KEYS = ("kind", "encoder", "hidden", "dropout", "num_strokes", "stroke_points", "ops_backend")
+MODEL_KEYS = (
+    "kind",
+    "encoder",
+    "hidden",
+    "dropout",
+    "num_strokes",
+    "stroke_points",
+    "ops_backend",
+    "num_paths",
+    "mask_hidden",
+)
 DERIVED_KEYS = ("pred_poses",)
 TRAIN_KEYS = tuple(f.name for f in fields(TrainConfig) if f.name not in ("data", "model"))
 
@@ -261,10 +278,10 @@ def _model_config(data: PreprocessConfig, values: dict[str, Any]) -> ModelConfig
         "weight_orient": data.weight_orient,
         "encoder": EncoderConfig.preset(values.get("encoder", "paper")),
     }
-    for k in ("hidden", "dropout", "ops_backend"):
+    for k in ("hidden", "dropout", "ops_backend", "num_paths", "mask_hidden"):
         if k in values:
             kwargs[k] = values[k]
-    if kind == "segments":
+    if kind in ("segments", "masks"):
         kwargs["lambda_points"] = data.lambda_points
         kwargs["num_segments"] = k_star(pred_poses, data.lambda_points, data.overlap)
     else:

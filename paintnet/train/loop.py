@@ -36,7 +36,9 @@ from paintnet.data.dataset import mean_seconds_per_pose
 from paintnet.errors import InputError
 from paintnet.io.atomic import atomic_write_text, ensure_outside
 from paintnet.losses import multipath_loss, paintnet_loss
+from paintnet.losses.masks import paintnet_mask_loss
 from paintnet.model.build import build_model, load_modelnet_encoder
+from paintnet.model.masks import PathMaskOutput
 from paintnet.model.samples import SampleSet
 from paintnet.predict import INFER_BATCH, infer_batches
 from paintnet.runtime import (
@@ -62,9 +64,24 @@ log = logging.getLogger(__name__)
 
 
 def compute_loss(
-    pred: torch.Tensor, batch: dict[str, Any], cfg: TrainConfig
+    pred: torch.Tensor | PathMaskOutput, batch: dict[str, Any], cfg: TrainConfig
 ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
-    """The run's training loss in fp32: PaintNet's L_y2s + α·L_b2e, or the multi-path Chamfer."""
+    """The run's training loss in fp32: PaintNet's L_y2s + α·L_b2e, or the multi-path Chamfer;
+    with path masks (a :class:`PathMaskOutput`, ``kind="masks"`` in training) also the mask and
+    confidence terms. Segments alone (validation of a masks run) get PaintNet's loss."""
+    if isinstance(pred, PathMaskOutput):
+        return paintnet_mask_loss(
+            pred.segments.float(),
+            pred.mask_logits,
+            pred.conf_logits,
+            batch["segments"],
+            batch["num_segments"],
+            batch["segment_stroke"],
+            alpha=cfg.alpha,
+            legacy_start_velocity=cfg.legacy_start_velocity,
+            mask_weight=cfg.mask_weight,
+            conf_weight=cfg.mask_conf_weight,
+        )
     pred = pred.float()
     if cfg.model.kind == "multipath":
         loss = multipath_loss(pred, batch["fixed_strokes"], batch["num_fixed"])
@@ -330,7 +347,10 @@ def _train_epoch(t: _Trainer, order: list[int]) -> dict[str, Any]:
     for b in range(n_batches):
         batch = t.train_set.batch(order[b * t.per_rank : (b + 1) * t.per_rank], t.device)
         with autocast(t.device, t.precision):
-            pred = t.net(batch["points"], groups=batch["groups"])
+            if cfg.model.kind == "masks":
+                pred = t.net(batch["points"], groups=batch["groups"], with_masks=True)
+            else:
+                pred = t.net(batch["points"], groups=batch["groups"])
         loss, terms = compute_loss(pred, batch, cfg)
         t.opt.zero_grad(set_to_none=True)
         loss.backward()
