@@ -1,7 +1,8 @@
 """The package's imports go downward only: no import cycle, no stage importing a stage above it.
 
-Every ``import paintnet...`` in the package counts, including lazy imports inside functions and
-``TYPE_CHECKING`` blocks: a lazy import still ties the two stages together. A module belongs to
+Between stages every ``import paintnet...`` counts, including lazy imports inside functions and
+``TYPE_CHECKING`` blocks: a lazy import still ties the two stages together. Between modules,
+the imports run at import time must not form a cycle. A module belongs to
 the longest prefix of :data:`LAYERS` that names it, so ``paintnet.train.config`` (what a run *is*,
 read by the predictor) sits below ``paintnet.predict`` while the trainer sits above it.
 """
@@ -10,6 +11,7 @@ from __future__ import annotations
 
 import ast
 from collections import defaultdict
+from collections.abc import Iterator
 from pathlib import Path
 
 import paintnet
@@ -19,14 +21,15 @@ PACKAGE = Path(paintnet.__file__).parent
 LAYERS: tuple[tuple[str, ...], ...] = (
     # bottom: value types and rules every stage shares
     ("paintnet", "paintnet.errors", "paintnet.conventions", "paintnet.config_keys"),
-    ("paintnet.program", "paintnet.runtime"),
+    ("paintnet.optional", "paintnet.program", "paintnet.runtime"),
     ("paintnet.geometry",),
     ("paintnet.io",),
+    ("paintnet.viz",),  # pictures of programs and films; the simulator's report draws with it
     ("paintnet.data",),
     ("paintnet.losses",),
     ("paintnet.model",),
     ("paintnet.sim",),
-    ("paintnet.synth", "paintnet.planners", "paintnet.postprocess", "paintnet.viz"),
+    ("paintnet.synth", "paintnet.planners", "paintnet.postprocess"),
     ("paintnet.export",),
     ("paintnet.robot",),
     # what a run is (its config) and how it is stored, read by the predictor
@@ -49,17 +52,20 @@ def _modules() -> dict[str, Path]:
     return out
 
 
-def _imports(path: Path, modules: dict[str, Path]) -> set[str]:
+def _imports(path: Path, modules: dict[str, Path], eager: bool = False) -> set[str]:
     """The package modules ``path`` imports (``from pkg import name`` counts ``pkg.name`` if a
-    module, else ``pkg``)."""
+    module, else ``pkg``); ``eager``: only those run when the module is imported (module level,
+    outside ``if TYPE_CHECKING``), the ones that make an import-time cycle."""
 
     def resolve(name: str) -> str:
         while name not in modules and "." in name:
             name = name.rpartition(".")[0]
         return name
 
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    nodes = list(ast.walk(tree)) if not eager else list(_module_level(tree.body))
     found = set()
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+    for node in nodes:
         if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
             if node.module.split(".")[0] == "paintnet":
                 found |= {resolve(f"{node.module}.{a.name}") for a in node.names}
@@ -68,6 +74,21 @@ def _imports(path: Path, modules: dict[str, Path]) -> set[str]:
         elif isinstance(node, ast.ImportFrom) and node.level:
             raise AssertionError(f"{path}: relative import (paintnet uses absolute imports)")
     return found
+
+
+def _module_level(body: list[ast.stmt]) -> Iterator[ast.stmt]:
+    """Statements run at import: the module body and its ``if``/``try`` blocks, not functions,
+    classes or ``if TYPE_CHECKING:``."""
+    for node in body:
+        if isinstance(node, ast.If):
+            if "TYPE_CHECKING" not in ast.unparse(node.test):
+                yield from _module_level(node.body + node.orelse)
+        elif isinstance(node, ast.Try):
+            yield from _module_level(node.body + node.orelse + node.finalbody)
+            for handler in node.handlers:
+                yield from _module_level(handler.body)
+        else:
+            yield node
 
 
 def _unit(module: str) -> tuple[int, str]:
@@ -83,9 +104,9 @@ def _unit(module: str) -> tuple[int, str]:
     return best
 
 
-def _graph() -> dict[str, set[str]]:
+def _graph(eager: bool = False) -> dict[str, set[str]]:
     modules = _modules()
-    return {m: _imports(p, modules) - {m} for m, p in modules.items()}
+    return {m: _imports(p, modules, eager) - {m} for m, p in modules.items()}
 
 
 def _cycle(edges: dict[str, set[str]]) -> list[str] | None:
@@ -132,11 +153,11 @@ def test_no_upward_import_between_stages():
     assert not upward, "\n".join(upward)
 
 
-def test_no_import_cycle_between_modules_or_stages():
-    graph = _graph()
-    assert _cycle(graph) is None, " -> ".join(_cycle(graph) or [])
+def test_no_import_cycle_between_stages_or_at_import_time():
+    eager = _graph(eager=True)
+    assert _cycle(eager) is None, " -> ".join(_cycle(eager) or [])
     stages: dict[str, set[str]] = defaultdict(set)
-    for src, targets in graph.items():
+    for src, targets in _graph().items():
         stages[_unit(src)[1]] |= {_unit(t)[1] for t in targets} - {_unit(src)[1]}
     assert _cycle(stages) is None, " -> ".join(_cycle(stages) or [])
 
@@ -144,6 +165,11 @@ def test_no_import_cycle_between_modules_or_stages():
 def test_the_checks_can_fail():
     assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
     assert _cycle({"a": {"b"}, "b": set()}) is None
+    lazy = ast.parse(
+        "import paintnet.io\nif TYPE_CHECKING:\n    import paintnet.sim\ndef f():\n    import paintnet.cli\n"
+    )
+    eager = {n.names[0].name for n in _module_level(lazy.body) if isinstance(n, ast.Import)}
+    assert eager == {"paintnet.io"}
     assert (
         _unit("paintnet.train.config")[0]
         < _unit("paintnet.predict")[0]

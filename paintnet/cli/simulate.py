@@ -9,42 +9,20 @@ HELP = "simulate spray painting of a trajectory on a mesh; write film thickness 
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from paintnet.cli.options import add_units_argument, float_at_least, non_negative_float
+    from paintnet.cli.fields import add_config_arguments
+    from paintnet.cli.options import add_units_argument
     from paintnet.cli.options import positive_float as pos
-    from paintnet.sim.params import PROFILES, SprayParams
+    from paintnet.sim.params import SprayParams
 
-    d = SprayParams()
     p.add_argument("--mesh", required=True, help="part mesh (OBJ, PLY, STL, STEP)")
     add_units_argument(p)
     p.add_argument("--trajectory", required=True, help="trajectory.txt to simulate")
     p.add_argument("--reference", help="reference (expert) trajectory.txt: enables PC")
     p.add_argument("--out", required=True, help="output folder (not inside an input folder)")
     p.add_argument("--params", help="JSON file of SprayParams fields (flags below override it)")
-    g = p.add_argument_group("spray gun")
-    g.add_argument("--standoff-mm", type=pos, help=f"default {d.standoff_mm}")
-    g.add_argument("--footprint-radius-mm", type=pos, help=f"default {d.footprint_radius_mm}")
-    g.add_argument("--profile", choices=PROFILES, help=f"default {d.profile}")
-    g.add_argument(
-        "--beta", type=float_at_least(1), help=f"beta profile exponent, default {d.beta}"
-    )
-    g.add_argument("--gaussian-sigma-mm", type=pos, help=f"default {d.gaussian_sigma_mm}")
-    g.add_argument("--peak-rate-um-s", type=non_negative_float, help=f"default {d.peak_rate_um_s}")
-    g.add_argument("--gun-speed-mm-s", type=pos, help=f"default {d.gun_speed_mm_s}")
-    g.add_argument(
-        "--dwell-s", type=non_negative_float, help=f"single-pose strokes, default {d.dwell_s}"
-    )
-    g.add_argument("--step-mm", type=pos, help=f"integration step, default {d.step_mm}")
-    g.add_argument("--reach-mm", type=non_negative_float, help=f"default {d.reach_mm}")
-    g.add_argument(
-        "--max-edge-mm", type=pos, help=f"evaluation resolution, default {d.max_edge_mm}"
-    )
-    g.add_argument("--target-film-um", type=non_negative_float, help=f"default {d.target_film_um}")
-    g.add_argument(
-        "--two-sided",
-        action="store_true",
-        default=None,
-        help="paint faces whatever their winding (default for non-manifold meshes)",
-    )
+    g = p.add_argument_group("spray gun (default: the --params file's value, else the one shown)")
+    params = add_config_arguments(g, SprayParams, show_defaults=True)
+    p.set_defaults(param_keys=tuple(params))
     t = p.add_argument_group("timing (how fast the gun moves along each stroke)")
     t.add_argument(
         "--timing",
@@ -73,23 +51,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-png", action="store_true", help="skip coverage.png")
 
 
-PARAM_FLAGS = (
-    "standoff_mm",
-    "footprint_radius_mm",
-    "profile",
-    "beta",
-    "gaussian_sigma_mm",
-    "peak_rate_um_s",
-    "gun_speed_mm_s",
-    "dwell_s",
-    "step_mm",
-    "reach_mm",
-    "max_edge_mm",
-    "target_film_um",
-    "two_sided",
-)
-
-
 SIM_FILES = (
     "report.json",
     "thickness.npy",
@@ -105,6 +66,7 @@ SIM_FILES = (
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from paintnet.cli.fields import given_values
     from paintnet.cli.options import mesh_options
     from paintnet.conventions import SAMPLE_DT_S
     from paintnet.errors import InputError
@@ -126,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"cannot read spray parameters ({e})", args.params) from None
         if not isinstance(values, dict):
             raise InputError("spray parameters must be a JSON object", args.params)
-    values.update({k: getattr(args, k) for k in PARAM_FLAGS if getattr(args, k) is not None})
+    values.update(given_values(args, args.param_keys))
     mesh = load_mesh(args.mesh, **mesh_options(args))
     if "two_sided" not in values and mesh.metadata["paintnet"]["mesh_check"].two_sided:
         values["two_sided"] = True  # the repair report says face orientation can't be trusted

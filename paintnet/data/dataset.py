@@ -12,13 +12,13 @@ import hashlib
 import json
 import logging
 import os
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from paintnet.config_keys import reject_unknown_keys
+from paintnet.config_keys import config_from_dict, config_to_dict, setting
 from paintnet.conventions import (
     LAMBDA_POINTS,
     OVERLAP,
@@ -57,19 +57,19 @@ TRAJ_SAMPLINGS = ("time-uniform", "equal-spaced")
 class PreprocessConfig:
     """Every parameter that turns a part and its program into a training sample."""
 
-    pc_points: int = PC_POINTS
+    pc_points: int = setting(PC_POINTS, low=1)
     """Points in the encoder's input cloud."""
-    n_dense: int = 10000
+    n_dense: int = setting(10000, low=1)
     """Dense Poisson-disk points the cloud is subsampled from."""
-    traj_points: int = 2000
+    traj_points: int = setting(2000, low=1)
     """Poses kept by time-uniform resampling (the paper's L)."""
-    traj_sampling: str = "time-uniform"
+    traj_sampling: str = setting("time-uniform", choices=TRAJ_SAMPLINGS)
     """``time-uniform`` (PaintNet) or ``equal-spaced`` (MaskPlanner)."""
-    equal_spacing: float = 0.05
+    equal_spacing: float = setting(0.05, low=0, low_open=True)
     """Distance between kept poses for ``equal-spaced``, normalised 6-D units."""
-    lambda_points: int = LAMBDA_POINTS
-    overlap: int = OVERLAP
-    normalization: str = "per-dataset"
+    lambda_points: int = setting(LAMBDA_POINTS, "poses per segment (1: point-wise baseline)", low=1)
+    overlap: int = setting(OVERLAP, "poses shared by consecutive segments", low=0)
+    normalization: str = setting("per-dataset", choices=NORMALIZATION_MODES)
     """``per-dataset`` (paper), ``per-mesh`` or ``none``."""
     weight_orient: float = WEIGHT_ORIENT
     sample_dt_s: float = SAMPLE_DT_S
@@ -91,12 +91,11 @@ class PreprocessConfig:
             raise ValueError("sample_dt_s must be positive")
 
     def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        return config_to_dict(self)
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> PreprocessConfig:
-        reject_unknown_keys(cls, d, "preprocessing config")
-        return cls(**d)
+        return config_from_dict(cls, d, "preprocessing config")
 
 
 def sample_seed(seed: int, name: str) -> np.random.SeedSequence:

@@ -9,10 +9,10 @@ saved with every result so that a table always says what it was computed with.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
-from paintnet.config_keys import reject_unknown_keys
+from paintnet.config_keys import config_from_dict, config_to_dict
 from paintnet.conventions import CATEGORIES
 from paintnet.errors import InputError
 
@@ -145,15 +145,11 @@ class Budget:
         return max(1, round(self.epochs * self.convergence_factor))
 
     def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["hidden"] = list(self.hidden)
-        d["lambda_grid"] = [list(p) for p in self.lambda_grid]
-        return d
+        return config_to_dict(self)
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> Budget:
-        reject_unknown_keys(cls, d, "budget")
-        return cls(**d)
+        return config_from_dict(cls, d, "budget")
 
 
 _NEUTRAL_LATER_FIELDS: dict[str, Any] = {"head_init": "default"}

@@ -1,7 +1,7 @@
 """Model configuration: frozen dataclasses saved as plain JSON with every run.
 
-The paper's network (§IV-B, reference §3.1–3.2) is the default: a PointNet++ SSG encoder
-(SA 512 centres / r 0.2 / 32 neighbours / [64, 64, 128]; 128 / 0.4 / 64 / [128, 128, 256];
+The paper's network (§IV-B; [PaintNet-code] in docs/REFERENCES.md) is the default: a PointNet++ SSG
+encoder (SA 512 centres / r 0.2 / 32 neighbours / [64, 64, 128]; 128 / 0.4 / 64 / [128, 128, 256];
 group-all [256, 512, 1024]) and a head MLP (1024, 1024, dropout 0.3) to K*·λ·6 numbers. Smaller
 encoder presets exist for CPU training (``small``) and tests (``tiny``); radii are in normalised
 units (the part fits the unit ball).
@@ -9,10 +9,10 @@ units (the part fits the unit ball).
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
-from paintnet.config_keys import reject_unknown_keys
+from paintnet.config_keys import config_from_dict, config_to_dict, setting
 from paintnet.conventions import LAMBDA_POINTS, OVERLAP, WEIGHT_ORIENT
 from paintnet.data.segments import k_star
 from paintnet.errors import InputError
@@ -100,20 +100,24 @@ class ModelConfig:
     segments plus, for each, logits over ``num_paths`` path queries (:mod:`paintnet.model.masks`).
     """
 
-    kind: str = "segments"
+    kind: str = setting(
+        "segments",
+        "segments (PaintNet), multipath (multi-path regression baseline) or masks (path masks)",
+        choices=KINDS,
+    )
     num_segments: int = 666
     lambda_points: int = LAMBDA_POINTS
-    num_strokes: int = 8
-    stroke_points: int = 64
+    num_strokes: int = setting(8, "multipath: strokes predicted", low=1)
+    stroke_points: int = setting(64, "multipath: poses per stroke", low=1)
     hidden: tuple[int, ...] = (1024, 1024)
-    dropout: float = 0.3
+    dropout: float = setting(0.3, "head dropout", low=0, high=1, high_open=True)
     weight_orient: float = WEIGHT_ORIENT
     encoder: EncoderConfig = field(default_factory=EncoderConfig)
     ops_backend: str = "auto"
     fps_start: int = 0
     direction_eps: float = 1e-6
     """Guard of the direction normalisation: ``v / sqrt(|v|² + eps²)`` (bounded gradient at 0)."""
-    num_paths: int = 8
+    num_paths: int = setting(8, low=1)
     """``kind="masks"``: path queries Q, the most strokes a part can get (cuboids have 6)."""
     mask_hidden: int = 128
     """``kind="masks"``: width of the path-mask head's MLPs."""
@@ -167,30 +171,10 @@ class ModelConfig:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-able dict (tuples become lists)."""
-        return _plain(asdict(self))
+        return config_to_dict(self)
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> ModelConfig:
-        """Inverse of :meth:`to_dict`; unknown keys are an :class:`InputError`."""
-        reject_unknown_keys(cls, data, "model config")
-        data = dict(data)
-        if "encoder" in data and isinstance(data["encoder"], dict):
-            enc = dict(data["encoder"])
-            enc_known = {f.name for f in fields(EncoderConfig)}
-            if set(enc) - enc_known:
-                raise InputError(f"unknown encoder config keys: {sorted(set(enc) - enc_known)}")
-            if "levels" in enc:
-                enc["levels"] = tuple(SALevel(**lv) for lv in enc["levels"])
-            data["encoder"] = EncoderConfig(**enc)
-        try:
-            return cls(**data)
-        except TypeError as exc:
-            raise InputError(f"bad model config: {exc}") from None
+        """Inverse of :meth:`to_dict`; unknown keys (also the encoder's) are an InputError."""
+        return config_from_dict(cls, data, "model config")
 
-
-def _plain(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {k: _plain(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_plain(v) for v in obj]
-    return obj

@@ -14,10 +14,11 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
+from paintnet.config_keys import config_from_dict, config_to_dict
 from paintnet.conventions import (
     FOOTPRINT_RADIUS_MM,
     GUN_SPEED_MM_S,
@@ -122,15 +123,11 @@ class RasterConfig:
         return 1.5 * self.pass_spacing_mm if self.link_max_mm is None else float(self.link_max_mm)
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        return config_to_dict(self)
 
     @classmethod
     def from_dict(cls, d: dict) -> RasterConfig:
-        names = {f.name for f in fields(cls)}
-        unknown = set(d) - names
-        if unknown:
-            raise InputError(f"raster config: unknown keys {sorted(unknown)}")
-        return cls(**d)
+        return config_from_dict(cls, d, "raster config")
 
 
 @dataclass(frozen=True)

@@ -16,9 +16,9 @@ v = 400 mm/s) that is ``60 * (4R/3) / 400 = 20 µm`` — a realistic single coat
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
-from paintnet.config_keys import reject_unknown_keys
+from paintnet.config_keys import config_from_dict, config_to_dict, setting
 from paintnet.conventions import FOOTPRINT_RADIUS_MM, GUN_SPEED_MM_S, STANDOFF_MM
 from paintnet.errors import InputError
 
@@ -56,22 +56,24 @@ class SprayParams:
         pc_percentile: the PC threshold percentile of the non-zero reference film (paper: 10).
     """
 
-    standoff_mm: float = STANDOFF_MM
-    footprint_radius_mm: float = FOOTPRINT_RADIUS_MM
-    profile: str = "beta"
-    beta: float = 2.0
-    gaussian_sigma_mm: float = 0.5 * FOOTPRINT_RADIUS_MM
-    peak_rate_um_s: float = 60.0
-    gun_speed_mm_s: float = GUN_SPEED_MM_S
-    dwell_s: float = 0.05
-    step_mm: float = 0.1 * FOOTPRINT_RADIUS_MM
-    reach_mm: float = 100.0
-    max_edge_mm: float = 20.0
-    ray_eps_mm: float = 1.0
-    occlusion: bool = True
-    two_sided: bool = False
-    target_film_um: float = 15.0
-    pc_percentile: float = 10.0
+    standoff_mm: float = setting(STANDOFF_MM, low=0, low_open=True)
+    footprint_radius_mm: float = setting(FOOTPRINT_RADIUS_MM, low=0, low_open=True)
+    profile: str = setting("beta", choices=PROFILES)
+    beta: float = setting(2.0, low=1)
+    gaussian_sigma_mm: float = setting(0.5 * FOOTPRINT_RADIUS_MM, low=0, low_open=True)
+    peak_rate_um_s: float = setting(60.0, low=0)
+    gun_speed_mm_s: float = setting(GUN_SPEED_MM_S, low=0, low_open=True)
+    dwell_s: float = setting(0.05, low=0)
+    step_mm: float = setting(0.1 * FOOTPRINT_RADIUS_MM, low=0, low_open=True)
+    reach_mm: float = setting(100.0, low=0)
+    max_edge_mm: float = setting(20.0, low=0, low_open=True)
+    ray_eps_mm: float = setting(1.0, low=0, cli=False)
+    occlusion: bool = setting(True, cli=False)
+    two_sided: bool = setting(
+        False, "paint faces whatever their winding (the default for non-manifold meshes)"
+    )
+    target_film_um: float = setting(15.0, low=0)
+    pc_percentile: float = setting(10.0, low=0, high=100, high_open=True, cli=False)
 
     def __post_init__(self) -> None:
         if self.profile not in PROFILES:
@@ -103,9 +105,8 @@ class SprayParams:
         return math.atan2(self.footprint_radius_mm, self.standoff_mm)
 
     def to_dict(self) -> dict[str, object]:
-        return asdict(self)
+        return config_to_dict(self)
 
     @classmethod
     def from_dict(cls, d: dict[str, object]) -> SprayParams:
-        reject_unknown_keys(cls, d, "spray parameter")
-        return cls(**d)  # type: ignore[arg-type]
+        return config_from_dict(cls, d, "spray parameter")

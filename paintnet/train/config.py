@@ -13,7 +13,7 @@ import logging
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
-from paintnet.config_keys import reject_unknown_keys
+from paintnet.config_keys import config_from_dict, config_to_dict, setting
 from paintnet.conventions import GUN_SPEED_MM_S
 from paintnet.data.dataset import PreprocessConfig
 from paintnet.data.segments import k_star
@@ -28,41 +28,41 @@ log = logging.getLogger(__name__)
 class TrainConfig:
     """Everything that determines a training run (besides the data on disk)."""
 
-    data: PreprocessConfig = field(default_factory=PreprocessConfig)
-    model: ModelConfig = field(default_factory=ModelConfig)
-    categories: tuple[str, ...] = ("cuboids",)
-    preset: str = "custom"
-    epochs: int = 1200
-    batch_size: int = 32
-    lr: float = 1e-3
-    weight_decay: float = 0.0
-    lr_step_size: int = 400
+    data: PreprocessConfig = field(default_factory=PreprocessConfig, metadata={"cli": False})
+    model: ModelConfig = field(default_factory=ModelConfig, metadata={"cli": False})
+    categories: tuple[str, ...] = field(default=("cuboids",), metadata={"cli": False})
+    preset: str = setting("custom", cli=False)
+    epochs: int = setting(1200, "training epochs", low=1)
+    batch_size: int = setting(32, "global batch size (split across torchrun processes)", low=1)
+    lr: float = setting(1e-3, "Adam learning rate", low=0, low_open=True)
+    weight_decay: float = setting(0.0, "Adam weight decay", low=0)
+    lr_step_size: int = setting(400, low=1)
     """StepLR period in epochs (the configs' ``steplr``); the LR is multiplied by ``lr_gamma``."""
-    lr_gamma: float = 0.5
-    alpha: float = 0.5
+    lr_gamma: float = setting(0.5, "StepLR factor", low=0, low_open=True)
+    alpha: float = setting(0.5, low=0)
     """Weight of the attraction loss L_b2e (paper's α)."""
     legacy_start_velocity: bool = False
     """Reproduce the reference code's end-velocity bug in L_b2e (comparisons only)."""
-    mask_weight: float = 1.0
+    mask_weight: float = setting(1.0, low=0)
     """``kind="masks"``: weight of the path-mask BCE (:mod:`paintnet.losses.masks`)."""
-    mask_conf_weight: float = 1.0
+    mask_conf_weight: float = setting(1.0, low=0)
     """``kind="masks"``: weight of the path-confidence BCE."""
-    grad_clip: float = 0.0
+    grad_clip: float = setting(0.0, low=0)
     """Clip the gradient norm to this (0: off; the paper does not clip)."""
-    val_fraction: float = 0.1
+    val_fraction: float = setting(0.1, low=0, high=1, low_open=True, high_open=True)
     """Share of the *train* split held out for validation (at least one sample)."""
-    train_fraction: float = 1.0
+    train_fraction: float = setting(1.0, low=0, high=1, low_open=True)
     """Keep this share of the remaining train samples (seeded shuffle + truncation; few-shot)."""
-    select_on: str = "val_pcd"
+    select_on: str = setting("val_pcd", choices=("val_pcd", "val_loss"))
     """Validation metric that picks ``best.pt``: ``val_pcd`` or ``val_loss``."""
-    eval_every: int = 10
+    eval_every: int = setting(10, low=1)
     """Validate and write ``last.pt`` every this many epochs (and at the last epoch)."""
-    seed: int = 42
-    device: str = "auto"
-    precision: str = "auto"
-    dataset_scale_mm: float | None = None
+    seed: int = setting(42, "seed of the run (init, split, order, point sampling)", low=0)
+    device: str = setting("auto", "auto, cpu, cuda or cuda:N")
+    precision: str = setting("auto", "auto, fp32 or bf16 (autocast)")
+    dataset_scale_mm: float | None = setting(None, low=0, low_open=True)
     """Per-dataset scale; ``None`` computes it from the train split(s) when the run starts."""
-    seconds_per_pose: float | None = None
+    seconds_per_pose: float | None = setting(None, cli=False)
     """Mean spray seconds per resampled pose of the train split(s), filled when the run starts:
     predictions are executed per-pose at this value (:meth:`program_timing`). Runs saved
     before it existed have None and fall back to constant speed."""
@@ -70,10 +70,10 @@ class TrainConfig:
     """Run directory (or checkpoint) whose weights initialise this run (fine-tuning)."""
     encoder_init: str | None = None
     """Optional ModelNet PointNet++ SSG checkpoint for the encoder."""
-    head_init: str = "default"
+    head_init: str = setting("default", choices=("default", "template"))
     """``default`` (the paper) or ``template``: output layer starts from the medoid training
     program (:mod:`paintnet.train.template`); ignored when fine-tuning (``init_from``)."""
-    num_threads: int = 0
+    num_threads: int = setting(0, low=0)
     """torch intra-op threads (0: torch's default)."""
 
     def __post_init__(self) -> None:
@@ -116,11 +116,7 @@ class TrainConfig:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-able dict (nested configs as dicts, tuples as lists)."""
-        d = {f.name: getattr(self, f.name) for f in fields(self)}
-        d["data"] = self.data.to_dict()
-        d["model"] = self.model.to_dict()
-        d["categories"] = list(self.categories)
-        return d
+        return config_to_dict(self)
 
     def program_timing(self) -> Timing:
         """How this run's predicted programs are executed: per-pose at the train split's mean
@@ -138,11 +134,7 @@ class TrainConfig:
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> TrainConfig:
         """Inverse of :meth:`to_dict`; unknown keys are an :class:`InputError`."""
-        reject_unknown_keys(cls, d, "training config")
-        d = dict(d)
-        d["data"] = PreprocessConfig.from_dict(d.get("data", {}))
-        d["model"] = ModelConfig.from_dict(d.get("model", {}))
-        return cls(**d)
+        return config_from_dict(cls, d, "training config")
 
 
 # Flat override names understood by build_config (CLI flags map onto these 1:1).

@@ -111,7 +111,7 @@ def test_every_cli_flag_reaches_the_config():
             "9",
         ]
     )
-    overrides = {key: getattr(args, key) for _, key, _, _ in train_cli._OVERRIDES}
+    overrides = {key: getattr(args, key) for key in args.override_keys}
     overrides["categories"] = ("a", "b")
     cfg = build_config(args.preset, **overrides)
     assert cfg.categories == ("a", "b")
