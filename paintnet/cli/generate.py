@@ -6,7 +6,10 @@ import argparse
 
 from paintnet.conventions import CATEGORIES, SAMPLE_DT_S
 
-HELP = "generate a synthetic PaintNet dataset (cuboids, windows, shelves, containers) in the real layout"
+HELP = (
+    "generate a synthetic PaintNet dataset (cuboids, windows, shelves, containers; mixed CAD-like "
+    "parts) in the real layout"
+)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -15,14 +18,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--category",
         required=True,
-        choices=[*CATEGORIES, "all"],
-        help="category to generate, or all four",
+        choices=[*CATEGORIES, "mixed", "all"],
+        help="category to generate; all: the paper's four (mixed only when named)",
     )
     p.add_argument(
         "--num-samples",
         type=positive_int,
         default=None,
-        help="samples per category (default: the paper's 300/145/312/88)",
+        help="samples per category (default: the paper's 300/145/312/88; mixed 300)",
     )
     p.add_argument(
         "--seed",
@@ -40,6 +43,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="time between expert poses in s (default 0.004, as PaintNet)",
     )
     p.add_argument(
+        "--workers",
+        type=positive_int,
+        default=1,
+        help="processes building and writing samples (same bytes as with 1)",
+    )
+    p.add_argument(
         "--overwrite", action="store_true", help="replace an existing non-empty category folder"
     )
 
@@ -47,12 +56,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from paintnet.synth.generate import PAPER_COUNTS, generate_dataset
+    from paintnet.synth.generate import DEFAULT_COUNTS, generate_dataset
 
     cats = list(CATEGORIES) if args.category == "all" else [args.category]
     all_stats = []
     for c in cats:
-        n = PAPER_COUNTS[c] if args.num_samples is None else args.num_samples
+        n = DEFAULT_COUNTS[c] if args.num_samples is None else args.num_samples
         with tqdm(total=n, desc=c, unit="sample") as bar:
             all_stats.append(
                 generate_dataset(
@@ -63,6 +72,7 @@ def run(args: argparse.Namespace) -> int:
                     dt_s=args.dt_s,
                     overwrite=args.overwrite,
                     progress=bar.update,
+                    workers=args.workers,
                 )
             )
     for s in all_stats:

@@ -35,20 +35,26 @@ from paintnet.geometry.normalize import max_vertex_distance_mm
 from paintnet.io.atomic import atomic_write_text
 from paintnet.io.trajectory import format_trajectory
 from paintnet.program import Program
-from paintnet.synth import containers, cuboids, shelves, windows
+from paintnet.synth import containers, cuboids, mixed, shelves, windows
 from paintnet.synth.part import SynthPart
 from paintnet.synth.paths import execute
 
 log = logging.getLogger(__name__)
 
-CATEGORY_CODES: dict[str, int] = {c: k for k, c in enumerate(CATEGORIES)}
+SYNTH_CATEGORIES: tuple[str, ...] = (*CATEGORIES, "mixed")
+"""What ``generate`` can make: the paper's four and ``mixed`` (CAD-like parts,
+:mod:`paintnet.synth.mixed`); ``--category all`` means the paper's four only."""
+CATEGORY_CODES: dict[str, int] = {c: k for k, c in enumerate(SYNTH_CATEGORIES)}
 PAPER_COUNTS: dict[str, int] = {"cuboids": 300, "windows": 145, "shelves": 312, "containers": 88}
 """Samples per category in the real PaintNet dataset (paper Table II)."""
+DEFAULT_COUNTS: dict[str, int] = {**PAPER_COUNTS, "mixed": 300}
+"""Default ``--num-samples``: the paper's counts; 300 for ``mixed`` (no paper count)."""
 BUILDERS: dict[str, Callable[[np.random.Generator], SynthPart]] = {
     "cuboids": cuboids.build,
     "windows": windows.build,
     "shelves": shelves.build,
     "containers": containers.build,
+    "mixed": mixed.build,
 }
 SPEED_RANGE_MM_S = (300.0, 500.0)
 TRAIN_FRACTION = 0.8
@@ -59,7 +65,9 @@ POSITION_DECIMALS = 3
 
 def check_category(category: str) -> None:
     if category not in CATEGORY_CODES:
-        raise InputError(f"unknown category {category!r}; expected one of {', '.join(CATEGORIES)}")
+        raise InputError(
+            f"unknown category {category!r}; expected one of {', '.join(SYNTH_CATEGORIES)}"
+        )
 
 
 def sample_rng(category: str, seed: int, index: int) -> np.random.Generator:
@@ -181,6 +189,15 @@ def write_sample(cat_dir: Path, name: str, mesh, program: Program) -> int:
         raise
 
 
+def _write_one(job: tuple[str, str, int, int, float]) -> tuple[str, int, int, int, int, float]:
+    """Build and write sample ``index`` (a process-pool task): its name, bytes and stats."""
+    cat_dir, category, seed, index, dt_s = job
+    mesh, program, name = generate_sample(category, seed, index, dt_s)
+    nbytes = write_sample(Path(cat_dir), name, mesh, program)
+    dist = max_vertex_distance_mm(mesh.vertices)
+    return name, nbytes, program.num_strokes, program.num_poses, len(mesh.faces), dist
+
+
 def prepare_category_dir(out_root: Path, category: str, overwrite: bool) -> Path:
     """Create ``OUT/<category>``; refuse a non-empty one unless ``overwrite``; with
     ``overwrite``, remove the samples the old split files listed."""
@@ -215,28 +232,42 @@ def generate_dataset(
     dt_s: float = SAMPLE_DT_S,
     overwrite: bool = False,
     progress: Callable[[int], None] | None = None,
+    workers: int = 1,
 ) -> CategoryStats:
     """Generate ``num_samples`` (default: the paper's count) samples of ``category`` into
-    ``out_root/<category>/`` in the PaintNet layout. ``progress(1)`` is called per sample."""
+    ``out_root/<category>/`` in the PaintNet layout. ``progress(1)`` is called per sample.
+
+    ``workers > 1`` builds and writes samples in that many processes; the files are the same
+    bytes as with one (each sample depends on ``(category, seed, index)`` only, and the split
+    files and statistics are assembled in index order)."""
     check_category(category)
     sample_rng(category, seed, 0)  # validates the seed before anything is written
-    n = PAPER_COUNTS[category] if num_samples is None else int(num_samples)
+    n = DEFAULT_COUNTS[category] if num_samples is None else int(num_samples)
     if n < 1:
         raise InputError(f"--num-samples must be at least 1, got {n}")
     if not dt_s > 0:
         raise InputError(f"--dt-s must be positive, got {dt_s}")
+    if int(workers) < 1:
+        raise InputError(f"--workers must be at least 1, got {workers}")
     cat_dir = prepare_category_dir(Path(out_root), category, overwrite)
-    names, strokes, poses, faces, dist, nbytes = [], [], [], [], [], 0
-    for i in range(n):
-        mesh, program, name = generate_sample(category, seed, i, dt_s)
-        nbytes += write_sample(cat_dir, name, mesh, program)
-        names.append(name)
-        strokes.append(program.num_strokes)
-        poses.append(program.num_poses)
-        faces.append(len(mesh.faces))
-        dist.append(max_vertex_distance_mm(mesh.vertices))
-        if progress is not None:
-            progress(1)
+    jobs = [(str(cat_dir), category, seed, i, dt_s) for i in range(n)]
+    rows: list[tuple] = []
+    if int(workers) == 1:
+        for job in jobs:
+            rows.append(_write_one(job))
+            if progress is not None:
+                progress(1)
+    else:
+        import multiprocessing as mp
+
+        with mp.get_context("spawn").Pool(int(workers)) as pool:
+            for row in pool.imap(_write_one, jobs, chunksize=4):
+                rows.append(row)
+                if progress is not None:
+                    progress(1)
+    names = [r[0] for r in rows]
+    nbytes = sum(r[1] for r in rows)
+    strokes, poses, faces, dist = ([r[k] for r in rows] for k in range(2, 6))
     train, test = split_names(names, category, seed)
     atomic_write_text(cat_dir / "train_split.json", json.dumps(train, indent=1) + "\n")
     atomic_write_text(cat_dir / "test_split.json", json.dumps(test, indent=1) + "\n")
