@@ -128,6 +128,19 @@ def stage_train(cfg: DemoConfig, data: Path, out: Path, say: Progress) -> Path:
     return run
 
 
+def _pc(film: np.ndarray, reference: np.ndarray, areas: np.ndarray) -> float:
+    from paintnet.sim import paint_coverage
+
+    return float(paint_coverage(film, reference, areas)["pc_percent"])
+
+
+def _run_config(run_dir: Path) -> Any:
+    """The trained run's TrainConfig (its timing and ruler label the report's numbers)."""
+    from paintnet.train.config import TrainConfig
+
+    return TrainConfig.from_dict(json.loads((run_dir / "config.json").read_text()))
+
+
 def _part_pcd(segments_model: np.ndarray, item: dict[str, Any]) -> float:
     from paintnet.losses.pcd import part_pcd
 
@@ -144,10 +157,10 @@ def stage_plan_and_score(
     from paintnet.io.trajectory import read_trajectory, write_trajectory
     from paintnet.planners.raster import plan_raster
     from paintnet.predict import joined_program, load_run, predict_loaded_mesh, write_prediction
+    from paintnet.program import Timing
     from paintnet.sim import (
         SprayParams,
         film_metrics,
-        paint_coverage,
         prepare_surface,
         segments_program,
         simulate_thickness,
@@ -181,16 +194,33 @@ def stage_plan_and_score(
         raster = plan_raster(mesh)
         write_trajectory(part_dir / "raster" / "trajectory.txt", raster)
         surface = prepare_surface(mesh, params)
-        ref = simulate_thickness(surface, expert, params)
-        films = {
-            "segments": simulate_thickness(surface, segments_program(pred.segments_mm()), params),
-            "joined": simulate_thickness(surface, joined, params),
-            "raster": simulate_thickness(surface, raster, params),
+        # PC under both timing rules (docs/TRAINING.md). Per-pose: the predictions keep the
+        # run's seconds per pose, the expert its recording interval, the raster its own constant
+        # speed. Constant speed: every program at the gun speed (the films drawn are per-pose).
+        programs = {
+            "segments": segments_program(pred.segments_mm()),
+            "joined": joined,
+            "raster": raster,
         }
-        pcs = {
-            k2: float(paint_coverage(f, ref, surface.vertex_areas)["pc_percent"])
+        timing = run.config.program_timing()
+        const = Timing.constant_speed(params.gun_speed_mm_s)
+        own = {"segments": timing, "joined": timing, "raster": const}
+        expert_timing = (
+            Timing.per_pose(run.config.data.sample_dt_s) if timing.rule == "per-pose" else const
+        )
+        ref = simulate_thickness(surface, expert, params, expert_timing)
+        films = {k2: simulate_thickness(surface, p, params, own[k2]) for k2, p in programs.items()}
+
+        areas = surface.vertex_areas
+        pcs = {k2: _pc(f, ref, areas) for k2, f in films.items()}
+        ref_c = (
+            ref if expert_timing == const else simulate_thickness(surface, expert, params, const)
+        )
+        films_c = {
+            k2: f if own[k2] == const else simulate_thickness(surface, programs[k2], params, const)
             for k2, f in films.items()
         }
+        pcs_c = {k2: _pc(f, ref_c, areas) for k2, f in films_c.items()}
         # Films on the simulator's evaluation surface (the part subdivided to max_edge_mm).
         np.save(part_dir / "film_expert_um.npy", ref)
         for k2, f in films.items():
@@ -205,6 +235,10 @@ def stage_plan_and_score(
             pc_segments=pcs["segments"],
             pc_joined=pcs["joined"],
             pc_raster=pcs["raster"],
+            pc_segments_constant_speed=pcs_c["segments"],
+            pc_joined_constant_speed=pcs_c["joined"],
+            pc_raster_constant_speed=pcs_c["raster"],
+            seconds_per_pose=timing.seconds_per_pose,
             painted_joined=absolute["joined"]["painted_area_percent"],
             target_joined=absolute["joined"]["area_above_target_percent"],
             target_raster=absolute["raster"]["area_above_target_percent"],
@@ -215,9 +249,11 @@ def stage_plan_and_score(
         )
         results.append(res)
         say(
-            f"part {k + 1}/{len(ds)} {sp.name}: PCD {res.pcd:.1f}, PC segments {res.pc_segments:.1f} %, "
-            f"joined {res.pc_joined:.1f} % ({res.joined_strokes} strokes, {res.painted_joined:.0f} % "
-            f"of the area painted), raster {res.pc_raster:.1f} % "
+            f"part {k + 1}/{len(ds)} {sp.name}: PCD {res.pcd:.1f}, PC ({timing.label()}) "
+            f"segments {res.pc_segments:.1f} %, joined {res.pc_joined:.1f} % "
+            f"({res.joined_strokes} strokes, {res.painted_joined:.0f} % of the area painted), "
+            f"raster {res.pc_raster:.1f} %; at constant speed {res.pc_segments_constant_speed:.1f} "
+            f"/ {res.pc_joined_constant_speed:.1f} / {res.pc_raster_constant_speed:.1f} % "
             f"[{time.perf_counter() - t0:.1f} s]"
         )
     _mark_done(folder, {"parts": [asdict(r) for r in results]})
@@ -228,14 +264,17 @@ def stage_export(cfg: DemoConfig, out: Path, parts: list[PartRow], say: Progress
     """Export the first held-out part's joined program in every format."""
     from paintnet.export import EXPORTERS, export_programs
     from paintnet.io.trajectory import read_trajectory
+    from paintnet.program import read_timing
 
     folder = _stage(out, "export")
     if _done(folder):
         say("export: already done")
         return folder
     name = parts[0].name
-    program = read_trajectory(out / "parts" / name / "predicted" / "trajectory_joined.txt")
-    files = export_programs(program, folder / name, tuple(EXPORTERS))
+    predicted = out / "parts" / name / "predicted"
+    program = read_trajectory(predicted / "trajectory_joined.txt")
+    timing = read_timing(predicted / "prediction.json")  # the run's timing, in every format
+    files = export_programs(program, folder / name, tuple(EXPORTERS), timing=timing)
     say(f"export: {name} as {', '.join(EXPORTERS)} -> {folder / name}")
     _mark_done(folder, {"part": name, "files": [str(f.relative_to(folder)) for f in files]})
     return folder
@@ -367,6 +406,9 @@ def stage_report(
     summary = json.loads((run_dir / "summary.json").read_text())
     b = cfg.resolved()
     mean_pc = float(np.mean([r.pc_joined for r in parts]))
+    mean_pc_c = float(np.mean([r.pc_joined_constant_speed for r in parts]))
+    trained = _run_config(run_dir)
+    timing = trained.program_timing()
     rep = Report(
         title=f"paintnet demo — {cfg.category}",
         summary=[
@@ -378,7 +420,9 @@ def stage_report(
             f"held-out parts: {len(parts)}; the joined predicted strokes paint "
             f"{np.mean([r.painted_joined for r in parts]):.0f} % of each part's area on average "
             f"({np.mean([r.target_joined for r in parts]):.0f} % at or above the {SprayParams().target_film_um:g} µm "
-            f"target film); mean PC {mean_pc:.1f} %",
+            f"target film); mean PC of the joined strokes {mean_pc:.1f} % under {timing.label()} "
+            f"timing, {mean_pc_c:.1f} % at constant speed; PCD ×10⁴ at L = "
+            f"{trained.data.traj_points} resampled expert poses",
             "PC (paper §V): share of the surface the expert paints at or above the 10th percentile of "
             "its film that the plan paints as thickly. The synthetic experts lay a very even film, so "
             "that threshold is ~85 % of their mean film and PC is strict; all films come from "
@@ -409,6 +453,13 @@ def stage_report(
             "PC segments: each predicted segment sprayed as its own short stroke in random order, as in "
             "the paper; PC joined: after intra-stroke concatenation; PC raster: the classical "
             "plane-slicer baseline (paintnet plan-raster) on the same simulator.",
+            f"Timing rules (docs/TRAINING.md). per-pose: every predicted pose keeps "
+            f"{timing.seconds_per_pose or float('nan'):.4g} s, the training data's mean spray time "
+            "per resampled pose, so a short predicted segment moves slowly instead of starving, "
+            f"and the expert runs at its {trained.data.sample_dt_s * 1000:g} ms recording "
+            "interval; const.: every program, expert included, at the constant "
+            f"{SprayParams().gun_speed_mm_s:g} mm/s. The raster program runs at its own constant "
+            "speed in both (its PC at constant speed is in parts/.done).",
             f"Exported programs of {parts[0].name} (every format) are in {out / 'export'}.",
         ],
     )

@@ -32,6 +32,12 @@ class PartRow:
     predicted_segments: int
     joined_strokes: int
     raster_strokes: int
+    pc_segments_constant_speed: float = float("nan")
+    """PC with every program at the constant gun speed (``pc_*`` above: per-pose timing)."""
+    pc_joined_constant_speed: float = float("nan")
+    pc_raster_constant_speed: float = float("nan")
+    seconds_per_pose: float | None = None
+    """The run's per-pose timing (None: the run predates it, all PC at constant speed)."""
 
 
 @dataclass
@@ -48,8 +54,10 @@ class Report:
 _COLUMNS = (
     ("part", "name", "{}"),
     ("PCD ×10⁴ ↓", "pcd", "{:.1f}"),
-    ("PC segments %", "pc_segments", "{:.1f}"),
-    ("PC joined %", "pc_joined", "{:.1f}"),
+    ("PC segments % per-pose", "pc_segments", "{:.1f}"),
+    ("PC joined % per-pose", "pc_joined", "{:.1f}"),
+    ("PC segments % const.", "pc_segments_constant_speed", "{:.1f}"),
+    ("PC joined % const.", "pc_joined_constant_speed", "{:.1f}"),
     ("PC raster %", "pc_raster", "{:.1f}"),
     ("painted % (joined)", "painted_joined", "{:.1f}"),
     ("≥ target % (joined)", "target_joined", "{:.1f}"),

@@ -23,6 +23,13 @@ def test_demo_tiny_end_to_end_and_rerun(tmp_path):
     files = json.loads((out / "export" / ".done").read_text())["files"]
     for suffix in (".txt", ".csv", ".json", ".mod", ".src", ".dat"):
         assert any(f.endswith(suffix) for f in files), suffix
+    # PC under both timing rules, each labelled; the programs and exports carry the run's timing
+    assert "PC joined % per-pose" in md and "PC joined % const." in md and "L = " in md
+    assert 0.0 <= part["pc_joined_constant_speed"] <= 100.0
+    side = json.loads((out / "parts" / part["name"] / "predicted" / "prediction.json").read_text())
+    assert side["timing"]["rule"] == "per-pose" and side["cycle_time_s"] > 0
+    table = next(f for f in files if f.endswith("program.csv"))
+    assert (out / "export" / table).read_text().splitlines()[0].endswith(",t_s")
     # A second run skips every finished stage.
     again: list[str] = []
     run_demo(DemoConfig(out=str(out), budget="tiny"), say=again.append)
