@@ -77,14 +77,14 @@ def test_loss_is_invariant_to_query_order_and_stroke_ids():
     base, parts = path_mask_loss(logits, conf, pred, gt, lengths, stroke)
     perm = torch.tensor([2, 0, 3, 1])
     permuted, p_parts = path_mask_loss(logits[..., perm], conf[:, perm], pred, gt, lengths, stroke)
-    assert math.isclose(float(base), float(permuted), rel_tol=1e-6)
+    assert math.isclose(float(base.detach()), float(permuted.detach()), rel_tol=1e-6)
     # the same strokes get the same (renamed) queries: perm maps new query -> old query
     a, pa = parts["assignment"], p_parts["assignment"]
     ok = a >= 0
     assert torch.equal(perm[pa[ok]], a[ok])
     renamed = torch.tensor([9, 4, 7, 1, 0, 3])[stroke]  # any injective renaming of stroke ids
     relabelled, _ = path_mask_loss(logits, conf, pred, gt, lengths, renamed)
-    assert math.isclose(float(base), float(relabelled), rel_tol=1e-6)
+    assert math.isclose(float(base.detach()), float(relabelled.detach()), rel_tol=1e-6)
 
 
 def test_full_masks_loss_adds_the_segment_terms():
@@ -93,7 +93,7 @@ def test_full_masks_loss_adds_the_segment_terms():
     total, terms = paintnet_mask_loss(pred, logits, conf, gt, lengths, stroke, alpha=0.5)
     assert {"y2s", "b2e", "mask", "conf"} <= set(terms)
     expected = terms["y2s"] + 0.5 * terms["b2e"] + terms["mask"] + terms["conf"]
-    assert math.isclose(float(total), float(expected), rel_tol=1e-5)
+    assert math.isclose(float(total.detach()), float(expected), rel_tol=1e-5)
     # the mask terms do not move the segments: their gradient is the segment loss's alone
     g_total = torch.autograd.grad(total, pred, retain_graph=True)[0]
     from paintnet.losses import paintnet_loss
