@@ -28,6 +28,7 @@ COMMANDS: dict[str, str] = {
     "plan": "plan",
     "join": "join",
     "export": "export",
+    "reach": "reach",
     "view": "view",
     "train": "train",
     "evaluate": "evaluate",
@@ -41,7 +42,7 @@ EXIT_INPUT_ERROR = 2
 class _Parser(argparse.ArgumentParser):
     """argparse with a one-line error (the flag, the rule, where to look) instead of the usage."""
 
-    def error(self, message: str):  # noqa: ANN201 - never returns
+    def error(self, message: str):  # never returns
         self.exit(EXIT_INPUT_ERROR, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 

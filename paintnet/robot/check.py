@@ -56,7 +56,7 @@ class ReachConfig:
     flip_deg: float = 30.0
     singular_margin: float = 0.01
     collision_spacing_mm: float = 15.0
-    stroke_tries: int = 4
+    stroke_tries: int = 3
     placement_poses: int = 150
 
     def to_dict(self) -> dict[str, Any]:
@@ -322,7 +322,7 @@ def _solve_stroke(
         seed, bad, last_ok = q_start, 0, None
         for i in todo:
             r = solve_ik(
-                robot, nozzle[i], axis[i], seed, max_iter=40,
+                robot, nozzle[i], axis[i], seed, max_iter=25,
                 position_tol_mm=cfg.position_tol_mm, axis_tol_rad=tol_ax,
             )  # fmt: skip
             ok = r.converged

@@ -18,7 +18,7 @@ from scipy.spatial import cKDTree
 class PartCollider:
     """Sphere queries against one part mesh (mm)."""
 
-    def __init__(self, mesh, spacing_mm: float = 15.0, seed: int = 0) -> None:  # noqa: ANN001
+    def __init__(self, mesh, spacing_mm: float = 15.0, seed: int = 0) -> None:
         import trimesh
 
         self.mesh = mesh

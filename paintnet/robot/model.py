@@ -165,7 +165,7 @@ class RobotModel:
 # --- building models ---------------------------------------------------------------------
 
 
-def _se3_dh(pin, a_m: float, d_m: float, alpha: float, offset: float):  # noqa: ANN001, ANN202
+def _se3_dh(pin, a_m: float, d_m: float, alpha: float, offset: float):
     """Fixed part of one standard DH link: ``Rz(offset) · Tz(d) · Tx(a) · Rx(α)``."""
     co, so, ca, sa = math.cos(offset), math.sin(offset), math.cos(alpha), math.sin(alpha)
     rz = np.array([[co, -so, 0.0], [so, co, 0.0], [0.0, 0.0, 1.0]])
@@ -174,7 +174,7 @@ def _se3_dh(pin, a_m: float, d_m: float, alpha: float, offset: float):  # noqa: 
     return pin.SE3(rz @ rx, t)
 
 
-def _add_track(pin, model, track_mm: float) -> int:  # noqa: ANN001
+def _add_track(pin, model, track_mm: float) -> int:
     return model.addJoint(
         0,
         pin.JointModelPY(),

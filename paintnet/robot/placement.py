@@ -22,8 +22,14 @@ from paintnet.robot.model import RobotModel
 log = logging.getLogger(__name__)
 
 DIRECTIONS = 8
-GAPS_MM = (200.0, 450.0, 750.0, 1100.0, 1500.0)
-FULL_CHECKS = 3
+GAP_FRACTIONS = (0.4, 0.55, 0.7)
+"""Base-to-part-side distances as fractions of the arm's reach (nozzle from the first joint)."""
+HEIGHTS_MM = (-900.0, -300.0, 300.0)
+"""Shoulder height relative to the part's centre."""
+SHORTLIST = 8
+SAMPLE_POSES = 16
+SAMPLE_SEEDS = 2
+FULL_CHECKS = 2
 
 
 def thin_program(program: Program, max_poses: int) -> Program:
@@ -63,7 +69,8 @@ def candidates(
             2 if robot.track_mm is not None else 1, 2
         ]
     )
-    heights = {centre[2] - shoulder_z + dz for dz in (-1200.0, -600.0, -200.0, 200.0, 600.0)}
+    heights = {centre[2] - shoulder_z + dz for dz in HEIGHTS_MM}
+    reach = robot.reach_mm()
     out = []
     for j in range(DIRECTIONS):
         phi = 2 * math.pi * j / DIRECTIONS
@@ -73,7 +80,7 @@ def candidates(
             np.min(np.where(np.abs(u) > 1e-9, half[:2] / np.maximum(np.abs(u), 1e-9), np.inf))
         )
         yaw = math.degrees(phi + math.pi)  # base x axis towards the part
-        for gap in GAPS_MM:
+        for gap in (f * reach for f in GAP_FRACTIONS):
             xy = centre[:2] + (side + gap) * u
             for z in sorted(heights):
                 if robot.track_mm is not None:
@@ -84,6 +91,52 @@ def candidates(
                 else:
                     out.append(BasePose(float(xy[0]), float(xy[1]), float(z), yaw))
     return out
+
+
+def stroke_candidates(robot: RobotModel, program: Program, standoff_mm: float) -> list[Any]:
+    """Bases facing each stroke: behind the gun at a comfortable distance (a side stroke), or
+    beside it (a stroke spraying up or down), at several heights."""
+    from paintnet.robot.check import BasePose
+
+    reach = robot.reach_mm()
+    shoulder_z = float(
+        robot.origins_mm(np.clip(np.zeros(robot.nq), robot.lower, robot.upper))[
+            2 if robot.track_mm is not None else 1, 2
+        ]
+    )
+    out = []
+    for s in program.strokes():
+        nozzle = s[:, :3] - standoff_mm * s[:, 3:6]
+        c = nozzle.mean(axis=0)
+        m = s[:, 3:6].mean(axis=0)
+        h = m[:2]
+        if np.linalg.norm(h) > 0.3:
+            dirs = [h / np.linalg.norm(h)]
+        else:
+            dirs = [np.array([math.cos(a), math.sin(a)]) for a in np.arange(4) * math.pi / 2]
+        for u in dirs:
+            yaw = math.degrees(math.atan2(u[1], u[0]))  # base x axis along the spray
+            for f in (0.45, 0.6):
+                xy = c[:2] - f * reach * u
+                for dz in HEIGHTS_MM:
+                    z = c[2] + dz - shoulder_z
+                    if robot.track_mm is not None:
+                        ty = np.array([-u[1], u[0]])
+                        xy0 = xy - 0.5 * robot.track_mm * ty
+                        out.append(BasePose(float(xy0[0]), float(xy0[1]), float(z), yaw))
+                    else:
+                        out.append(BasePose(float(xy[0]), float(xy[1]), float(z), yaw))
+    return out
+
+
+def _stroke_owner(program: Program) -> list[int]:
+    """Stroke index of each base :func:`stroke_candidates` returns, in the same order."""
+    owner = []
+    for k, s in enumerate(program.strokes()):
+        h = s[:, 3:6].mean(axis=0)[:2]
+        per = len(HEIGHTS_MM) * 2 * (1 if np.linalg.norm(h) > 0.3 else 4)
+        owner += [k] * per
+    return owner
 
 
 def _proxy(
@@ -108,6 +161,24 @@ def _proxy(
     return (r > 1.1 * lo) & (r < 0.95 * hi) & (facing > -0.3)
 
 
+def _sample_score(
+    robot: RobotModel, base: Any, nozzles: np.ndarray, axes: np.ndarray, cfg: Any
+) -> int:
+    """How many sample poses (part frame) the arm solves from this base (IK from a few seeds)."""
+    from paintnet.robot.ik import seeds, solve_ik
+
+    nb, ab = base.to_base(nozzles), axes @ base.rotation()
+    hits = 0
+    for p, a in zip(nb, ab):
+        for q0 in seeds(robot, p, count=SAMPLE_SEEDS):
+            if solve_ik(
+                robot, p, a, q0, max_iter=60, position_tol_mm=1.0, axis_tol_rad=0.01
+            ).converged:
+                hits += 1
+                break
+    return hits
+
+
 def _subprogram(program: Program, strokes: np.ndarray) -> Program:
     all_strokes = program.strokes()
     return Program.from_strokes(
@@ -115,8 +186,13 @@ def _subprogram(program: Program, strokes: np.ndarray) -> Program:
     )
 
 
+PLACEMENT_OK = ("ok", "speed_limit", "wrist_flip", "singular")
+"""Statuses a placement counts as run: on a thinned program joint steps are long, so speed and
+jump checks (done at full resolution afterwards) would misjudge it."""
+
+
 def _ok_per_stroke(status: np.ndarray, program: Program) -> np.ndarray:
-    ok = (status == "ok").astype(float)
+    ok = np.isin(status, PLACEMENT_OK).astype(float)
     return np.bincount(program.stroke_index, ok, program.num_strokes) / program.stroke_lengths
 
 
@@ -143,42 +219,66 @@ def auto_stations(
     pts = nozzles if mesh is None else np.vstack([nozzles, np.asarray(mesh.vertices)])
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     shell = _shell(robot)
-    cands = candidates(robot, nozzles, lo, hi)
+    thin = thin_program(program, cfg.placement_poses)
+    ring = candidates(robot, nozzles, lo, hi)
+    cands = ring + stroke_candidates(robot, thin, cfg.standoff_mm)
+    owners = [-1] * len(ring) + _stroke_owner(thin)
+    # The robot stands beside the part, never inside its footprint (plus a margin).
     margin = 150.0
-    outside = [
-        c
-        for c in cands
+    keep = [
+        i
+        for i, c in enumerate(cands)
         if not (
             lo[0] - margin < c.x_mm < hi[0] + margin and lo[1] - margin < c.y_mm < hi[1] + margin
         )
-    ]
-    cands = outside or cands
-    thin = thin_program(program, cfg.placement_poses)
+    ] or list(range(len(cands)))
+    cands = [cands[i] for i in keep]
+    _owner = [owners[i] for i in keep]
     flanges = thin.poses[:, :3] - (cfg.standoff_mm + cfg.gun_length_mm) * thin.poses[:, 3:6]
     axes = thin.poses[:, 3:6]
     proxies = np.array([_proxy(robot, c, flanges, axes, shell) for c in cands])  # (C, M)
     bases: list[Any] = []
     share = np.zeros((0, thin.num_strokes))
     todo = np.arange(thin.num_strokes)
+    covered = np.zeros(thin.num_strokes)  # best share of each stroke over chosen stations
+    chosen: set[int] = set()
     for _ in range(max(1, stations)):
         sub = _subprogram(thin, todo)
         mask = np.isin(thin.stroke_index, todo)
-        order = np.argsort(-proxies[:, mask].sum(axis=1), kind="stable")
-        best, best_ok, best_share = cands[order[0]], -1.0, np.zeros(len(todo))
+        free = np.array([i not in chosen for i in range(len(cands))])
+        if not bases:
+            gain_proxy = np.where(free, proxies[:, mask].sum(axis=1), -1)
+            short = np.argsort(-gain_proxy, kind="stable")[:SHORTLIST]
+            pick = np.flatnonzero(mask)
+        else:
+            # The stroke with the most poses no station runs yet, and the bases facing it.
+            missing = (1.0 - covered[todo]) * thin.stroke_lengths[todo]
+            worst = int(todo[np.argmax(missing)])
+            own = [i for i in range(len(cands)) if _owner[i] == worst and free[i]]
+            short = np.array(own or np.flatnonzero(free)[:SHORTLIST])
+            pick = np.flatnonzero(thin.stroke_index == worst)
+        pick = pick[np.linspace(0, len(pick) - 1, min(SAMPLE_POSES, len(pick))).astype(int)]
+        nz = thin.poses[pick, :3] - cfg.standoff_mm * thin.poses[pick, 3:6]
+        scores = [_sample_score(robot, cands[ci], nz, thin.poses[pick, 3:6], cfg) for ci in short]
+        order = short[np.argsort(-np.array(scores), kind="stable")]
+        best, best_gain, best_share = int(order[0]), -1.0, np.zeros(len(todo))
         for ci in order[:FULL_CHECKS]:
             status, _, _ = evaluate(robot, sub, cands[ci], timing, collider, cfg)
             per = _ok_per_stroke(status, sub)
-            ok = float(np.sum(per * sub.stroke_lengths))
-            log.debug("base %s: %d ok of %d", cands[ci], ok, sub.num_poses)
-            if ok > best_ok + 1e-9:
-                best, best_ok, best_share = cands[ci], ok, per
-            if best_ok >= sub.num_poses:
-                break
+            # Gain: poses this station runs that no chosen station runs yet.
+            gain = float(np.sum(np.maximum(per - covered[todo], 0.0) * sub.stroke_lengths))
+            log.debug("base %s: gain %.0f of %d", cands[ci], gain, sub.num_poses)
+            if gain > best_gain + 1e-9:
+                best, best_gain, best_share = int(ci), gain, per
+        if best_gain <= 0 and bases:
+            break
+        chosen.add(best)
         row = np.zeros(thin.num_strokes)
         row[todo] = best_share
-        bases.append(best)
+        bases.append(cands[best])
         share = np.vstack([share, row])
-        todo = np.flatnonzero(share.max(axis=0) < 1.0)
+        covered = share.max(axis=0)
+        todo = np.flatnonzero(covered < 1.0)
         if not len(todo):
             break
     assign = np.argmax(share, axis=0)
