@@ -7,8 +7,10 @@ can be scored on any part. It is an approximation: its numbers are not the paper
 Model. A conic gun with its nozzle ``standoff_mm`` behind each deposit point sprays a radial
 flux footprint (beta by default, Gaussian optional) that is transferred to each surface point by
 ``f_s = f_p · (h/d)² · cos γ / cos³ β``; back faces and points hidden from the nozzle (Embree
-ray casting) get nothing. Strokes are travelled at constant speed and integrated at a fixed
-arc-length step; single-pose strokes are held for ``dwell_s``. The film is evaluated on the part
+ray casting) get nothing. Strokes are travelled as the program's
+:class:`~paintnet.program.Timing` says (``timing=``; default: constant ``gun_speed_mm_s``;
+per-pose timing gives every pose interval the same time, so pose spacing carries the speed) and
+integrated at a fixed arc-length step; single-pose strokes are held for ``dwell_s``. The film is evaluated on the part
 subdivided to ``max_edge_mm``; the part's own vertices keep their indices (first
 ``num_original`` evaluation vertices). Units: mm, s, film in µm. Parameters:
 :class:`SprayParams`.
