@@ -188,8 +188,8 @@ class Timing:
             dur = step / float(self.gun_speed_mm_s or 1.0)
         else:
             speeds = np.asarray(self.stroke_speeds_mm_s, dtype=np.float64)
-            if len(speeds) != program.num_strokes:
-                raise ValueError(
+            if len(speeds) != program.num_strokes:  # e.g. a plan.json beside another program
+                raise InputError(
                     f"timing has {len(speeds)} stroke speeds for {program.num_strokes} strokes"
                 )
             dur = step / speeds[si[:-1]] if len(step) else step
