@@ -8,17 +8,22 @@ HELP = "check a trajectory.txt on a robot: reachability, joint limits, collision
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from paintnet.cli.options import add_units_argument
     from paintnet.conventions import STANDOFF_MM
 
     p.add_argument("--trajectory", required=True, help="trajectory.txt (mm, degrees, strokeId)")
-    p.add_argument("--mesh", help="the part (mm): collisions and placement need it")
+    p.add_argument("--mesh", help="the part: collisions and placement need it")
+    add_units_argument(p)
     p.add_argument(
         "--robot",
         default="irb6640",
         help="built-in robot (irb6640, kr16), a DH table .json or a .urdf (default irb6640)",
     )
     p.add_argument(
-        "--base", default="auto", help="'auto' (search the placement) or x,y,z,yaw_deg (mm, deg)"
+        "--base",
+        default="auto",
+        help="'auto' (search the placement) or x,y,z,yaw_deg (mm, deg; write --base=-1500,0,0,0 "
+        "when x is negative)",
     )
     p.add_argument("--track-mm", type=float, help="linear track under the robot, its length")
     p.add_argument(
@@ -54,13 +59,15 @@ def run(args: argparse.Namespace) -> int:
     from paintnet.robot import ReachConfig, check_program
 
     inputs = [p for p in (args.trajectory, args.mesh, args.timing_from) if p]
-    ensure_outside(args.out, inputs)
+    writes = ["reach.json", "reach.png", "joints_s0.mod", "joints_s0.src"]
+    ensure_outside(args.out, inputs, writes=writes)
     program = read_trajectory(args.trajectory)
     mesh = None
     if args.mesh:
+        from paintnet.cli.options import mesh_options
         from paintnet.io.mesh import load_mesh
 
-        mesh = load_mesh(args.mesh)
+        mesh = load_mesh(args.mesh, **mesh_options(args))
     timing = None
     if args.timing_from:
         try:

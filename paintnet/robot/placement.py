@@ -22,10 +22,12 @@ from paintnet.robot.model import RobotModel
 log = logging.getLogger(__name__)
 
 DIRECTIONS = 8
-GAP_FRACTIONS = (0.4, 0.55, 0.7)
+GAP_FRACTIONS = (0.3, 0.45, 0.6)
 """Base-to-part-side distances as fractions of the arm's reach (nozzle from the first joint)."""
-HEIGHTS_MM = (-900.0, -300.0, 300.0)
+HEIGHTS_MM = (-900.0, -400.0, 0.0, 400.0)
 """Shoulder height relative to the part's centre."""
+STROKE_GAP_FRACTIONS = (0.35, 0.5)
+"""Nozzle-to-base distances of the bases facing one stroke, as fractions of the reach."""
 SHORTLIST = 8
 SAMPLE_POSES = 16
 SAMPLE_SEEDS = 2
@@ -116,7 +118,7 @@ def stroke_candidates(robot: RobotModel, program: Program, standoff_mm: float) -
             dirs = [np.array([math.cos(a), math.sin(a)]) for a in np.arange(4) * math.pi / 2]
         for u in dirs:
             yaw = math.degrees(math.atan2(u[1], u[0]))  # base x axis along the spray
-            for f in (0.45, 0.6):
+            for f in STROKE_GAP_FRACTIONS:
                 xy = c[:2] - f * reach * u
                 for dz in HEIGHTS_MM:
                     z = c[2] + dz - shoulder_z
@@ -134,7 +136,7 @@ def _stroke_owner(program: Program) -> list[int]:
     owner = []
     for k, s in enumerate(program.strokes()):
         h = s[:, 3:6].mean(axis=0)[:2]
-        per = len(HEIGHTS_MM) * 2 * (1 if np.linalg.norm(h) > 0.3 else 4)
+        per = len(HEIGHTS_MM) * len(STROKE_GAP_FRACTIONS) * (1 if np.linalg.norm(h) > 0.3 else 4)
         owner += [k] * per
     return owner
 

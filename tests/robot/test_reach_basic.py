@@ -16,12 +16,12 @@ from paintnet.robot import BasePose, check_program, load_robot  # noqa: E402
 BASE = BasePose(-1800.0, 0.0, -800.0, 0.0)
 
 
-def _line(x0: float, n: int = 20, d=(1.0, 0.0, 0.0)) -> Program:  # noqa: ANN001
+def _line(x0: float, n: int = 20, d=(1.0, 0.0, 0.0)) -> Program:
     p = np.stack([np.full(n, x0), np.linspace(-300, 300, n), np.zeros(n)], axis=1)
     return Program.from_strokes([np.hstack([p, np.tile(d, (n, 1))])])
 
 
-def _fk_deposit(robot, report, program):  # noqa: ANN001, ANN202
+def _fk_deposit(robot, report, program):
     ok = report.reachable
     out = []
     for i in np.flatnonzero(ok):
@@ -49,7 +49,7 @@ def test_a_pose_10_m_away_is_unreachable() -> None:
     assert rep.count("unreachable") == 3 and rep.reachable_percent == 0.0
 
 
-def test_unknown_robot_and_bad_urdf_are_one_line_errors(tmp_path) -> None:  # noqa: ANN001
+def test_unknown_robot_and_bad_urdf_are_one_line_errors(tmp_path) -> None:
     with pytest.raises(InputError, match="unknown robot"):
         load_robot("no-such-robot")
     bad = tmp_path / "arm.urdf"
@@ -68,3 +68,53 @@ def test_a_program_in_metres_is_refused() -> None:
     metres = program.with_poses(np.hstack([program.poses[:, :3] / 1000, program.poses[:, 3:]]))
     with pytest.raises(InputError, match="metres"):
         check_program(metres, base=BASE)
+
+
+def _box(size: float):
+    import trimesh
+
+    return trimesh.creation.box((size, size, size))
+
+
+def test_a_gun_inside_the_part_collides_and_one_outside_does_not() -> None:
+    mesh = _box(400.0)
+    top = np.array([[0.0, 0.0, 200.0, 0.0, 0.0, -1.0]])  # on the top face, gun above it
+    buried = np.array([[0.0, 0.0, -100.0, 0.0, 0.0, -1.0]])  # nozzle 20 mm inside the box
+    program = Program.from_strokes([top, buried])
+    rep = check_program(program, mesh=mesh, base=BASE)
+    assert list(rep.status) == ["ok", "collision"]
+
+
+def test_a_stroke_that_forces_a_wrist_flip_is_reported() -> None:
+    """The spray axis sweeps past the forearm axis (a wrist singularity) at a small offset, the
+    wrist centre fixed: any continuous solution swings joint 4 by ~180° within a step or two."""
+    robot = load_robot("irb6640")
+    q = np.array([0.0, 0.2, -0.2, 0.0, 0.0, 0.0])
+    wrist = robot.origins_mm(q)[4]
+    nozzle0, f = robot.tcp(q)
+    arm = np.linalg.norm(nozzle0 - wrist)
+    e1 = np.cross(f, [0.0, 0.0, 1.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(f, e1)
+    t = np.linspace(-1.0, 1.0, 41)[:, None]
+    d = f + 0.3 * t * e1 + 0.004 * e2
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    nozzle = wrist + arm * d
+    program = Program.from_strokes([np.hstack([nozzle + 120.0 * d, d])])
+    from paintnet.program import Timing
+
+    rep = check_program(program, robot=robot, base=BasePose(), timing=Timing.per_pose(1.0))
+    assert rep.count("wrist_flip") >= 1
+    assert rep.count("unreachable") == 0
+    # away from the singular direction the stroke is fine
+    assert rep.status[0] == "ok" and rep.status[-1] == "ok"
+
+
+def test_report_json_round_trips_the_numbers(tmp_path) -> None:
+    program = _line(0.0, n=5)
+    rep = check_program(program, base=BASE)
+    d = rep.to_dict()
+    assert d["reachable_percent"] == 100.0 and d["num_poses"] == 5
+    assert d["cycle_time_s"] >= d["program_cycle_time_s"] - 1e-9
+    assert len(d["poses"]) == 5 and all(len(p["joints"]) == 6 for p in d["poses"])
+    json.dumps(d)
