@@ -53,6 +53,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--no-baseline", action="store_true", help="skip the raster baseline")
     p.add_argument("--no-report", action="store_true", help="skip report.html (pictures)")
+    p.add_argument(
+        "--reach",
+        action="store_true",
+        help="check the final program on the default robot (paintnet.robot: reach, joint limits, "
+        "collisions; slow); the result goes to plan.json 'reach'",
+    )
     p.add_argument("--device", default="cpu", help="device for the model (cpu, cuda, auto)")
     p.add_argument("--no-progress", action="store_true", help="no per-stage progress lines")
 
@@ -96,6 +102,7 @@ def run(args: argparse.Namespace) -> int:
         ),
         use_sketch=not args.no_sketch,
         baseline=not args.no_baseline,
+        reach=args.reach,
     )
     t0 = time.perf_counter()
 

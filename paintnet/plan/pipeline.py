@@ -59,6 +59,9 @@ class PlanConfig:
     do_complete: bool = True
     do_order: bool = True
     baseline: bool = True
+    reach: bool = False
+    """Check the final program on a robot (:func:`paintnet.robot.check_program`, default robot
+    and automatic base placement); off by default: its placement search takes minutes."""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.air_speed_mm_s) and self.air_speed_mm_s > 0):
@@ -266,6 +269,13 @@ def plan_part(
         f"cycle {timing.cycle_time_s(program):.1f} s"
     )
     lap("order")
+    if cfg.reach:
+        from paintnet.robot import check_program
+
+        rep = check_program(program, mesh=mesh, timing=timing)
+        info["reach"] = rep.to_dict(per_pose=False)
+        say(f"reach: {rep.summary()}")
+        lap("reach")
 
     # 5. the simulator's figures: sketch, final (and their films)
     metrics: dict[str, Any] = {}

@@ -75,6 +75,7 @@ def plan_json(result: Any, cfg: Any, params: Any, inputs: dict[str, str]) -> dic
             "counts": result.info.get("strokes"),
             "refine": result.info.get("refine"),
             "complete": result.info.get("complete"),
+            "reach": result.info.get("reach"),
             "seconds": result.seconds,
             "config": cfg.to_dict(),
             "params": params.to_dict(),
