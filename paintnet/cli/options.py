@@ -34,7 +34,7 @@ class Range:
     """An argparse ``type=``: a number (``int`` or ``float``) within optional bounds.
 
     ``low_open``/``high_open`` exclude the bound itself. ``str(Range)`` reads like the rule
-    ("> 0", "in [0, 1)"), which is what the error message and ``--help`` users see.
+    ("a number > 0", "a number in [0, 1)"), which is what the one-line error message says.
     """
 
     kind: type = float
