@@ -7,8 +7,11 @@ Run by hand (not part of the tests):
 Takes a generated part's expert program, thins every stroke evenly to about ``--poses`` poses,
 and times :func:`paintnet.robot.check_program` with the part mesh (collisions on) from a fixed
 base facing the part's largest side stroke — the per-pose work: IK with continuity, limits,
-speed, flips, singularity margin, collisions. ``--auto`` also times the base search
-(``--stations`` placements). Prints one Markdown row per run for docs/BENCHMARKS.md.
+speed, flips, singularity margin, collisions — on the strokes facing that base (thinned to
+``--poses`` if longer) and on the whole part. ``--auto`` also times the base search
+(``--stations`` placements). Prints Markdown rows for docs/BENCHMARKS.md; CPU s is the
+process time (the check is single-threaded, so on a loaded machine it is what an idle core's
+wall time would be).
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ import time
 
 import numpy as np
 
-from paintnet.program import Timing
+from paintnet.program import Program, Timing
 from paintnet.robot import BasePose, check_program, load_robot
 from paintnet.robot.placement import thin_program
 from paintnet.synth import generate_sample
@@ -36,12 +39,9 @@ def main() -> None:
     ap.add_argument("--stations", type=int, default=3)
     args = ap.parse_args()
     mesh, full, name = generate_sample(args.category, 0, args.index)
-    program = thin_program(full, args.poses)
-    k = full.num_poses / program.num_poses
-    timing = Timing.per_pose(0.004 * k)  # the expert's 4 ms poses, thinned k times
     robot = load_robot(args.robot)
-    # A base 0.5 reach behind the gun of the largest stroke facing sideways, shoulder level.
-    strokes = program.strokes()
+    # The largest stroke spraying sideways, and a base 0.5 reach behind its gun, shoulder level.
+    strokes = full.strokes()
     side = [s for s in strokes if np.linalg.norm(s[:, 3:5].mean(axis=0)) > 0.5] or strokes
     s = max(side, key=len)
     nozzle = (s[:, :3] - 120.0 * s[:, 3:6]).mean(axis=0)
@@ -49,25 +49,30 @@ def main() -> None:
     u /= max(np.linalg.norm(u), 1e-9)
     xy = nozzle[:2] - 0.5 * robot.reach_mm() * u
     base = BasePose(xy[0], xy[1], nozzle[2] - 780.0, math.degrees(math.atan2(u[1], u[0])))
-    runs = [("fixed base", {"base": base})]
+    facing = Program.from_strokes([t for t in strokes if t[:, 3:5].mean(axis=0) @ u > 0.8])
+    cases = [
+        ("strokes facing the base", thin_program(facing, args.poses), full, {"base": base}),
+        ("whole part, same base", thin_program(full, args.poses), full, {"base": base}),
+    ]
     if args.auto:
-        runs.append((f"--base auto, {args.stations} stations", {"base": "auto"}))
+        cases.append(
+            (f"whole part, --base auto, {args.stations} stations", thin_program(full, args.poses),
+             full, {"base": "auto", "stations": args.stations})
+        )  # fmt: skip
     cores = len(os.sched_getaffinity(0))
-    load = os.getloadavg()[0]
-    print(
-        f"# {name}: {program.num_poses} poses ({full.num_poses} thinned), {cores} cores, load {load:.1f}"
-    )
-    print("| run | poses | wall s | poses/s | reachable % | ok % |")
+    print(f"# {name}, robot {args.robot}, {cores} cores, load {os.getloadavg()[0]:.1f}")
+    print("| run | poses | wall s | CPU s | reachable % | ok % |")
     print("|---|---|---|---|---|---|")
-    for label, kw in runs:
-        t0 = time.perf_counter()
-        rep = check_program(
-            program, mesh=mesh, timing=timing, robot=robot, stations=args.stations, **kw
-        )
-        dt = time.perf_counter() - t0
+    for label, program, src, kw in cases:
+        k = src.num_poses / program.num_poses if label.startswith("whole") else 1.0
+        timing = Timing.per_pose(0.004 * k)  # the expert's 4 ms poses, thinned k times
+        t0, c0 = time.perf_counter(), time.process_time()
+        rep = check_program(program, mesh=mesh, timing=timing, robot=robot, **kw)
+        dt, dc = time.perf_counter() - t0, time.process_time() - c0
         print(
-            f"| {label} | {program.num_poses} | {dt:.1f} | {program.num_poses / dt:.0f} | "
-            f"{rep.reachable_percent:.1f} | {rep.ok_percent:.1f} |"
+            f"| {label} | {program.num_poses} | {dt:.1f} | {dc:.1f} | "
+            f"{rep.reachable_percent:.1f} | {rep.ok_percent:.1f} |",
+            flush=True,
         )
 
 

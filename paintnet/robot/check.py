@@ -282,6 +282,8 @@ def _start_candidates(
         if any(np.max(np.abs(r.q - q)) < 0.05 for _, q in found):
             continue
         found.append((_limit_margin(robot, r.q), r.q))
+        if len(found) >= max(1, cfg.stroke_tries) + 1:
+            break
     found.sort(key=lambda t: -t[0])
     return [q for _, q in found]
 

@@ -69,6 +69,11 @@ def solve_ik(
     if robot.track_mm is not None:
         metric[0] = 1e-3  # a metre of track weighs like a radian of joint
     pos_err = ax_err = np.inf
+    lower, upper, inv_metric = robot.lower, robot.upper, 1.0 / metric
+    a = np.empty((6, robot.nq))
+    rhs = np.empty((6, 2))
+    reg = damping**2 * _EYE6
+    best, stale = np.inf, 0
     for it in range(max_iter + 1):
         p, z, jac = robot.tcp_and_jacobian(q)
         e_p = nozzle_mm - p
@@ -79,23 +84,35 @@ def solve_ik(
             return IKResult(q, True, pos_err, ax_err, it)
         if it == max_iter:
             break
+        # Stagnation (typically a joint pinned at its limit): give up early.
+        err = pos_err + AXIS_WEIGHT_MM * ax_err
+        if err < 0.98 * best:
+            best, stale = err, 0
+        else:
+            stale += 1
+            if stale >= 6:
+                break
         if z @ axis < 0:  # pointing away: rotate about any axis perpendicular to z
             e_r = _cross(z, axis + 0.5 * _cross(z, np.array([1.0, 0.0, 0.0])) + 1e-3)
-        proj = _EYE3 - np.outer(z, z)
-        # Unknowns u = q · metric (track in metres), so a metre of track costs like a radian.
-        a = np.vstack([jac[:3], AXIS_WEIGHT_MM * (proj @ jac[3:])]) / metric[None, :]
-        b = np.concatenate([e_p, AXIS_WEIGHT_MM * e_r])
-        aat = a @ a.T + damping**2 * _EYE6
+        # Unknowns u = q · metric (track in metres), so a metre of track costs like a radian;
+        # axis rows: the angular Jacobian with the rotation about z (the free roll) removed.
+        jw = jac[3:]
+        a[:3] = jac[:3]
+        a[3:] = AXIS_WEIGHT_MM * (jw - np.outer(z, z @ jw))
+        a *= inv_metric
         # Null-space pull towards the range middles: spends the free roll (and the track).
         pull = limit_gain * (mid - q) / (0.5 * span)
-        sol = np.linalg.solve(aat, np.column_stack([b, a @ pull]))
+        rhs[:3, 0] = e_p
+        rhs[3:, 0] = AXIS_WEIGHT_MM * e_r
+        rhs[:, 1] = a @ pull
+        sol = np.linalg.solve(a @ a.T + reg, rhs)
         du = a.T @ (sol[:, 0] - sol[:, 1]) + pull
-        biggest = float(np.max(np.abs(du)))
+        biggest = float(np.abs(du).max())
         if biggest > 0.3:  # large steps leave the linear model
             du *= 0.3 / biggest
         # Projected step: the joints never leave their ranges, so a pose the arm can only
         # reach past a limit ends unconverged with that joint at its limit.
-        q = np.clip(q + du / metric, robot.lower, robot.upper)
+        q = np.minimum(np.maximum(q + du * inv_metric, lower), upper)
     return IKResult(q, False, pos_err, ax_err, max_iter)
 
 

@@ -24,14 +24,14 @@ log = logging.getLogger(__name__)
 DIRECTIONS = 8
 GAP_FRACTIONS = (0.3, 0.45, 0.6)
 """Base-to-part-side distances as fractions of the arm's reach (nozzle from the first joint)."""
-HEIGHTS_MM = (-900.0, -400.0, 0.0, 400.0)
-"""Shoulder height relative to the part's centre."""
-STROKE_GAP_FRACTIONS = (0.35, 0.5)
+HEIGHTS_MM = (0.0, -400.0, 400.0, -900.0)
+"""Shoulder heights relative to the part's (or a stroke's) centre, the most comfortable first."""
+STROKE_GAP_FRACTIONS = (0.5, 0.35)
 """Nozzle-to-base distances of the bases facing one stroke, as fractions of the reach."""
 SHORTLIST = 8
 SAMPLE_POSES = 16
 SAMPLE_SEEDS = 2
-FULL_CHECKS = 2
+FULL_CHECKS = 3
 
 
 def thin_program(program: Program, max_poses: int) -> Program:
@@ -249,8 +249,12 @@ def auto_stations(
         mask = np.isin(thin.stroke_index, todo)
         free = np.array([i not in chosen for i in range(len(cands))])
         if not bases:
+            # The best by the cheap test, and the bases facing the largest stroke.
             gain_proxy = np.where(free, proxies[:, mask].sum(axis=1), -1)
             short = np.argsort(-gain_proxy, kind="stable")[:SHORTLIST]
+            largest = int(np.argmax(thin.stroke_lengths))
+            own = [i for i in range(len(cands)) if _owner[i] == largest]
+            short = np.array(list(dict.fromkeys([*own, *short.tolist()])))
             pick = np.flatnonzero(mask)
         else:
             # The stroke with the most poses no station runs yet, and the bases facing it.
