@@ -8,7 +8,8 @@ HELP = "check a trajectory.txt on a robot: reachability, joint limits, collision
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from paintnet.cli.options import add_units_argument
+    from paintnet.cli.options import add_units_argument, non_negative_float, positive_int
+    from paintnet.cli.options import positive_float as pos
     from paintnet.conventions import STANDOFF_MM
 
     p.add_argument("--trajectory", required=True, help="trajectory.txt (mm, degrees, strokeId)")
@@ -25,10 +26,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="'auto' (search the placement) or x,y,z,yaw_deg (mm, deg; write --base=-1500,0,0,0 "
         "when x is negative)",
     )
-    p.add_argument("--track-mm", type=float, help="linear track under the robot, its length")
+    p.add_argument("--track-mm", type=pos, help="linear track under the robot, its length")
     p.add_argument(
         "--stations",
-        type=int,
+        type=positive_int,
         default=1,
         help="with --base auto: up to N robot placements (sides of the part / turntable "
         "positions), each stroke from the one that runs it best (default 1)",
@@ -37,9 +38,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--timing-from",
         help="JSON with a top-level 'timing' (prediction.json, plan.json); default constant speed",
     )
-    p.add_argument("--standoff-mm", type=float, default=STANDOFF_MM, help="nozzle to deposit point")
-    p.add_argument("--gun-length-mm", type=float, default=300.0, help="flange to nozzle")
-    p.add_argument("--gun-radius-mm", type=float, default=40.0, help="gun body radius")
+    p.add_argument("--standoff-mm", type=pos, default=STANDOFF_MM, help="nozzle to deposit point")
+    p.add_argument("--gun-length-mm", type=pos, default=300.0, help="flange to nozzle")
+    p.add_argument("--gun-radius-mm", type=non_negative_float, default=40.0, help="gun body radius")
     p.add_argument(
         "--joint-targets", help="also write joint-space programs: rapid, krl or rapid,krl"
     )
