@@ -7,8 +7,8 @@ Run by hand (not part of the tests):
 Takes a generated part's expert program, thins every stroke evenly to about ``--poses`` poses,
 and times :func:`paintnet.robot.check_program` with the part mesh (collisions on) from a fixed
 base facing the part's largest side stroke — the per-pose work: IK with continuity, limits,
-speed, flips, singularity margin, collisions — on the strokes facing that base (thinned to
-``--poses`` if longer) and on the whole part. ``--auto`` also times the base search
+speed, flips, singularity margin, collisions — on the first ``--poses`` poses (4 ms apart, as
+generated) of the strokes facing that base, and on the whole part thinned to ``--poses``. ``--auto`` also times the base search
 (``--stations`` placements). Prints Markdown rows for docs/BENCHMARKS.md; CPU s is the
 process time (the check is single-threaded, so on a loaded machine it is what an idle core's
 wall time would be).
@@ -27,6 +27,16 @@ from paintnet.program import Program, Timing
 from paintnet.robot import BasePose, check_program, load_robot
 from paintnet.robot.placement import thin_program
 from paintnet.synth import generate_sample
+
+
+def _first_poses(program: Program, n: int) -> Program:
+    """The program's first ``n`` poses in execution order (strokes cut where ``n`` falls)."""
+    keep = program.stroke_index < np.inf
+    keep[n:] = False
+    strokes = [
+        program.poses[keep & (program.stroke_index == k)] for k in range(program.num_strokes)
+    ]
+    return Program.from_strokes(strokes)
 
 
 def main() -> None:
@@ -51,7 +61,7 @@ def main() -> None:
     base = BasePose(xy[0], xy[1], nozzle[2] - 780.0, math.degrees(math.atan2(u[1], u[0])))
     facing = Program.from_strokes([t for t in strokes if t[:, 3:5].mean(axis=0) @ u > 0.8])
     cases = [
-        ("strokes facing the base", thin_program(facing, args.poses), full, {"base": base}),
+        ("strokes facing the base", _first_poses(facing, args.poses), full, {"base": base}),
         ("whole part, same base", thin_program(full, args.poses), full, {"base": base}),
     ]
     if args.auto:

@@ -118,3 +118,15 @@ def test_report_json_round_trips_the_numbers(tmp_path) -> None:
     assert d["cycle_time_s"] >= d["program_cycle_time_s"] - 1e-9
     assert len(d["poses"]) == 5 and all(len(p["joints"]) == 6 for p in d["poses"])
     json.dumps(d)
+
+
+def test_a_track_reaches_a_stroke_longer_than_the_arm() -> None:
+    n = 60
+    p = np.stack([np.linspace(-3000, 3000, n), np.zeros(n), np.zeros(n)], axis=1)
+    program = Program.from_strokes([np.hstack([p, np.tile([0.0, 1.0, 0.0], (n, 1))])])
+    # Base 1.6 m behind the gun, facing +y; the track runs along the base y axis (part -x).
+    fixed = check_program(program, base=BasePose(0.0, -1600.0, -700.0, 90.0))
+    track = check_program(program, base=BasePose(3500.0, -1600.0, -700.0, 90.0), track_mm=7000.0)
+    assert fixed.reachable_percent < 80.0
+    assert track.reachable_percent == 100.0 and track.count("ok") == n
+    assert track.joints[0, 0] > track.joints[-1, 0] + 4000.0  # the track carried the arm
