@@ -343,8 +343,8 @@ def _solve_stroke(
         bad += int(np.sum(far))
         if bad < best_bad:
             best, best_bad = _Solution(q, conv, pe, ae, limited), bad
-        if bad == int(np.sum(far)):
-            break
+        if bad == int(np.sum(far)) or bad > n // 2:
+            break  # done, or mostly out of reach from this base: other starts will not help
     return best
 
 
