@@ -46,7 +46,7 @@ def test_simulate_without_matplotlib_skips_the_picture(part, monkeypatch, capsys
     report = json.loads((out / "report.json").read_text())
     assert report["files"]["png"] is None and not (out / "coverage.png").exists()
     assert (out / "coverage.ply").is_file() and report["mean_film_um"] > 0
-    (line,) = [w for w in capsys.readouterr().err.splitlines() if "matplotlib" in w]
+    (line,) = [w for w in capsys.readouterr().err.splitlines() if "is not installed" in w]
     assert line.startswith("WARNING") and "coverage.png" in line and "paintnet[viz]" in line
 
 
@@ -68,3 +68,15 @@ def test_training_log_without_tensorboard(tmp_path, monkeypatch, caplog):
     assert tl._tb is None
     (line,) = [w for w in _warnings(caplog) if "tensorboard" in w]
     assert "paintnet[track]" in line
+
+
+def test_plan_without_matplotlib_skips_the_report(part, monkeypatch, capsys):
+    _hide(monkeypatch, "matplotlib", "mpl_toolkits")
+    out = part / "plan"
+    argv = ["plan", "--mesh", str(part / "part.obj"), "--out", str(out), "--no-sketch",
+            "--no-baseline", "--no-progress"]  # fmt: skip
+    assert main(argv) == 0
+    plan = json.loads((out / "plan.json").read_text())
+    assert plan["files"]["report"] is None and not (out / "report.html").exists()
+    (line,) = [w for w in capsys.readouterr().err.splitlines() if "is not installed" in w]
+    assert line.startswith("WARNING") and "report.html" in line and "paintnet[viz]" in line

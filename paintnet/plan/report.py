@@ -113,7 +113,9 @@ def write_plan(
         opts.setdefault("timing", result.timing)  # per-stroke speeds into every format
         files = export_programs(result.program, out / "export", formats, **opts)
         payload["files"]["exports"] = [str(f.relative_to(out)) for f in files]
-    if report and mesh is not None:
+    from paintnet.optional import available
+
+    if report and mesh is not None and available("matplotlib", "report.html (plan.json has it all)"):
         payload["files"]["report"] = "report.html"
         write_html(out / "report.html", result, payload, mesh)
     else:
