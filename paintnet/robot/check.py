@@ -110,6 +110,8 @@ class ReachReport:
     ``status`` ``(N,)`` one of :data:`STATUSES` per pose; ``joints`` ``(N, nq)`` radians (the
     track, when present, first and in mm), NaN where no solution was found; ``tcp_error_mm``
     and ``axis_error_deg`` ``(N,)`` the IK residuals; ``margin`` ``(N,)`` the singularity margin.
+    ``bases`` holds every station's base pose (``base`` is the first) and ``stroke_station``
+    ``(S,)`` the station each stroke runs from; joints are those of that station's robot.
     """
 
     robot: str
@@ -432,14 +434,9 @@ def _too_far(robot: RobotModel, nozzle_base: np.ndarray) -> np.ndarray:
     return np.linalg.norm(p, axis=1) > 1.05 * reach
 
 
-_REACH_CACHE: dict[int, float] = {}
-
-
 def robot_reach_mm(robot: RobotModel) -> float:
-    key = id(robot)
-    if key not in _REACH_CACHE:
-        _REACH_CACHE[key] = robot.reach_mm()
-    return _REACH_CACHE[key]
+    """The arm's reach (sampled once per model, then kept on it)."""
+    return robot.reach_mm()
 
 
 def _joint_seconds(robot: RobotModel, q: np.ndarray) -> np.ndarray:
@@ -536,7 +533,8 @@ def check_program(
     ``robot``: a built-in name (:func:`paintnet.robot.model.builtin_robots`), a DH table
     ``.json`` or a ``.urdf`` file, or a loaded :class:`RobotModel`; ``base``: ``"auto"``
     (search the placement reaching most poses), ``"x,y,z,yaw_deg"`` or a :class:`BasePose`;
-    ``track_mm``: length of a linear track under the robot (None: fixed base);
+    ``track_mm``: length of a linear track under the robot (None: fixed base; ignored for a
+    loaded :class:`RobotModel`, which carries its own);
     ``stations``: with ``base="auto"``, up to this many base poses (robots on several sides of
     the part, or turntable positions), each stroke run from the station that runs it best —
     programs painting a part all round need more than one.

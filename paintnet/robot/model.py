@@ -150,7 +150,10 @@ class RobotModel:
         return np.array(pts) * 1000.0
 
     def reach_mm(self) -> float:
-        """Largest distance of the nozzle from the first arm joint (sampled configurations)."""
+        """Largest distance of the nozzle from the first arm joint (sampled configurations;
+        computed once)."""
+        if getattr(self, "_reach", None) is not None:
+            return self._reach
         rng = np.random.default_rng(0)
         arm = slice(1 if self.track_mm is not None else 0, self.nq)
         best = 0.0
@@ -159,6 +162,7 @@ class RobotModel:
             q[arm] = rng.uniform(self.lower[arm], self.upper[arm])
             o = self.origins_mm(q)
             best = max(best, float(np.linalg.norm(o[-1] - o[1 if self.track_mm else 0])))
+        self._reach: float | None = best
         return best
 
 
