@@ -9,10 +9,9 @@ a linear programme: with ``u_k = v_ref / v_k`` (stroke ``k``'s film multiplier)
 
 i.e. the shortest spray time that lays the target film everywhere it can (``s_v`` is the
 shortfall, priced so that covering is always preferred; ``w_k`` > 1 for added passes, so the
-learned strokes are kept wherever they do the job as well). The either-or bound is handled by
-solving the relaxation ``0 ≤ u_k ≤ u_max``, dropping strokes below half the minimum, then
-re-solving with the rest held within the robot's speed range. Minimising time at a film floor
-levels the film: no stroke is slower than the floor needs.
+learned strokes are kept wherever they do the job as well). The
+either-or bound is handled by solving the relaxation ``0 ≤ u_k ≤ u_max``, dropping strokes
+below half the minimum, then re-solving with the rest held within the robot's speed range.
 
 Rounds: solve with the current strokes; find the target vertices still below the target; lay
 added passes over them and a margin around them (:func:`paintnet.plan.passes.region_passes`,
@@ -62,6 +61,11 @@ class CompleteConfig:
     added_pass_weight: float = 1.25
     bare_weight: float = 100.0
     keepout_weight: float = 10.0
+    excess_weight: float = 0.0
+    """Experimental price on film above ``excess_cap`` × target (0: off). Measured in
+    docs/PLANNING.md: it lowers the film CV of a poor sketch on a flat panel but costs coverage
+    on a box, so it is off."""
+    excess_cap: float = 1.3
     lp_max_rows: int = 12000
     lp_polish: int = 2
 
@@ -146,12 +150,21 @@ def solve_speeds(
 
     def lp(lo: np.ndarray, hi: np.ndarray, rows: np.ndarray) -> np.ndarray:
         n_r = len(rows)
-        bare = cfg.bare_weight * scale * areas_t[rows] * row_w[rows] / (total_area * target_um)
-        c = np.concatenate([cost_u, bare])
-        a = sparse.hstack([-A_t[rows], -sparse.identity(n_r, format="csr")], format="csr")
-        b = np.full(n_r, -target_um)
-        bounds = np.concatenate([np.stack([lo, hi], 1), np.tile([0.0, np.inf], (n_r, 1))])
-        res = linprog(c, A_ub=a, b_ub=b, bounds=bounds, method="highs")
+        w_r = areas_t[rows] * row_w[rows] / (total_area * target_um)
+        eye = sparse.identity(n_r, format="csr")
+        zero = sparse.csr_matrix((n_r, n_r))
+        blocks = [[-A_t[rows], -eye]]
+        b = [np.full(n_r, -target_um)]
+        c = [cost_u, cfg.bare_weight * scale * w_r]
+        if cfg.excess_weight > 0:  # film above the cap: e_v >= film_v - cap
+            blocks = [[-A_t[rows], -eye, zero], [A_t[rows], zero, -eye]]
+            b.append(np.full(n_r, cfg.excess_cap * target_um))
+            c.append(cfg.excess_weight * scale * w_r)
+        a = sparse.bmat(blocks, format="csr")
+        slack = np.tile([0.0, np.inf], (n_r * (len(c) - 1), 1))
+        bounds = np.concatenate([np.stack([lo, hi], 1), slack])
+        res = linprog(np.concatenate(c), A_ub=a, b_ub=np.concatenate(b), bounds=bounds,
+                      method="highs")  # fmt: skip
         if res.status != 0 or res.x is None:
             log.warning("speed LP did not solve (%s); keeping reference speeds", res.message)
             return np.where(hi > 0, np.clip(1.0, lo, hi), 0.0)
