@@ -214,7 +214,7 @@ def auto_stations(
     goes to the station that runs the largest share of it. Returns the bases, the station index
     of every stroke ``(S,)`` and the share of thinned poses passing every check.
     """
-    from paintnet.robot.check import evaluate
+    from paintnet.robot.check import _sub_timing, evaluate
 
     d = program.poses[:, 3:6]
     nozzles = program.poses[:, :3] - cfg.standoff_mm * d
@@ -246,6 +246,7 @@ def auto_stations(
     chosen: set[int] = set()
     for _ in range(max(1, stations)):
         sub = _subprogram(thin, todo)
+        sub_timing = _sub_timing(timing, todo)
         mask = np.isin(thin.stroke_index, todo)
         free = np.array([i not in chosen for i in range(len(cands))])
         if not bases:
@@ -269,7 +270,7 @@ def auto_stations(
         order = short[np.argsort(-np.array(scores), kind="stable")]
         best, best_gain, best_share = int(order[0]), -1.0, np.zeros(len(todo))
         for ci in order[:FULL_CHECKS]:
-            status, _, _ = evaluate(robot, sub, cands[ci], timing, collider, cfg)
+            status, _, _ = evaluate(robot, sub, cands[ci], sub_timing, collider, cfg)
             per = _ok_per_stroke(status, sub)
             # Gain: poses this station runs that no chosen station runs yet.
             gain = float(np.sum(np.maximum(per - covered[todo], 0.0) * sub.stroke_lengths))

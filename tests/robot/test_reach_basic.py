@@ -130,3 +130,28 @@ def test_a_track_reaches_a_stroke_longer_than_the_arm() -> None:
     assert fixed.reachable_percent < 80.0
     assert track.reachable_percent == 100.0 and track.count("ok") == n
     assert track.joints[0, 0] > track.joints[-1, 0] + 4000.0  # the track carried the arm
+
+
+def test_stations_with_per_stroke_speeds() -> None:
+    """Strokes on the two long sides of a tall box (no base reaches all of both): a second
+    station runs more of them, each stroke timed at its own speed."""
+    import trimesh
+
+    from paintnet.program import Timing
+
+    n = 8
+    x = np.linspace(-300, 300, n)
+    south = np.stack([x, np.full(n, -300.0), np.zeros(n)], 1)
+    north = np.stack([x, np.full(n, 300.0), np.zeros(n)], 1)
+    program = Program.from_strokes(
+        [np.hstack([south, np.tile([0.0, 1.0, 0.0], (n, 1))]),
+         np.hstack([north, np.tile([0.0, -1.0, 0.0], (n, 1))])]
+    )  # fmt: skip
+    mesh = trimesh.creation.box((1200.0, 600.0, 1600.0))
+    timing = Timing.per_stroke_speed([300.0, 500.0])
+    one = check_program(program, mesh=mesh, timing=timing, stations=1)
+    two = check_program(program, mesh=mesh, timing=timing, stations=2)
+    assert one.reachable_without_collision_percent < 100.0
+    # greedy stations: the second one adds what the first cannot run (not necessarily all of it)
+    assert two.reachable_without_collision_percent > one.reachable_without_collision_percent
+    assert len(two.bases) == 2 and sorted(two.stroke_station.tolist()) == [0, 1]
