@@ -409,7 +409,7 @@ def solve_program(
     ae = np.full(program.num_poses, np.inf)
     limited = np.zeros(program.num_poses, dtype=bool)
     prev: np.ndarray | None = None
-    for k, (s, n) in enumerate(zip(program.stroke_starts, program.stroke_lengths)):
+    for s, n in zip(program.stroke_starts, program.stroke_lengths):
         sl = slice(int(s), int(s + n))
         ok_first = np.flatnonzero(~far[sl])
         target = nozzle[sl][ok_first[0]] if len(ok_first) else nozzle[sl][0]
@@ -420,7 +420,6 @@ def solve_program(
         good = np.flatnonzero(sol.converged)
         if len(good):
             prev = sol.q[good[-1]]
-        del k
     return q, conv, pe, ae, limited
 
 
