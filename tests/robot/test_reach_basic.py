@@ -68,6 +68,8 @@ def test_a_program_in_metres_is_refused() -> None:
     metres = program.with_poses(np.hstack([program.poses[:, :3] / 1000, program.poses[:, 3:]]))
     with pytest.raises(InputError, match="metres"):
         check_program(metres, base=BASE)
+    with pytest.raises(InputError, match="metres"):  # against the part's size
+        check_program(metres.with_poses(metres.poses * [10, 10, 10, 1, 1, 1]), mesh=_box(600.0))
 
 
 def _box(size: float):
