@@ -157,3 +157,41 @@ def test_stations_with_per_stroke_speeds() -> None:
     # greedy stations: the second one adds what the first cannot run (not necessarily all of it)
     assert two.reachable_without_collision_percent > one.reachable_without_collision_percent
     assert len(two.bases) == 2 and sorted(two.stroke_station.tolist()) == [0, 1]
+
+
+def _urdf(tmp_path):
+    """A 6-axis arm as URDF: the irb6640 DH table's geometry, written joint by joint."""
+    rows = [  # (xyz of the joint in its parent link, rpy, axis)
+        ("0 0 0", "0 0 0"),
+        ("0.32 0 0.78", "-1.5708 0 0"),
+        ("1.075 0 0", "0 0 0"),
+        ("0.2 0 0", "-1.5708 0 0"),
+        ("0 0 1.1425", "1.5708 0 0"),
+        ("0 0 0", "-1.5708 0 0"),
+    ]
+    links = "".join(f'<link name="l{i}"/>' for i in range(8))
+    joints = "".join(
+        f'<joint name="j{i + 1}" type="revolute"><parent link="l{i}"/><child link="l{i + 1}"/>'
+        f'<origin xyz="{xyz}" rpy="{rpy}"/><axis xyz="0 0 1"/>'
+        f'<limit lower="-3" upper="3" effort="100" velocity="2"/></joint>'
+        for i, (xyz, rpy) in enumerate(rows)
+    )
+    tool = (
+        '<joint name="tool0" type="fixed"><parent link="l6"/><child link="l7"/>'
+        '<origin xyz="0 0 0.2" rpy="0 0 0"/></joint>'
+    )
+    path = tmp_path / "arm.urdf"
+    path.write_text(f'<robot name="arm">{links}{joints}{tool}</robot>')
+    return path
+
+
+def test_a_urdf_arm_loads_and_checks(tmp_path) -> None:
+    robot = load_robot(_urdf(tmp_path))
+    assert robot.nq == 6 and robot.name == "arm"
+    program = _line(0.0)
+    rep = check_program(program, robot=robot, base=BASE)
+    assert rep.reachable_percent == 100.0
+    for i, nozzle, axis in _fk_deposit(robot, rep, program):
+        want = program.poses[i, :3] - 120.0 * program.poses[i, 3:6]
+        assert np.linalg.norm(nozzle - want) <= 0.5
+        assert np.degrees(np.arccos(np.clip(axis @ program.poses[i, 3:6], -1, 1))) <= 0.5
