@@ -28,12 +28,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from paintnet.conventions import PAPER_SCALE_FACTORS_MM  # noqa: E402
-from paintnet.data.preprocess import resample_time_uniform  # noqa: E402
-from paintnet.data.segments import make_segments  # noqa: E402
-from paintnet.geometry.normalize import make_normalization  # noqa: E402
-from paintnet.io.trajectory import write_trajectory  # noqa: E402
-from paintnet.postprocess.concatenate import (  # noqa: E402
+from paintnet.conventions import PAPER_SCALE_FACTORS_MM
+from paintnet.data.preprocess import resample_time_uniform
+from paintnet.data.segments import make_segments
+from paintnet.geometry.normalize import make_normalization
+from paintnet.io.trajectory import write_trajectory
+from paintnet.postprocess.concatenate import (
     chains_from_links,
     join_program,
     link_costs,
@@ -41,7 +41,7 @@ from paintnet.postprocess.concatenate import (  # noqa: E402
     link_segments,
     link_segments_slow,
 )
-from paintnet.program import Program  # noqa: E402
+from paintnet.program import Program
 
 CASES = {"cuboids": (2000, "cuboids-v1"), "shelves": (4000, "shelves-v1")}
 ALL = {

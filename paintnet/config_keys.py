@@ -96,7 +96,7 @@ def _typed(hint: Any, value: Any) -> Any:
         if value is None or len(options) != 1:
             return value
         return _typed(options[0], value)
-    if dataclasses.is_dataclass(hint) and isinstance(value, Mapping):
+    if isinstance(hint, type) and dataclasses.is_dataclass(hint) and isinstance(value, Mapping):
         from_dict = getattr(hint, "from_dict", None)
         return from_dict(value) if callable(from_dict) else config_from_dict(hint, value, hint.__name__)
     if origin is tuple and isinstance(value, list | tuple):

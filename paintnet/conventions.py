@@ -73,12 +73,13 @@ PAPER_SCALE_FACTORS_MM: dict[str, float] = {
     "cuboids-v2-windows-v2-shelves-v2-containers-v2": 779.2320060197117,
     "cuboids-v2-windows-v2-shelves-v2": 776.1721217165386,
 }
-"""Per-dataset normalisation factors of the real PaintNet categories (reference §1.3), in mm:
+"""Per-dataset normalisation factors of the real PaintNet categories ([PaintNet-code] in
+docs/REFERENCES.md), in mm:
 the mean over the train split of each mesh's max vertex distance from its vertex mean."""
 
 # Spray gun defaults shared by the simulator, the synthetic expert and the raster planner, so that
-# pass spacing and footprint agree everywhere (ANCHORS.md §2: HVLP 10–15 cm standoff, footprint
-# radius 5–15 cm, ~50 % pass overlap, 0.3–0.5 m/s).
+# pass spacing and footprint agree everywhere ([spray practice] in docs/REFERENCES.md: HVLP 10–15 cm
+# standoff, footprint radius 5–15 cm, ~50 % pass overlap, 0.3–0.5 m/s).
 FOOTPRINT_RADIUS_MM: float = 100.0
 """Radius of the spray footprint on the plane at standoff distance."""
 

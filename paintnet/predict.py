@@ -219,7 +219,7 @@ def predict_normalized_paths(
     x = torch.from_numpy(pts).to(run.device)
     with torch.no_grad(), autocast(run.device, run.precision):
         out = run.model(x, groups=groups, with_masks=True)
-    return tuple(t.float().cpu().numpy() for t in out)  # type: ignore[return-value]
+    return tuple(t.float().cpu().numpy() for t in out)
 
 
 def _prediction(

@@ -77,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
     if unknown:
         raise InputError(f"unknown format(s) {unknown}; expected {sorted(EXPORTERS)} or 'all'")
     inputs = [x for x in (args.trajectory, args.timing_from) if x]
-    ensure_outside(args.out, inputs, writes=planned_files(formats, args.out))
+    ensure_outside(args.out, inputs, writes=[str(f) for f in planned_files(formats, args.out)])
     source = read_trajectory(args.trajectory)
     program = modifiers_from_args(args)(source)
     if program.num_poses == 0:

@@ -118,6 +118,6 @@ def run(args: argparse.Namespace) -> int:
                 "reach.png skipped: matplotlib is missing (pip install 'paintnet[viz]')"
             )
     print(report.summary())
-    for f in files:
-        print(f)
+    for path in files:
+        print(path)
     return 0

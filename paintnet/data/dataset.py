@@ -105,7 +105,7 @@ def sample_seed(seed: int, name: str) -> np.random.SeedSequence:
 
 
 def preprocess_sample(
-    mesh,  # noqa: ANN001  trimesh.Trimesh, mm
+    mesh,  # trimesh.Trimesh, mm
     program: Program,
     cfg: PreprocessConfig,
     dataset_scale_mm: float | None,

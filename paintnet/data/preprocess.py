@@ -1,4 +1,5 @@
-"""Preprocessing steps (reference §2), each a pure function with explicit, seeded parameters.
+"""Preprocessing steps (paper §III; [PaintNet-code] in docs/REFERENCES.md), each a pure function
+with explicit, seeded parameters.
 
 Part -> points: dense Poisson-disk surface sampling, then a uniform random subset of
 ``pc_points``. Program -> training targets: resampling (time-uniform over the whole file as in
@@ -9,18 +10,24 @@ normalisation and λ-segments (:mod:`paintnet.data.segments`).
 from __future__ import annotations
 
 import logging
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import trimesh
 
 log = logging.getLogger(__name__)
 
 
-def sample_surface_dense(mesh, n_dense: int, seed: int | np.random.Generator) -> np.ndarray:  # noqa: ANN001
+def sample_surface_dense(
+    mesh: trimesh.Trimesh, n_dense: int, seed: int | np.random.Generator
+) -> np.ndarray:
     """~``n_dense`` near-evenly spaced surface points ``(n, 3)`` (mm), Poisson-disk style.
 
     trimesh's ``sample_surface_even`` draws random points and removes those closer than
     ``sqrt(area / (3 n))``; it may return fewer than asked, which the caller tops up. The authors
-    used point-cloud-utils, whose dense count depends on its version (reference §2.1); a fixed,
+    used point-cloud-utils, whose dense count depends on its version; a fixed,
     seeded count is the documented choice here.
     """
     import trimesh
@@ -31,10 +38,10 @@ def sample_surface_dense(mesh, n_dense: int, seed: int | np.random.Generator) ->
 
 
 def sample_part_points(
-    mesh,
+    mesh: trimesh.Trimesh,
     pc_points: int,
     n_dense: int,
-    seed: int | np.random.Generator,  # noqa: ANN001
+    seed: int | np.random.Generator,
 ) -> np.ndarray:
     """``pc_points`` surface points ``(pc_points, 3)`` in mm: dense Poisson-disk, then a subset."""
     import trimesh

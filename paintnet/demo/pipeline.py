@@ -62,8 +62,6 @@ class DemoConfig:
 
 Progress = Callable[[str], None]
 
-MAX_PLOT_FACES = 12000
-
 
 def _stage(out: Path, name: str) -> Path:
     return out / name
@@ -221,10 +219,9 @@ def stage_plan_and_score(
             for k2, f in films.items()
         }
         pcs_c = {k2: _pc(f, ref_c, areas) for k2, f in films_c.items()}
-        # Films on the simulator's evaluation surface (the part subdivided to max_edge_mm).
-        np.save(part_dir / "film_expert_um.npy", ref)
-        for k2, f in films.items():
-            np.save(part_dir / f"film_{k2}_um.npy", f)
+        # Films on the simulator's evaluation surface (the part subdivided to max_edge_mm), saved
+        # with that surface so the figures stage draws them without building it again.
+        _save_films(part_dir, surface, {"expert": ref, **films})
         absolute = {
             k2: film_metrics(f, surface.vertex_areas, 0.0, params.target_film_um)
             for k2, f in films.items()
@@ -260,6 +257,16 @@ def stage_plan_and_score(
     return results
 
 
+def _save_films(part_dir: Path, surface: Any, films: dict[str, np.ndarray]) -> None:
+    """``film_<kind>_um.npy`` per program and ``surface.npz`` (the evaluation mesh), atomically."""
+    from paintnet.io.atomic import atomic_open, atomic_save_npy
+
+    for kind, film in films.items():
+        atomic_save_npy(part_dir / f"film_{kind}_um.npy", film)
+    with atomic_open(part_dir / "surface.npz", "wb") as f:
+        np.savez(f, vertices=surface.vertices, faces=surface.faces)
+
+
 def stage_export(cfg: DemoConfig, out: Path, parts: list[PartRow], say: Progress) -> Path:
     """Export the first held-out part's joined program in every format."""
     from paintnet.export import EXPORTERS, export_programs
@@ -288,8 +295,7 @@ def stage_figures(
     from paintnet.io.mesh import load_mesh
     from paintnet.io.trajectory import read_trajectory
     from paintnet.optional import available
-    from paintnet.sim import SprayParams, prepare_surface
-    from paintnet.sim.report import render_png
+    from paintnet.viz.film import FIGURE_FACES, render_film_png
     from paintnet.viz.png import DEFAULT_VIEWS, render_panels
 
     folder = _stage(out, "figures")
@@ -319,21 +325,13 @@ def stage_figures(
         images.append(
             (f"{r.name}: expert, predicted segments, joined strokes and raster baseline", f)
         )
-        surface = prepare_surface(mesh, SprayParams())
+        with np.load(pdir / "surface.npz") as z:
+            vertices, faces = z["vertices"], z["faces"]
         for kind in ("expert", "joined"):
             film = np.load(pdir / f"film_{kind}_um.npy")
-            faces = surface.faces
-            if len(faces) > MAX_PLOT_FACES:  # matplotlib is slow: a seeded subset suffices
-                keep = np.random.default_rng(0).choice(len(faces), MAX_PLOT_FACES, replace=False)
-                faces = faces[np.sort(keep)]
             f = f"{r.name}_coverage_{kind}.png"
-            render_png(
-                folder / f,
-                surface.vertices,
-                faces,
-                film,
-                f"{r.name}: film of the {kind} program (µm)",
-            )
+            title = f"{r.name}: film of the {kind} program (µm)"
+            render_film_png(folder / f, vertices, faces, film, title, max_faces=FIGURE_FACES)
             images.append((f"{r.name}: film thickness of the {kind} program", f))
     _mark_done(folder, {"images": images})
     say(f"figures: {len(images)} pictures in {folder}")
@@ -367,9 +365,10 @@ def stage_plan(
         mesh = load_mesh(sp.mesh)
         expert = read_trajectory(sp.trajectory)
         et = Timing.per_pose(SAMPLE_DT_S)
+        tag = f"part {k + 1}/{len(samples)}"
         res = plan_part(
             mesh, run, sp.name, pcfg, params, None, expert, et,
-            progress=lambda m, k=k: say(f"part {k + 1}/{len(samples)} {m}"),
+            progress=lambda m, tag=tag: say(f"{tag} {m}"),  # type: ignore[misc]
         )  # fmt: skip
         write_plan(
             folder / sp.name, res, pcfg, params, {"mesh": str(sp.mesh)}, report=k == 0, mesh=mesh
@@ -400,10 +399,13 @@ def stage_report(
     images: list[tuple[str, Path]],
     plans: list[dict[str, Any]] | None = None,
 ) -> tuple[Path, Path]:
-    from paintnet.demo.report import Report, write_report
+    from paintnet.demo.report import Report, write_demo_report
+    from paintnet.io.layout import read_split
     from paintnet.sim import SprayParams
 
     summary = json.loads((run_dir / "summary.json").read_text())
+    data = _stage(out, "data")
+    n_train, n_test = (len(read_split(data, cfg.category, s, False)) for s in ("train", "test"))
     b = cfg.resolved()
     mean_pc = float(np.mean([r.pc_joined for r in parts]))
     mean_pc_c = float(np.mean([r.pc_joined_constant_speed for r in parts]))
@@ -412,8 +414,10 @@ def stage_report(
     rep = Report(
         title=f"paintnet demo — {cfg.category}",
         summary=[
-            f"{b['num_samples']} synthetic parts of the {cfg.category} category (80/20 split), seed {cfg.seed}",
-            f"model: PaintNet segments (λ=4, overlap 1), preset {b['preset']!r}, "
+            f"{b['num_samples']} synthetic parts of the {cfg.category} category "
+            f"({n_train} train / {n_test} test), seed {cfg.seed}",
+            f"model: PaintNet {trained.model.kind} (λ={trained.data.lambda_points}, overlap "
+            f"{trained.data.overlap}), preset {b['preset']!r}, "
             f"{summary.get('epochs', '?')} epochs, best epoch {summary.get('best_epoch', '?')}, "
             f"{summary.get('seconds', float('nan')):.0f} s of training on {summary.get('device', '?')} "
             f"({summary.get('precision', '?')})",
@@ -433,7 +437,7 @@ def stage_report(
                 f"{p['plan_at_target']:.1f} % (PC {p['plan_pc'] or 0:.0f} %, film CV "
                 f"{p['plan_cv']:.2f}), {p['kept_from_sketch']} strokes kept from the sketch, "
                 f"{p['added_passes']} passes added, cycle {p['plan_cycle_s']:.0f} s (expert spray "
-                f"{p['expert_spray_s']:.0f} s); report in {out / 'plan' / plans[0]['name']}"
+                f"{p['expert_spray_s']:.0f} s); report in {out / 'plan' / (plans or [p])[0]['name']}"
                 for p in plans or []
             ],
         ],
@@ -463,7 +467,7 @@ def stage_report(
             f"Exported programs of {parts[0].name} (every format) are in {out / 'export'}.",
         ],
     )
-    return write_report(rep, out)
+    return write_demo_report(rep, out)
 
 
 STAGES = ("data", "train", "plan + simulate", "export", "figures", "plan", "report")

@@ -139,7 +139,7 @@ def to_html(rep: Report) -> str:
     return "\n".join(parts)
 
 
-def write_report(rep: Report, out_dir: Path) -> tuple[Path, Path]:
+def write_demo_report(rep: Report, out_dir: Path) -> tuple[Path, Path]:
     """Write ``report.md`` and ``report.html`` into ``out_dir`` (atomically)."""
     md, page = out_dir / "report.md", out_dir / "report.html"
     atomic_write_text(md, to_markdown(rep, out_dir))

@@ -110,7 +110,7 @@ class Budget:
         base = category.split("-")[0]
         return int(self.traj_points.get(category, self.traj_points.get(base, self.joint_traj_points)))
 
-    def spray_params(self):  # noqa: ANN201
+    def spray_params(self):
         """The simulator parameters of this budget (:class:`paintnet.sim.SprayParams`)."""
         from paintnet.sim import SprayParams
 

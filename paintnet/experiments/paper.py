@@ -1,4 +1,5 @@
-"""The paper's reported numbers (seed text, reference §8), shown next to ours in every table.
+"""The paper's reported numbers ([PaintNet] §VI, docs/REFERENCES.md), shown next to ours in every
+table.
 
 Only numbers printed in the paper are here; the few-shot and convergence studies were published
 as box plots without numbers, so they have no entry.

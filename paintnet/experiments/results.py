@@ -116,12 +116,11 @@ def _json_default(o: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
-def _pyplot():  # noqa: ANN202
-    try:
-        import matplotlib  # noqa: TID251
+def _pyplot() -> Any:
+    from paintnet.viz.png import pyplot
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt  # noqa: TID251
+    try:
+        plt = pyplot()
     except ImportError:
         log.warning("matplotlib is not installed: skipping plots (pip install matplotlib)")
         return None

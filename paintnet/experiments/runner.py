@@ -229,8 +229,8 @@ class Experiment:
         )
         n = len(ds) if self.budget.max_test is None else min(len(ds), self.budget.max_test)
         samples = load_samples(ds, list(range(n)), cfg.model)
-        per_dataset = cfg.data.normalization == "per-dataset" and cfg.dataset_scale_mm
-        ratio = cfg.dataset_scale_mm / self.category_scale_mm(category) if per_dataset else 1.0
+        run_scale = cfg.dataset_scale_mm if cfg.data.normalization == "per-dataset" else None
+        ratio = run_scale / self.category_scale_mm(category) if run_scale else 1.0
         xyz = torch.tensor([ratio] * 3 + [1.0] * 3, device=run.device)
         parts: list[dict[str, Any]] = []
         preds: list[Prediction] = []
@@ -285,7 +285,7 @@ class Experiment:
             self._judges[key] = (surface, ref, params)
         return self._judges[key]
 
-    def mesh(self, category: str, name: str):  # noqa: ANN201
+    def mesh(self, category: str, name: str):
         from paintnet.io.mesh import load_mesh
 
         return load_mesh(sample_paths(self.data_root, self.folder(category), name).mesh,
@@ -310,7 +310,8 @@ def save_predictions(path: Path, preds: list[Prediction]) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     meta = json.dumps([{"name": p.name, "norm": p.normalization.to_dict()} for p in preds])
     with atomic_open(path, "wb") as f:
-        np.savez(f, meta=np.asarray(meta), **{f"seg_{i}": p.segments for i, p in enumerate(preds)})
+        arrays = {f"seg_{i}": p.segments for i, p in enumerate(preds)}
+        np.savez(f, meta=np.asarray(meta), **arrays)  # type: ignore[arg-type]
 
 
 def load_predictions(path: Path) -> list[Prediction]:

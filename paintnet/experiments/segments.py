@@ -37,7 +37,7 @@ METHODS: tuple[tuple[str, str, dict[str, Any]], ...] = (
 MULTIPATH_CATEGORIES = ("cuboids",)
 
 
-def method_spec(exp: Experiment, key: str, category: str):  # noqa: ANN201
+def method_spec(exp: Experiment, key: str, category: str):
     """The :class:`RunSpec` of one method on one category (shared with other studies)."""
     kw = dict(next(m for m in METHODS if m[0] == key)[2])
     if key == "multipath":
@@ -98,7 +98,7 @@ def run(exp: Experiment) -> dict[str, Any]:
     return {"rows": rows, "wall_s": wall}
 
 
-def qualitative_plot(exp: Experiment, category: str):  # noqa: ANN201
+def qualitative_plot(exp: Experiment, category: str):
     """Predicted pose positions (mm) of every method on the first test part, and the expert's."""
     from paintnet.experiments.results import poses_plot
     from paintnet.experiments.runner import load_predictions
@@ -151,8 +151,8 @@ def render(rows: list[dict[str, Any]], cats: list[str], exp: Experiment, wall_s:
                 continue
             row = {"method": lab}
             for c in cats:
-                r = by.get((lab, c))
-                row[c] = _cell(r[metric], r.get(ref_key), fmt) if r else "—"
+                hit = by.get((lab, c))
+                row[c] = _cell(hit[metric], hit.get(ref_key), fmt) if hit else "—"
             table.append(row)
         out.append(f"### {title}\n")
         out.append(markdown_table(table, ["method", *cats], ["", *cats]))

@@ -26,7 +26,7 @@ TARGET = "containers"
 METHODS = ("scratch", "fine-tuned")
 
 
-def pretrain_spec(exp: Experiment):  # noqa: ANN201
+def pretrain_spec(exp: Experiment):
     sources = [c for c in paper.CATEGORY_ORDER if c != TARGET and exp.has(c)]
     if not sources:
         raise StudyUnavailable("fine-tuning studies need at least one category besides containers")

@@ -1,6 +1,6 @@
 """KUKA KRL program: a ``.src`` with the motions and a ``.dat`` with its settings.
 
-Conventions (ANCHORS §5.1; repeated in the header the writer emits):
+Conventions ([KRL] in docs/REFERENCES.md; repeated in the header the writer emits):
 
 * ``LIN {X x, Y y, Z z, A a, B b, C c}``: the nozzle (TCP) ``standoff_mm`` behind the deposit
   point, in mm; A, B, C are KUKA's Z-Y'-X'' Euler angles in degrees (A about Z, B about Y,
@@ -37,9 +37,8 @@ from paintnet.export.robot import (
     program_tool_rotation,
     tcp_positions_mm,
 )
-from paintnet.export.timing import export_timing, move_speeds, stroke_times
+from paintnet.export.timing import robot_motion
 from paintnet.io.atomic import atomic_write_text
-from paintnet.postprocess.modifiers import approach_retract_poses
 from paintnet.program import Program, Timing
 
 
@@ -64,14 +63,12 @@ def format_krl(
     timing: Timing | None = None,
 ) -> tuple[str, str]:
     """Texts of the ``.src`` and ``.dat`` files (see the module docstring)."""
-    if program.num_poses == 0:
-        raise ValueError("cannot export an empty program")
+    m = robot_motion(
+        program, timing, gun_speed_mm_s, travel_speed_mm_s, standoff_mm, clearance_mm
+    )
     name = identifier(name, 24)
-    t = export_timing(timing, gun_speed_mm_s, travel_speed_mm_s)
-    stats = stroke_times(program, t, standoff_mm)
-    dur, tcp, _ = move_speeds(program, t, standoff_mm)
-    total_mm = sum(s["length_mm"] for s in stats)
-    approach, retract = approach_retract_poses(program, clearance_mm)
+    t, stats, dur, tcp, total_mm = m.timing, m.strokes, m.durations_s, m.tcp_speeds_mm_s, m.path_mm
+    approach, retract = m.approach, m.retract
     abcs = kuka_abc_deg(program_tool_rotation(program, "x"))
     starts = program.stroke_starts
     src = [
@@ -139,7 +136,7 @@ def format_krl(
     return "\n".join(src) + "\n", "\n".join(dat) + "\n"
 
 
-def write_krl(program: Program, path: str | Path, **options) -> list[Path]:  # noqa: ANN003
+def write_krl(program: Program, path: str | Path, **options) -> list[Path]:
     """Write ``<path>.src`` and ``<path>.dat`` (the suffix of ``path`` is replaced).
 
     KRL requires the program name to match the file name, so ``name`` is the file stem.

@@ -1,6 +1,6 @@
 """ABB RAPID module (``.mod``): one ``robtarget`` per pose, ``MoveL`` through each stroke.
 
-Conventions (ANCHORS §5.1; documented in the module header the writer emits):
+Conventions ([RAPID] in docs/REFERENCES.md; documented in the module header the writer emits):
 
 * ``robtarget`` = ``[[x, y, z], [q1, q2, q3, q4], [cf1, cf4, cf6, cfx], [9E9 × 6]]`` with the
   quaternion scalar first. Position: the nozzle (TCP), ``standoff_mm`` behind the deposit point
@@ -38,15 +38,14 @@ from paintnet.export.robot import (
     quaternions_wxyz,
     tcp_positions_mm,
 )
-from paintnet.export.timing import export_timing, move_speeds, stroke_times
+from paintnet.export.timing import robot_motion
 from paintnet.io.atomic import atomic_write_text
-from paintnet.postprocess.modifiers import approach_retract_poses
 from paintnet.program import Program, Timing
 
 _EXTAX = "[9E9,9E9,9E9,9E9,9E9,9E9]"
 
 
-def _robtarget(pose, standoff_mm: float, q) -> str:  # noqa: ANN001
+def _robtarget(pose, standoff_mm: float, q) -> str:
     """``q``: the pose's tool quaternion (scalar first), roll transported along its stroke."""
     xyz = tcp_positions_mm(pose[None], standoff_mm)[0]
     pos = ",".join(fmt(v, 3) for v in xyz)
@@ -83,14 +82,12 @@ def format_rapid(
     timing: Timing | None = None,
 ) -> str:
     """The text of a RAPID module running ``program`` (see the module docstring)."""
-    if program.num_poses == 0:
-        raise ValueError("cannot export an empty program")
+    m = robot_motion(
+        program, timing, gun_speed_mm_s, travel_speed_mm_s, standoff_mm, clearance_mm
+    )
     name = identifier(module_name, 32)
-    t = export_timing(timing, gun_speed_mm_s, travel_speed_mm_s)
-    stats = stroke_times(program, t, standoff_mm)
-    dur, tcp, turn = move_speeds(program, t, standoff_mm)
-    total_mm = sum(s["length_mm"] for s in stats)
-    approach, retract = approach_retract_poses(program, clearance_mm)
+    t, stats, total_mm, approach, retract = m.timing, m.strokes, m.path_mm, m.approach, m.retract
+    dur, tcp, turn = m.durations_s, m.tcp_speeds_mm_s, m.turn_deg_s
     quats = quaternions_wxyz(program_tool_rotation(program, tool_axis))
     starts = program.stroke_starts
     where = f"{tool} \\WObj:={wobj}"
@@ -138,7 +135,7 @@ def format_rapid(
     return "\n".join(decl + body) + "\n"
 
 
-def write_rapid(program: Program, path: str | Path, **options) -> list[Path]:  # noqa: ANN003
+def write_rapid(program: Program, path: str | Path, **options) -> list[Path]:
     """Write ``path`` (a ``.mod``); the module name defaults to the file stem."""
     path = Path(path)
     options.setdefault("module_name", path.stem)

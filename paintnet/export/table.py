@@ -123,7 +123,7 @@ def format_json(
         strokes.append(json.dumps(s))
     poses = []
     for r in _pose_rows(program, t, standoff_mm):
-        obj = {"stroke_id": int(r[0])}
+        obj: dict[str, float] = {"stroke_id": int(r[0])}
         obj.update({k: float(v) for k, v in zip(POSE_COLUMNS[1:], r[1:])})
         poses.append(json.dumps(obj))
     lines = ["{"] + [f"  {json.dumps(k)}: {json.dumps(v)}," for k, v in head.items()]

@@ -12,7 +12,7 @@ timing gives time (the gun held, or turning about its nozzle) is a timed move in
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -87,3 +87,41 @@ def move_speeds(
     speed[untimed] = timing.gun_speed_mm_s or timing.air_speed_mm_s
     turn = np.where(dur > 0, angle / safe, 0.0)
     return dur, speed, turn
+
+
+@dataclass(frozen=True)
+class RobotMotion:
+    """What a robot-program writer needs of a program: its timing, per-stroke times, the speed
+    of each move and the approach/retract poses."""
+
+    timing: Timing
+    strokes: list[dict[str, float | int]]
+    """:func:`stroke_times` of the program."""
+    durations_s: np.ndarray
+    tcp_speeds_mm_s: np.ndarray
+    turn_deg_s: np.ndarray
+    path_mm: float
+    """Length of the whole deposit path."""
+    approach: np.ndarray
+    retract: np.ndarray
+
+
+def robot_motion(
+    program: Program,
+    timing: Timing | None,
+    gun_speed_mm_s: float | None,
+    travel_speed_mm_s: float | None,
+    standoff_mm: float,
+    clearance_mm: float,
+) -> RobotMotion:
+    """The :class:`RobotMotion` of a non-empty ``program`` (RAPID and KRL share it)."""
+    from paintnet.postprocess.modifiers import approach_retract_poses
+
+    if program.num_poses == 0:
+        raise ValueError("cannot export an empty program")
+    t = export_timing(timing, gun_speed_mm_s, travel_speed_mm_s)
+    stats = stroke_times(program, t, standoff_mm)
+    dur, tcp, turn = move_speeds(program, t, standoff_mm)
+    approach, retract = approach_retract_poses(program, clearance_mm)
+    total = float(sum(s["length_mm"] for s in stats))
+    return RobotMotion(t, stats, dur, tcp, turn, total, approach, retract)

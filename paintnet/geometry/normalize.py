@@ -81,7 +81,7 @@ class Normalization:
 
 
 def max_vertex_distance_mm(vertices_mm: np.ndarray) -> float:
-    """Max distance of a vertex from the vertex mean: the per-mesh scale (reference §2.2)."""
+    """Max distance of a vertex from the vertex mean: the per-mesh scale ([PaintNet-code])."""
     v = np.asarray(vertices_mm, dtype=float)
     return float(np.linalg.norm(v - v.mean(axis=0), axis=1).max())
 

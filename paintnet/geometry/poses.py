@@ -1,8 +1,8 @@
 """Pose maths: PaintNet Euler angles <-> unit spray directions, tool frames and quaternions.
 
-Conventions (reference §1.2): a PaintNet file stores angles ``A, B, C`` in degrees and the gun
-rotation is ``Rotation.from_euler('yzx', [B, C, A])`` with *extrinsic* axes, i.e.
-``R = Rx(A) @ Rz(C) @ Ry(B)``. The spray direction is the tool x axis, ``d = R @ e_x``:
+Conventions ([PaintNet-code] in docs/REFERENCES.md): a PaintNet file stores angles ``A, B, C`` in
+degrees and the gun rotation is ``Rotation.from_euler('yzx', [B, C, A])`` with *extrinsic* axes,
+i.e. ``R = Rx(A) @ Rz(C) @ Ry(B)``. The spray direction is the tool x axis, ``d = R @ e_x``:
 
     d = (cosC·cosB,  cosA·sinC·cosB + sinA·sinB,  sinA·sinC·cosB − cosA·sinB)
 
@@ -35,6 +35,12 @@ def normalize_directions(d: np.ndarray) -> np.ndarray:
     if np.any(n < 1e-9):
         raise ValueError("cannot normalise a zero-length direction vector")
     return d / n
+
+
+def unit_rows(v: np.ndarray) -> np.ndarray:
+    """Rows of ``v`` scaled to unit length; (near-)zero rows stay as they are."""
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.where(n > 1e-12, n, 1.0)
 
 
 def direction_to_rotation(d: np.ndarray) -> Rotation:

@@ -19,10 +19,14 @@ import io
 import logging
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from paintnet.errors import InputError
+
+if TYPE_CHECKING:
+    import trimesh
 
 log = logging.getLogger(__name__)
 
@@ -94,7 +98,7 @@ def to_millimetres(vertices: np.ndarray, units: str, path: str | Path) -> tuple[
 
 def load_mesh(
     path: str | Path, check_scale: bool = True, *, units: str = "mm", strict: bool = False
-):  # -> trimesh.Trimesh
+) -> trimesh.Trimesh:
     """Load a triangle mesh in mm without reordering vertices; validate and repair it.
 
     ``units``: the file's length unit (``mm``, ``cm``, ``m``, ``in``, or ``auto``); STEP files
@@ -391,7 +395,7 @@ def load_point_cloud(
         elif suffix == ".ply":
             import trimesh
 
-            obj = trimesh.load(path, process=False)
+            obj: Any = trimesh.load(path, process=False)
             pts = np.asarray(obj.vertices)
         else:
             raise InputError(f"unsupported point cloud format {suffix!r}", path)

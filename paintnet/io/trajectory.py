@@ -1,9 +1,10 @@
 """PaintNet ``trajectory.txt``: read and write, exactly as the real dataset stores it.
 
-Format (reference §1.2): ``;``-separated, one header line ``X;Y;Z;A;B;C;strokeId``, then one row
-per pose: deposit point in mm, gun Euler angles A, B, C in degrees (``yzx`` extrinsic, see
-:mod:`paintnet.geometry.poses`), and an integer stroke id. Poses are in time order and each
-stroke's rows are contiguous. Extra numeric columns after ``strokeId`` are tolerated and ignored.
+Format ([PaintNet-code] in docs/REFERENCES.md): ``;``-separated, one header line
+``X;Y;Z;A;B;C;strokeId``, then one row per pose: deposit point in mm, gun Euler angles A, B, C in
+degrees (``yzx`` extrinsic, see :mod:`paintnet.geometry.poses`), and an integer stroke id. Poses are
+in time order and each stroke's rows are contiguous. Extra numeric columns after ``strokeId`` are
+tolerated and ignored.
 """
 
 from __future__ import annotations

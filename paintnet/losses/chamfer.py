@@ -4,7 +4,7 @@
 autograd at all: the nearest index is found under ``no_grad`` (chunked matmul distances, never a
 ``(B, P, Q)`` graph), then ``|x_i − y_{j*}|²`` is recomputed exactly from the gathered rows with
 autograd. Same value and gradient as ``cdist(...).min()`` (up to exact ties), ~3× faster and far
-lighter on memory (CPU_FEASIBILITY §3).
+lighter on memory (docs/BENCHMARKS.md, Chamfer losses).
 
 Distances are squared Euclidean; padded rows are excluded through explicit lengths; reductions are
 left to the caller. The search runs in float32 (float64 if the input is) even inside a bf16

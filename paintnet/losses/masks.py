@@ -93,7 +93,7 @@ def match_paths(
         n_seg = seg_valid.sum(1).clamp_min(1).to(overlap.dtype)
         cost = -(mask_weight / n_seg)[:, None, None] * overlap
         cost = cost - (conf_weight / q) * conf_logits.detach().float()[:, :, None]
-        cost = cost.cpu().numpy().astype(np.float64)
+        cost_np = cost.cpu().numpy().astype(np.float64)
     out = np.full((b, t_max), -1, dtype=np.int64)
     for i in range(b):
         t = int(counts[i])
@@ -101,7 +101,7 @@ def match_paths(
             continue
         if t > q:
             log.warning("%d target strokes but only %d path queries; %d unmatched", t, q, t - q)
-        rows, cols = linear_sum_assignment(cost[i, :, :t])
+        rows, cols = linear_sum_assignment(cost_np[i, :, :t])
         out[i, cols] = rows
     return torch.from_numpy(out).to(mask_logits.device)
 

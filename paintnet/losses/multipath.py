@@ -28,7 +28,7 @@ def multipath_loss(
     return segment_chamfer(pred, gt_strokes, gt_lengths, reduction=reduction)
 
 
-def resample_stroke(poses: np.ndarray, num: int) -> np.ndarray:
+def resample_to_count(poses: np.ndarray, num: int) -> np.ndarray:
     """``num`` poses equally spaced in arc length along one stroke ``(n, 6)``.
 
     Positions are interpolated linearly; directions are interpolated, re-normalised and given the
@@ -88,7 +88,7 @@ def strokes_to_fixed(
         )
         chunks = [chunks[i] for i in keep]
     for i, c in enumerate(chunks):
-        out[i] = resample_stroke(c, stroke_points)
+        out[i] = resample_to_count(c, stroke_points)
     return out, len(chunks)
 
 

@@ -53,7 +53,8 @@ def begin_end_features(
     """Begin ``b_k = [pose_1, p_2 − p_1]`` and end ``e_k = [pose_λ, p_λ − p_{λ−1}]`` ``(B, K, 9)``.
 
     ``legacy_start_velocity=True`` reproduces the reference code, whose end feature reuses the
-    *start* velocity ``p_2 − p_1`` (reference §4.1, §9); it exists only for comparisons.
+    *start* velocity ``p_2 − p_1`` ([PaintNet-code] in docs/REFERENCES.md); it exists only for
+    comparisons.
     """
     _check_segments("pred", pred)
     if pred.shape[2] < 2:
@@ -114,7 +115,7 @@ def pose_chamfer(
     pred_lengths: torch.Tensor | None = None,
     reduction: str = "mean",
 ) -> torch.Tensor:
-    """Pose-wise Chamfer (PCD before its 10⁴ factor, reference §5.1), 6-D squared Euclidean.
+    """Pose-wise Chamfer (PCD before its 10⁴ factor, paper §V-B), 6-D squared Euclidean.
 
     ``mean_pred min_gt |p − g|² + mean_gt min_pred |g − p|²`` per sample. For segment predictions
     pass ``pred.flatten(1, 2)`` (overlapping duplicates kept, as in the paper) and all GT poses.

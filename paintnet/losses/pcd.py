@@ -1,11 +1,13 @@
-"""Pose-wise Chamfer Distance (PCD), the paper's accuracy metric (§V-B; reference §5.1).
+"""Pose-wise Chamfer Distance (PCD), the paper's accuracy metric (§V-B).
+
+Sources: [PaintNet], [PaintNet-code] and [MaskPlanner] in docs/REFERENCES.md.
 
 ``PCD = 10⁴ · [mean_pred min_gt |p − g|² + mean_gt min_pred |g − p|²]`` per part, squared
 Euclidean in the normalised 6-D space (positions / scale, directions × 0.25). Predictions are
 all predicted poses (segments flattened, overlapping duplicates kept, as the paper does); the
 GT is *every* pose of the resampled expert trajectory — not only the poses that made it into
 λ-segments — as MaskPlanner evaluates (the PaintNet code compared against segment-dropped,
-non-overlapping GT; reference §5.1, §9).
+non-overlapping GT).
 """
 
 from __future__ import annotations

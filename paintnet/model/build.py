@@ -48,7 +48,7 @@ def build_model(cfg: ModelConfig, seed: int | None = None) -> PaintNetPlanner:
 def compile_model(model: PaintNetPlanner, **compile_kwargs) -> PaintNetPlanner:
     """``torch.compile`` the dense parts in place (SA MLPs and head), never FPS / ball query.
 
-    Compiling the FPS loop is slow to build and runs slower (CPU_FEASIBILITY §2), so only the
+    Compiling the FPS loop is slow to build and runs slower (docs/BENCHMARKS.md), so only the
     modules after the neighbourhood search are compiled; the model's ``forward`` stays eager and
     calls them. The first step pays the compile (tens of seconds on 2 CPU cores); changing the
     batch size recompiles, so use ``drop_last`` batches. Returns the same model object.

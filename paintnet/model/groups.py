@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import torch
@@ -49,7 +50,7 @@ class SAGroups:
         if not items:
             raise ValueError("cannot stack an empty list of SAGroups")
         torch_in = isinstance(items[0].centers[0], torch.Tensor)
-        stack = torch.stack if torch_in else np.stack
+        stack: Any = torch.stack if torch_in else np.stack
         levels = len(items[0].centers)
         if any(len(g.centers) != levels or g.batched for g in items):
             raise ValueError("SAGroups.stack needs unbatched groups with the same number of levels")
@@ -83,8 +84,8 @@ class SAGroups:
     def to_arrays(self) -> dict[str, np.ndarray]:
         """Flat dict of numpy arrays (``centers_0``, ``neighbors_0``, …) for ``np.savez``."""
         g = self.to_numpy()
-        out = {f"centers_{i}": c for i, c in enumerate(g.centers)}
-        out.update({f"neighbors_{i}": n for i, n in enumerate(g.neighbors)})
+        out = {f"centers_{i}": np.asarray(c) for i, c in enumerate(g.centers)}
+        out.update({f"neighbors_{i}": np.asarray(n) for i, n in enumerate(g.neighbors)})
         return out
 
     @classmethod

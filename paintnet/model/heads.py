@@ -7,9 +7,9 @@ reference's two output layers (positions, directions) are one ``Linear`` here wh
 — the same function family, one GEMM instead of two.
 
 The normalisation is ``v / sqrt(|v|² + eps²)``: unit length for any non-negligible ``v`` and, unlike
-``F.normalize``, a bounded gradient at the zero vector (reference §9). The whole head, the
-``tanh`` and the normalisation run in float32 even under bf16 autocast, so outputs are always
-float32.
+``F.normalize`` (which [PaintNet-code] uses), a bounded gradient at the zero vector. The whole
+head, the ``tanh`` and the normalisation run in float32 even under bf16 autocast, so outputs are
+always float32.
 """
 
 from __future__ import annotations

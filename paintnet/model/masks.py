@@ -61,6 +61,9 @@ class PathMaskHead(nn.Module):
     head must behave the same in train and eval mode.
     """
 
+    frequencies: torch.Tensor
+    """2π·2^k for the Fourier features of segment positions (a non-persistent buffer)."""
+
     def __init__(
         self,
         c_in: int,

@@ -9,7 +9,7 @@ epoch. Two backends give *identical* indices:
   10–30× faster than any torch formulation (no dense ``(B, S, N)`` tensors).
 * ``torch``: vectorised over the batch, runs on any device (the GPU path).
 
-Semantics (reference §3.1, made deterministic):
+Semantics (those of [Pointnet2-pytorch] in docs/REFERENCES.md, made deterministic):
 
 * FPS starts from index ``start`` (0 by default, never a random point), then repeatedly takes the
   point farthest from the chosen set; ties go to the lowest index.
@@ -116,7 +116,7 @@ def _run_parallel(kernel, *args) -> None:
     restored afterwards, and numba uses no more threads than torch is allowed.
     """
     threads = torch.get_num_threads()
-    numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
+    numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
     try:
         kernel(*args)
     finally:
@@ -243,7 +243,7 @@ def farthest_point_sample(
 ) -> torch.Tensor:
     """FPS of a ``(B, N, 3)`` tensor with the chosen backend; returns int64 on ``points.device``."""
     if resolve_backend(backend, points.device) == "numba":
-        return torch.from_numpy(fps_numba(points, npoint, start)).to(points.device)
+        return torch.from_numpy(fps_numba(points, npoint, start)).to(points.device)  # type: ignore[arg-type]
     return fps_torch(points.detach(), npoint, start)
 
 
@@ -252,7 +252,7 @@ def ball_query(
 ) -> torch.Tensor:
     """Ball query of ``(B, N, 3)`` / ``(B, S, 3)`` tensors; returns int64 on ``points.device``."""
     if resolve_backend(backend, points.device) == "numba":
-        idx = ball_query_numba(points, centers, radius, nsample)
+        idx = ball_query_numba(points, centers, radius, nsample)  # type: ignore[arg-type]
         return torch.from_numpy(idx).to(points.device)
     return ball_query_torch(points.detach(), centers.detach(), radius, nsample)
 

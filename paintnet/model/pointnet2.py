@@ -4,7 +4,7 @@ The original applies ``Conv2d(1×1) → BatchNorm2d → ReLU`` to a ``(B, C, ns,
 convolution is a ``Linear`` over channels and BatchNorm2d normalises per channel over all other
 axes, so ``Linear → BatchNorm1d → ReLU`` on the flattened ``(B·S·ns, C)`` rows is the same function
 with the same parameters (the ModelNet weights map 1:1, see :mod:`paintnet.model.pretrained`) —
-and on a CPU it runs faster, most of all under bf16 autocast (CPU_FEASIBILITY §2).
+and on a CPU it runs faster, most of all under bf16 autocast (docs/BENCHMARKS.md).
 
 Grouping follows the reference: relative xyz of the neighbours, *then* their features, max-pooled
 over the neighbourhood; the group-all level takes absolute xyz then features.
@@ -71,7 +71,8 @@ class SharedMLP(nn.Module):
         lead = x.shape[:-1]
         y = x.reshape(-1, x.shape[-1])
         last = len(self.layers) - 1
-        for i, layer in enumerate(self.layers):
+        layer: LinearBNReLU
+        for i, layer in enumerate(self.layers):  # type: ignore[assignment]
             z = layer.bn(y) if (i == 0 and first_applied) else layer.pre_activation(y)
             if i == last and pool_dim is not None:
                 return torch.relu_(_max_pool(z.reshape(*lead, z.shape[-1]), pool_dim))
@@ -124,7 +125,7 @@ class SetAbstraction(nn.Module):
         if feats is None:
             rel = _gather_rows(xyz, neighbors) - new_xyz.unsqueeze(2)  # (B, S, ns, 3)
             return new_xyz, self.mlp(rel, pool_dim=2)
-        first = self.mlp.layers[0].linear
+        first: nn.Linear = self.mlp.layers[0].linear  # type: ignore[assignment]
         rel = _gather_rows(xyz, neighbors) - new_xyz.unsqueeze(2)  # (B, S, ns, 3), exact
         per_point = F.linear(feats, first.weight[:, 3:])  # (B, N, C1): W_f·f_j once per point
         pre = _gather_rows(per_point, neighbors) + F.linear(rel, first.weight[:, :3], first.bias)

@@ -1,6 +1,7 @@
 """Optional encoder initialisation from a user-supplied ModelNet40 PointNet++ SSG checkpoint.
 
-The public file (yanx27 ``pointnet2_ssg_wo_normals/checkpoints/best_model.pth``, reference §3.3) is
+The public file (``pointnet2_ssg_wo_normals/checkpoints/best_model.pth``, [Pointnet2-pytorch]
+in docs/REFERENCES.md) is
 a dict ``{epoch, instance_acc, class_acc, model_state_dict, optimizer_state_dict}`` whose
 accuracies are numpy scalars. It is read with ``torch.load(weights_only=True)`` and only the numpy
 scalar/dtype reconstructors allow-listed — never with arbitrary unpickling. Its
@@ -28,7 +29,7 @@ _BN_KEYS = ("weight", "bias", "running_mean", "running_var", "num_batches_tracke
 
 def _numpy_safe_globals() -> list[Any]:
     """Reconstructors a numpy-1.x or numpy-2 pickle of numpy scalars refers to."""
-    scalar = np._core.multiarray.scalar  # numpy >= 2
+    scalar = np._core.multiarray.scalar  # type: ignore[attr-defined]  # numpy >= 2
     safe: list[Any] = [
         scalar,
         (scalar, "numpy.core.multiarray.scalar"),  # name in files pickled by numpy 1.x
@@ -94,7 +95,7 @@ def map_modelnet_state(
 
 def load_modelnet_encoder(model: nn.Module, path: str | Path) -> list[str]:
     """Initialise ``model.encoder`` from the checkpoint at ``path``; returns the loaded names."""
-    encoder = model.encoder if hasattr(model, "encoder") else model
+    encoder: nn.Module = model.encoder if hasattr(model, "encoder") else model  # type: ignore[assignment]
     mapped = map_modelnet_state(read_checkpoint(path), encoder)
     missing, unexpected = encoder.load_state_dict(mapped, strict=False)
     if unexpected:  # cannot happen: names come from the encoder itself

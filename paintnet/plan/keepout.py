@@ -42,14 +42,14 @@ class KeepOut:
             out |= np.all((p >= lo) & (p <= hi), axis=1)
         return out
 
-    def vertex_mask(self, surface, mesh) -> np.ndarray:  # noqa: ANN001
+    def vertex_mask(self, surface, mesh) -> np.ndarray:
         """``(V,)`` bool over evaluation vertices: inside a box or on a keep-out face."""
         mask = self.in_boxes(surface.vertices)
         if len(self.faces):
             mask |= on_faces(surface.vertices, mesh, self.faces)
         return mask
 
-    def forbidden(self, mesh):  # noqa: ANN001, ANN201
+    def forbidden(self, mesh):
         """``points -> bool``: deposit points no pass may aim at."""
 
         def f(points: np.ndarray) -> np.ndarray:
@@ -61,7 +61,7 @@ class KeepOut:
         return f
 
 
-def on_faces(points: np.ndarray, mesh, faces: np.ndarray, tol_mm: float = ON_FACE_MM) -> np.ndarray:  # noqa: ANN001
+def on_faces(points: np.ndarray, mesh, faces: np.ndarray, tol_mm: float = ON_FACE_MM) -> np.ndarray:
     """``(n,)`` bool: each point lies within ``tol_mm`` of one of the mesh's ``faces``."""
     import trimesh
 

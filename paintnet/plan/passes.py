@@ -43,7 +43,7 @@ def facing_directions(axes: np.ndarray) -> np.ndarray:
     return local @ np.asarray(axes)
 
 
-def patches(surface, mask: np.ndarray, axes: np.ndarray) -> list[np.ndarray]:  # noqa: ANN001
+def patches(surface, mask: np.ndarray, axes: np.ndarray) -> list[np.ndarray]:
     """Vertex index sets of the masked surface, grouped by facing and connectivity."""
     idx = np.flatnonzero(mask)
     if len(idx) == 0:
@@ -82,7 +82,7 @@ def _patch_frame(
     return nbar, t, np.cross(nbar, t)
 
 
-def _extend(points: np.ndarray, dirs: np.ndarray, dist_mm: float, step_mm: float):  # noqa: ANN202
+def _extend(points: np.ndarray, dirs: np.ndarray, dist_mm: float, step_mm: float):
     n = max(1, math.ceil(dist_mm / step_mm))
     f = (np.arange(n, 0, -1) / n * dist_mm)[:, None]
     if len(points) >= 2:
@@ -98,7 +98,7 @@ def _extend(points: np.ndarray, dirs: np.ndarray, dist_mm: float, step_mm: float
 
 
 def band_passes(
-    surface,  # noqa: ANN001
+    surface,
     patch: np.ndarray,
     spacing_mm: float,
     step_mm: float,
@@ -148,7 +148,7 @@ def band_passes(
 
 
 def region_passes(
-    surface,  # noqa: ANN001
+    surface,
     mask: np.ndarray,
     axes: np.ndarray,
     spacing_mm: float,

@@ -104,7 +104,7 @@ class PlanResult:
     baseline: Program | None = None
 
 
-def travel_hint(program: Program, radius_mm: float, min_samples: int = 5):  # noqa: ANN201
+def travel_hint(program: Program, radius_mm: float, min_samples: int = 5):
     """``hint(points, normal)``: the dominant direction of the program's strokes near a patch.
 
     Tangents of poses within ``radius_mm`` of the patch that spray roughly into it (within 45°
@@ -162,11 +162,11 @@ def _metrics_subset(m: dict[str, Any], timing: Timing, program: Program) -> dict
 
 
 def plan_part(
-    mesh,  # noqa: ANN001 - trimesh.Trimesh in mm
-    run=None,  # noqa: ANN001 - paintnet.predict.LoadedRun
+    mesh,  # trimesh.Trimesh in mm
+    run=None,  # paintnet.predict.LoadedRun
     name: str = "part",
     cfg: PlanConfig | None = None,
-    params=None,  # noqa: ANN001 - paintnet.sim.SprayParams
+    params=None,  # paintnet.sim.SprayParams
     keepout: KeepOut | None = None,
     reference: Program | None = None,
     reference_timing: Timing | None = None,
@@ -334,7 +334,7 @@ def plan_part(
 
 def _stage_coverage(
     operator: FilmOperator, program: Program, targets: np.ndarray, areas: np.ndarray, params
-) -> float | None:  # noqa: ANN001
+) -> float | None:
     """Share of the target area at target with the program at the reference speed (ablation)."""
     if program.num_strokes == 0:
         return None
@@ -347,7 +347,7 @@ def _stage_coverage(
 
 def keepout_figures(
     film: np.ndarray, areas: np.ndarray, ko: np.ndarray, targets: np.ndarray, params
-) -> dict:  # noqa: ANN001
+) -> dict:
     """How much paint lands on the keep-out zones, and the coverage of the paintable rest."""
     a = areas[ko]
     f = film[ko]

@@ -92,7 +92,7 @@ def limit_tilt(d: np.ndarray, inward: np.ndarray, max_tilt_rad: float) -> np.nda
     return unit(out)
 
 
-def nozzle_clear(occluder, points: np.ndarray, d: np.ndarray, standoff_mm: float) -> np.ndarray:  # noqa: ANN001
+def nozzle_clear(occluder, points: np.ndarray, d: np.ndarray, standoff_mm: float) -> np.ndarray:
     """``(n,)`` bool: the segment from 1 mm off each deposit point back to its nozzle is clear."""
     if len(points) == 0:
         return np.zeros(0, dtype=bool)
@@ -113,9 +113,9 @@ class Snap:
 
 
 def snap_to_surface(
-    mesh,  # noqa: ANN001 - trimesh.Trimesh
-    surface,  # noqa: ANN001 - paintnet.sim.Surface
-    paintable_tree,  # noqa: ANN001 - scipy cKDTree over paintable evaluation vertices
+    mesh,  # trimesh.Trimesh
+    surface,  # paintnet.sim.Surface
+    paintable_tree,  # scipy cKDTree over paintable evaluation vertices
     paintable_idx: np.ndarray,
     poses: np.ndarray,
     standoff_mm: float,
@@ -196,8 +196,8 @@ def _turn_breaks(pts: np.ndarray, normals: np.ndarray, cfg: RefineConfig) -> np.
 
 def refine_program(
     sketch: Program,
-    mesh,  # noqa: ANN001 - trimesh.Trimesh
-    surface,  # noqa: ANN001 - paintnet.sim.Surface
+    mesh,  # trimesh.Trimesh
+    surface,  # paintnet.sim.Surface
     paintable: np.ndarray,
     standoff_mm: float,
     cfg: RefineConfig | None = None,

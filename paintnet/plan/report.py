@@ -25,8 +25,6 @@ from paintnet.io.atomic import atomic_write_text
 
 log = logging.getLogger(__name__)
 
-MAX_PLOT_FACES = 12000
-
 
 def _jsonable(x: Any) -> Any:
     if isinstance(x, dict):
@@ -151,7 +149,7 @@ def write_html(path: Path, result: Any, payload: dict[str, Any], mesh: Any) -> N
     """``report.html``: figures table, strokes before/after, film maps (raster beside)."""
     import tempfile
 
-    from paintnet.sim.report import render_png
+    from paintnet.viz.film import FIGURE_FACES, render_film_png
     from paintnet.viz.png import DEFAULT_VIEWS, render_panels
 
     cols = [
@@ -181,16 +179,13 @@ def write_html(path: Path, result: Any, payload: dict[str, Any], mesh: Any) -> N
         )
         images.append(("strokes: sketch, plan, raster baseline", _png_b64(t / "strokes.png")))
         s = result.surface
-        faces = s.faces
-        if len(faces) > MAX_PLOT_FACES:
-            keep = np.random.default_rng(0).choice(len(faces), MAX_PLOT_FACES, replace=False)
-            faces = faces[np.sort(keep)]
         for key, label in (("sketch", "sketch"), ("final", "plan"), ("raster", "raster baseline")):
             film = result.films.get(key)
             if film is None:
                 continue
             f = t / f"film_{key}.png"
-            render_png(f, s.vertices, faces, film, f"film of the {label} (µm)")
+            title = f"film of the {label} (µm)"
+            render_film_png(f, s.vertices, s.faces, film, title, max_faces=FIGURE_FACES)
             images.append((f"film thickness: {label}", _png_b64(f)))
     target = payload["params"]["target_film_um"]
     ko = payload.get("keep_out")

@@ -1,10 +1,10 @@
 """Classical baseline: a plane-slicer raster planner (noether's ``PlaneSlicer`` re-done on trimesh).
 
-What users pick today instead of a learned planner (ANCHORS.md §1.1). Per gun side (± each
-principal axis of the area-weighted surface, so closed parts are painted all round, unlike
-noether's single mesh normal, noether #95): parallel cutting planes ``spacing`` apart, the
-visible surface facing the gun on each plane as a pass, pieces closer than ``join_gap_mm``
-joined, pieces shorter than ``min_length_mm`` dropped, every other pass reversed (noether's
+What users pick today instead of a learned planner ([noether] in docs/REFERENCES.md). Per gun side
+(± each principal axis of the area-weighted surface, so closed parts are painted all round, unlike
+noether's single mesh normal, noether #95): parallel cutting planes ``spacing`` apart, the visible
+surface facing the gun on each plane as a pass, pieces closer than ``join_gap_mm`` joined, pieces
+shorter than ``min_length_mm`` dropped, every other pass reversed (noether's
 ``SnakeOrganization``) and, optionally, passes linked at their ends into one gun-on stroke. The
 strokes are finally sampled at constant gun speed every ``dt_s`` (PaintNet's 4 ms), so the output
 is a :class:`~paintnet.program.Program` directly comparable with expert programs.
@@ -15,6 +15,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -37,6 +38,9 @@ from paintnet.planners.slicing import (
     visible_from,
 )
 from paintnet.program import Program
+
+if TYPE_CHECKING:
+    import trimesh
 
 log = logging.getLogger(__name__)
 
@@ -239,7 +243,9 @@ def resample_polyline(
     return p, d
 
 
-def gun_clear(mesh, piece: Piece, d: np.ndarray, standoff_mm: float, eps_mm: float) -> np.ndarray:  # noqa: ANN001
+def gun_clear(
+    mesh: trimesh.Trimesh, piece: Piece, d: np.ndarray, standoff_mm: float, eps_mm: float
+) -> np.ndarray:
     """``(n,)`` bool: the gun behind each point (nozzle at ``p - standoff * d`` and beyond) is clear.
 
     On the surface, the ray from the point back along ``-d`` must miss the part (so the spray
@@ -252,7 +258,7 @@ def gun_clear(mesh, piece: Piece, d: np.ndarray, standoff_mm: float, eps_mm: flo
 
 
 def _clear_runs(
-    mesh,  # noqa: ANN001
+    mesh: trimesh.Trimesh,
     p: Piece,
     d: np.ndarray,
     cfg: RasterConfig,
@@ -273,7 +279,7 @@ def _clear_runs(
     return runs
 
 
-def face_orientation(mesh, face_sides: str) -> tuple[float, bool]:  # noqa: ANN001
+def face_orientation(mesh: trimesh.Trimesh, face_sides: str) -> tuple[float, bool]:
     """``(normal_sign, two_sided)`` for :func:`~paintnet.planners.slicing.slice_side`."""
     if face_sides == "as-wound":
         return 1.0, False
@@ -284,7 +290,7 @@ def face_orientation(mesh, face_sides: str) -> tuple[float, bool]:  # noqa: ANN0
     return 1.0, True
 
 
-def plan_raster_detailed(mesh, cfg: RasterConfig | None = None) -> RasterPlan:  # noqa: ANN001
+def plan_raster_detailed(mesh: trimesh.Trimesh, cfg: RasterConfig | None = None) -> RasterPlan:
     """:func:`plan_raster` plus the per-side bookkeeping written to ``plan.json``."""
     cfg = RasterConfig() if cfg is None else cfg
     if len(mesh.faces) == 0 or float(mesh.area) <= 0:
@@ -337,7 +343,7 @@ def _directions(piece: Piece, side: Side, cfg: RasterConfig) -> np.ndarray:
     return np.broadcast_to(-side.axis, piece.points.shape).copy()
 
 
-def plan_raster(mesh, cfg: RasterConfig | None = None) -> Program:  # noqa: ANN001
+def plan_raster(mesh: trimesh.Trimesh, cfg: RasterConfig | None = None) -> Program:
     """Plan a raster program for ``mesh`` (mm): strokes of poses (deposit point, unit direction).
 
     Deterministic. Deposit points lie on the surface except across joined gaps, pass links and

@@ -13,8 +13,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import trimesh
 
 DEGENERATE_REL_TOL = 1e-3
 """Eigenvalues closer than this (relative to the largest) span one subspace whose axes PCA
@@ -42,7 +46,7 @@ class Piece:
     """``(n, 3)`` mm, on the surface."""
     normals: np.ndarray
     """``(n, 3)`` unit face normals at the points (outward, or towards the gun if two-sided)."""
-    on_surface: np.ndarray | None = None
+    on_surface: np.ndarray = None  # type: ignore[assignment]  # None -> all True (__post_init__)
     """``(n,)`` bool, False at points added to bridge gaps or link passes (all True if None)."""
 
     def __post_init__(self) -> None:
@@ -59,7 +63,7 @@ class Piece:
         )
 
 
-def _triangle_moments(mesh) -> tuple[np.ndarray, np.ndarray, float]:  # noqa: ANN001
+def _triangle_moments(mesh: trimesh.Trimesh) -> tuple[np.ndarray, np.ndarray, float]:
     """Area-weighted mean and covariance of the surface (uniform density on every triangle).
 
     For a triangle with corners a, b, c the second moment of the uniform distribution is
@@ -105,7 +109,7 @@ def _split_degenerate(basis: np.ndarray, normal_tensor: np.ndarray) -> np.ndarra
     return np.array(out)
 
 
-def principal_axes(mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # noqa: ANN001
+def principal_axes(mesh: trimesh.Trimesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Principal axes of the area-weighted surface, largest variance first.
 
     Returns ``(center (3,), axes (3, 3) rows, variances (3,))``; axes are orthonormal and
@@ -124,7 +128,7 @@ def principal_axes(mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # noqa: 
             groups[-1].append(i)
         else:
             groups.append([i])
-    fixed = []
+    fixed: list[np.ndarray] = []
     for g in groups:
         block = axes[g]
         fixed.extend(_split_degenerate(block, normal_tensor) if len(g) > 1 else block)
@@ -144,6 +148,7 @@ def make_sides(axes: np.ndarray, sides: str) -> list[Side]:
     axes, for parts whose file frame is meaningful. Passes run along the larger of the two other
     axes (fewer, longer passes), the planes are cut along the remaining one.
     """
+    idx: tuple[int, ...]
     if sides == "xyz6":
         axes, idx = np.eye(3), (0, 1, 2)
     elif sides == "pca6":
@@ -195,7 +200,9 @@ def _perpendiculars(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return t1, np.cross(d, t1)
 
 
-def visible_from(mesh, points: np.ndarray, directions: np.ndarray, eps_mm: float) -> np.ndarray:  # noqa: ANN001
+def visible_from(
+    mesh: trimesh.Trimesh, points: np.ndarray, directions: np.ndarray, eps_mm: float
+) -> np.ndarray:
     """``(n,)`` bool: a ray from each point out along its direction (unit) misses the mesh.
 
     The ray starts ``eps_mm`` off the point so that it does not hit the face it starts on.
@@ -220,7 +227,7 @@ def visible_from(mesh, points: np.ndarray, directions: np.ndarray, eps_mm: float
 
 
 def slice_side(
-    mesh,  # noqa: ANN001
+    mesh: trimesh.Trimesh,
     side: Side,
     spacing_mm: float,
     max_tilt_rad: float,

@@ -216,7 +216,8 @@ def link_segments_slow(segments: np.ndarray, tau: float = DEFAULT_TAU) -> np.nda
         np.fill_diagonal(masked, np.inf)
         for k in range(n):  # k -> head of k's own chain would close a cycle
             masked[k, chains.chain_head(k)] = np.inf
-        k, j = np.unravel_index(int(np.argmin(masked)), masked.shape)  # ties: smallest k, then j
+        kj = np.unravel_index(int(np.argmin(masked)), masked.shape)  # ties: smallest k, then j
+        k, j = int(kj[0]), int(kj[1])
         if not masked[k, j] < tau:
             break
         nxt[k] = j

@@ -36,7 +36,7 @@ def join_normalization(
     """The space τ is measured in: part centre, ``scale_mm`` or else the part's own scale."""
     if vertices_mm is None and scale_mm is None:
         raise ValueError("joining needs the part's mesh or an explicit scale in mm")
-    center = (0.0, 0.0, 0.0)
+    center: tuple[float, ...] = (0.0, 0.0, 0.0)
     if vertices_mm is not None:
         v = np.asarray(vertices_mm, dtype=float)
         center = tuple(float(x) for x in v.mean(axis=0))

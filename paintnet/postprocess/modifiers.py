@@ -20,6 +20,7 @@ from functools import partial, reduce
 
 import numpy as np
 
+from paintnet.geometry.poses import unit_rows
 from paintnet.program import Program
 
 log = logging.getLogger(__name__)
@@ -30,11 +31,6 @@ Modifier = Callable[[Program], Program]
 def compose(*steps: Modifier) -> Modifier:
     """Apply ``steps`` left to right."""
     return lambda program: reduce(lambda p, f: f(p), steps, program)
-
-
-def _unit(d: np.ndarray) -> np.ndarray:
-    n = np.linalg.norm(d, axis=-1, keepdims=True)
-    return d / np.where(n > 1e-12, n, 1.0)
 
 
 def _rebuild(strokes: list[np.ndarray], ids: list[int]) -> Program:
@@ -71,7 +67,7 @@ def resample_stroke(stroke: np.ndarray, spacing_mm: float) -> np.ndarray:
     # Repeated arc-length values (standing still) are fine for interp once made increasing.
     keep = np.concatenate([[True], np.diff(s) > 0])
     out = np.stack([np.interp(t, s[keep], stroke[keep, i]) for i in range(6)], axis=1)
-    out[:, 3:6] = _unit(out[:, 3:6])
+    out[:, 3:6] = unit_rows(out[:, 3:6])
     return out
 
 
@@ -102,7 +98,7 @@ def smooth_strokes(program: Program, sigma_poses: float = 2.0, keep_ends: bool =
         sm = gaussian_filter1d(s, sigma_poses, axis=0, mode="nearest")
         if keep_ends:
             sm[[0, -1]] = s[[0, -1]]
-        sm[:, 3:6] = _unit(sm[:, 3:6])
+        sm[:, 3:6] = unit_rows(sm[:, 3:6])
         out.append(sm)
     return _rebuild(out, [int(i) for i in program.stroke_ids])
 

@@ -1,8 +1,9 @@
 """An open spray-painting simulator and the paint coverage (PC) metric.
 
 The paper's coverage numbers come from a proprietary simulator; this one is open, physically
-grounded (ANCHORS.md §2) and fast, so any program — learned, expert or from a raster planner —
-can be scored on any part. It is an approximation: its numbers are not the paper's.
+grounded ([Balkan-Arikan], [Conner] in docs/REFERENCES.md) and fast, so any program — learned,
+expert or from a raster planner — can be scored on any part. It is an approximation: its numbers are
+not the paper's.
 
 Model. A conic gun with its nozzle ``standoff_mm`` behind each deposit point sprays a radial
 flux footprint (beta by default, Gaussian optional) that is transferred to each surface point by

@@ -1,6 +1,6 @@
 """Coverage metrics: PaintNet's paint coverage (PC) and absolute film metrics.
 
-PC (paper §V, reference §5.3). Per part: ``thr`` = the ``percentile``-th (10th) percentile of the
+PC (paper §V). Per part: ``thr`` = the ``percentile``-th (10th) percentile of the
 *non-zero* reference film; the covered reference set is the points with reference film ≥ thr; PC
 is the share of that set whose predicted film is also ≥ thr. It is relative to the expert and
 independent of the flux scale. ``pc_percent`` counts vertices as the paper does;

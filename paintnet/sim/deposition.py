@@ -1,12 +1,12 @@
 """The deposition model: planar flux footprint and its transfer onto a surface point.
 
-Footprint (ANCHORS.md §2.1). On the plane perpendicular to the spray axis at ``standoff_mm`` from
-the nozzle, paint arrives at a rate ``f_p(r)`` (µm/s) that depends only on the distance ``r`` from
-the axis: beta ``peak·(1 - r²/R²)^(β-1)`` or truncated Gaussian ``peak·exp(-r²/2σ²)``, zero for
-``r > R``.
+Footprint ([Balkan-Arikan] in docs/REFERENCES.md). On the plane perpendicular to the spray axis at
+``standoff_mm`` from the nozzle, paint arrives at a rate ``f_p(r)`` (µm/s) that depends only on the
+distance ``r`` from the axis: beta ``peak·(1 - r²/R²)^(β-1)`` or truncated Gaussian
+``peak·exp(-r²/2σ²)``, zero for ``r > R``.
 
-Transfer (ANCHORS.md §2.2). For nozzle ``g = p - h·d``, surface point ``q`` with unit normal
-``n``: ``v = q - g``, distance ``s = |v|``, ``u = v/s``, ``cos β = u·d`` (off-axis angle),
+Transfer ([Conner] in docs/REFERENCES.md). For nozzle ``g = p - h·d``, surface point ``q`` with unit
+normal ``n``: ``v = q - g``, distance ``s = |v|``, ``u = v/s``, ``cos β = u·d`` (off-axis angle),
 ``cos γ = -u·n`` (incidence). ``q`` projects along its ray onto the standoff plane at radius
 ``r = h·tan β``, and flux conservation through the ray's solid angle gives
 

@@ -1,10 +1,10 @@
 """Spray gun and evaluation parameters of the open paint simulator, as one frozen dataclass.
 
-Defaults describe an HVLP-like conic gun (ANCHORS.md §2): nozzle ``standoff_mm`` = 120 mm behind
-the deposit point, a 100 mm footprint radius on the plane at standoff (half-angle ≈ 39.8°), a beta
-profile with β = 2 (parabolic) and a gun speed of 400 mm/s, all taken from
-:mod:`paintnet.conventions` so that the synthetic expert, the raster planner and the simulator
-agree.
+Defaults describe an HVLP-like conic gun ([spray practice] in docs/REFERENCES.md): nozzle
+``standoff_mm`` = 120 mm behind the deposit point, a 100 mm footprint radius on the plane at
+standoff (half-angle ≈ 39.8°), a beta profile with β = 2 (parabolic) and a gun speed of 400 mm/s,
+all taken from :mod:`paintnet.conventions` so that the synthetic expert, the raster planner and the
+simulator agree.
 
 Flux scale. ``peak_rate_um_s`` is the film growth rate at the footprint centre on a plate held
 perpendicular at standoff. For the beta profile one straight pass at speed ``v`` leaves a peak

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from paintnet.errors import InputError
+from paintnet.geometry.poses import unit_rows
 from paintnet.program import Program, Timing
 from paintnet.sim.params import SprayParams
 
@@ -49,11 +50,6 @@ def segments_program(segments: np.ndarray, num_segments: int | None = None) -> P
         raise ValueError(f"segments must be (S, L, 6), got {seg.shape}")
     n = len(seg) if num_segments is None else int(num_segments)
     return Program.from_strokes(list(seg[:n]))
-
-
-def _unit(d: np.ndarray) -> np.ndarray:
-    n = np.linalg.norm(d, axis=-1, keepdims=True)
-    return d / np.where(n > 0, n, 1.0)
 
 
 def _interval_at(cum: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -84,7 +80,7 @@ def gun_samples(
         raise InputError("program has NaN or infinite pose values")
     if (np.linalg.norm(poses[:, 3:], axis=1) < 1e-9).any():
         raise InputError("program has poses with a zero spray direction")
-    pts, dirs = poses[:, :3], _unit(poses[:, 3:])
+    pts, dirs = poses[:, :3], unit_rows(poses[:, 3:])
     si = program.stroke_index
     same = si[1:] == si[:-1]
     step_len = np.where(same, np.linalg.norm(np.diff(pts, axis=0), axis=1), 0.0)
@@ -114,7 +110,7 @@ def gun_samples(
         bad = np.linalg.norm(mid, axis=1) < 1e-9
         mid[bad] = dirs[pause[bad]]
         out_p.append(pts[pause])
-        out_d.append(_unit(mid))
+        out_d.append(unit_rows(mid))
         out_t.append(dur[pause])
     if moving.any():
         L = length[moving]
@@ -131,7 +127,7 @@ def gun_samples(
         bad = np.linalg.norm(d, axis=1) < 1e-9  # antipodal neighbours: keep the earlier one
         d[bad] = dirs[j[bad]]
         out_p.append(p)
-        out_d.append(_unit(d))
+        out_d.append(unit_rows(d))
         # Each sample holds the time the timing spends on its arc-length cell: the travel time
         # T(s) is piecewise linear in arc length (pose times at the pose arc lengths), so a
         # stroke whose pose spacing varies under per-pose timing keeps every interval's time

@@ -9,7 +9,8 @@
   (``reference_thickness*.npy`` likewise when a reference was simulated).
 * ``coverage.ply``: the evaluation mesh (its first vertices are the file's) with a float vertex
   property ``thickness_um`` and an RGB colour: grey = no paint, green (thin) → yellow (thick).
-* ``coverage.png``: the part from four views in the same colours (matplotlib, Agg, lazily).
+* ``coverage.png``: the part from four views in the same colours
+  (:func:`paintnet.viz.film.render_film_png`; matplotlib, lazily).
 
 Every file is written atomically.
 """
@@ -24,14 +25,13 @@ from typing import Any
 
 import numpy as np
 
-from paintnet.io.atomic import atomic_open, atomic_save_npy, atomic_write_bytes, atomic_write_text
+from paintnet.io.atomic import atomic_save_npy, atomic_write_bytes, atomic_write_text
+from paintnet.viz.film import film_colors, film_scale_um, render_film_png
 
 log = logging.getLogger(__name__)
 
-GREEN = np.array([0.0, 0.5, 0.0])
-YELLOW = np.array([1.0, 0.92, 0.0])
-GREY = np.array([0.62, 0.62, 0.62])
-MAX_PLOT_FACES = 30_000
+REPORT_FACES = 30_000
+"""``coverage.png`` draws a coarser subdivision of the part beyond this many faces."""
 TIMING_KEYS = (
     "timing",
     "seconds_per_pose",
@@ -41,19 +41,6 @@ TIMING_KEYS = (
     "spray_time_s",
     "cycle_time_s",
 )
-
-
-def film_scale_um(film_um: np.ndarray) -> float:
-    """Colour scale top: the 99th percentile of the painted film (robust to hot spots)."""
-    painted = film_um[film_um > 1e-8]
-    return float(np.percentile(painted, 99)) if len(painted) else 1.0
-
-
-def film_colors(film_um: np.ndarray, vmax_um: float) -> np.ndarray:
-    """RGB in [0, 1]: grey where unpainted, green → yellow as film goes 0 → ``vmax_um``."""
-    s = np.clip(np.asarray(film_um) / max(vmax_um, 1e-12), 0.0, 1.0)[:, None]
-    rgb = GREEN + s * (YELLOW - GREEN)
-    return np.where((np.asarray(film_um) > 1e-8)[:, None], rgb, GREY)
 
 
 def _jsonable(x: Any) -> Any:
@@ -99,61 +86,6 @@ def ply_bytes(
         f"element face {len(faces)}\nproperty list uchar int vertex_indices\nend_header\n"
     )
     return header.encode("ascii") + va.tobytes() + fa.tobytes()
-
-
-def render_png(
-    path: Path, vertices: np.ndarray, faces: np.ndarray, film_um: np.ndarray, title: str
-) -> None:
-    """Four views of the part coloured by face film (mean of its vertices)."""
-    import matplotlib  # noqa: TID251 - optional, imported lazily
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: TID251
-    from matplotlib.colors import LinearSegmentedColormap, Normalize  # noqa: TID251
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
-
-    vmax = film_scale_um(film_um)
-    face_film = film_um[faces].mean(axis=1)
-    colors = film_colors(face_film, vmax)
-    tris = vertices[faces]
-    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
-    fig = plt.figure(figsize=(12, 9), dpi=90)
-    views = [(30, -60), (30, 120), (90, -90), (-30, 30)]
-    normals = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
-    closed = _is_closed(faces)
-    for k, (elev, azim) in enumerate(views):
-        ax = fig.add_subplot(2, 2, k + 1, projection="3d")
-        # matplotlib sorts polygons only roughly; on a closed surface drop the faces turned away
-        e, a = np.radians(elev), np.radians(azim)
-        eye = np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
-        keep = normals @ eye > 0 if closed else np.ones(len(tris), dtype=bool)
-        ax.add_collection3d(
-            # edges in the face colour hide the anti-aliasing seams between small triangles
-            Poly3DCollection(
-                tris[keep], facecolors=colors[keep], edgecolors=colors[keep], linewidths=0.3
-            )
-        )
-        ax.set_xlim(lo[0], hi[0])
-        ax.set_ylim(lo[1], hi[1])
-        ax.set_zlim(lo[2], hi[2])
-        ax.set_box_aspect(np.maximum(hi - lo, 1e-6 * max(float((hi - lo).max()), 1.0)))
-        ax.view_init(elev=elev, azim=azim)
-        ax.set_title(f"elev {elev}°, azim {azim}°", fontsize=9)
-        ax.set_axis_off()
-    cmap = LinearSegmentedColormap.from_list("film", [GREEN, YELLOW])
-    sm = plt.cm.ScalarMappable(norm=Normalize(0, vmax), cmap=cmap)
-    fig.colorbar(sm, ax=fig.axes, shrink=0.6, label="film thickness (µm); grey: unpainted")
-    fig.suptitle(title, fontsize=11)
-    with atomic_open(path, "wb") as f:
-        fig.savefig(f, format="png")
-    plt.close(fig)
-
-
-def _is_closed(faces: np.ndarray) -> bool:
-    """Every edge shared by exactly two faces, in opposite directions (consistently oriented)."""
-    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    fwd = {tuple(x) for x in e.tolist()}
-    return len(fwd) == len(e) and all((b, a) in fwd for a, b in fwd)
 
 
 def write_report(
@@ -218,7 +150,7 @@ def write_report(
         title = f"mean film {report['mean_film_um'] or 0:.1f} µm" + (
             f", PC {pc:.1f} %" if pc is not None else ""
         )
-        render_png(out / "coverage.png", v, f, t, title)
+        render_film_png(out / "coverage.png", v, f, t, title)
     atomic_write_text(out / "report.json", json.dumps(report, indent=2) + "\n")
     return report
 
@@ -234,14 +166,14 @@ def _plot_mesh(surface: Any, film_um: np.ndarray) -> tuple[np.ndarray, np.ndarra
     from scipy.spatial import cKDTree
 
     faces = surface.faces
-    if len(faces) <= MAX_PLOT_FACES:
+    if len(faces) <= REPORT_FACES:
         return surface.vertices, faces, film_um
     n0 = surface.num_original
     v0, f0 = surface.vertices[:n0], surface.original_faces
-    factor = 2.0 ** np.ceil(np.log2(np.sqrt(len(faces) / MAX_PLOT_FACES)))
+    factor = 2.0 ** np.ceil(np.log2(np.sqrt(len(faces) / REPORT_FACES)))
     while True:
         v, f = trimesh.remesh.subdivide_to_size(v0, f0, surface.max_edge_mm * factor, max_iter=40)
-        if len(f) <= MAX_PLOT_FACES or len(f) <= len(f0):
+        if len(f) <= REPORT_FACES or len(f) <= len(f0):
             break
         factor *= 2
     _, nearest = cKDTree(surface.vertices).query(v)

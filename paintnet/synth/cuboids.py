@@ -20,7 +20,7 @@ MAX_CELL_MM = 150.0
 
 def box_faces(
     w: float, d: float, h: float
-) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, float, float]]:
+) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, float, float, np.ndarray]]:
     """The six faces of ``[0,w]x[0,d]x[0,h]`` as (origin, u, v, Lu, Lv, outward normal)."""
     ex, ey, ez = np.eye(3)
     o = np.zeros(3)

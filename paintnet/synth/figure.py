@@ -13,13 +13,12 @@ def render_overview(
     out_png: str | Path, seed: int = 0, indices: tuple[int, ...] = (0, 1), dpi: int = 70
 ) -> None:
     """Grid of parts (rows: ``indices``; columns: categories), each stroke in its own colour."""
-    import matplotlib  # noqa: TID251 - optional dependency, imported lazily
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: TID251
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     from paintnet.synth.generate import generate_sample
+    from paintnet.viz.png import pyplot
+
+    plt = pyplot()
 
     fig = plt.figure(figsize=(3.2 * len(CATEGORIES), 3.0 * len(indices)))
     cmap = plt.get_cmap("tab10")

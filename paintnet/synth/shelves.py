@@ -97,14 +97,14 @@ def build(rng: np.random.Generator) -> SynthPart:
     rows = len(cells)
     h_cell = (height - (rows + 1) * t) / rows
     z_panels = [k * (h_cell + t) for k in range(rows + 1)]  # lower faces of horizontal panels
-    xs, zs = {0.0, t, width - t, width}, set()
+    x_cuts: set[float] = {0.0, t, width - t, width}
     dividers = []  # per row: lower x of each divider
     for k, c in enumerate(cells):
         w_cell = (width - (c + 1) * t) / c
         dividers.append([t + j * (w_cell + t) + w_cell for j in range(c - 1)])
-        xs.update(v for x in dividers[k] for v in (x, x + t))
-    zs.update(v for z in z_panels for v in (z, z + t))
-    xs, zs = np.array(sorted(xs)), np.array(sorted(zs))
+        x_cuts.update(v for x in dividers[k] for v in (x, x + t))
+    z_cuts = {v for z in z_panels for v in (z, z + t)}
+    xs, zs = np.array(sorted(x_cuts)), np.array(sorted(z_cuts))
     ys = np.array([0.0, depth - tb, depth])
     xc, zc = 0.5 * (xs[1:] + xs[:-1]), 0.5 * (zs[1:] + zs[:-1])
     occ = np.ones((len(xc), 2, len(zc)), bool)

@@ -168,8 +168,9 @@ _PAPER_COMMON: dict[str, Any] = {
 }
 
 PRESETS: dict[str, dict[str, Any]] = {
-    # The paper's per-category runs (§VI-A; reference §7.1). The authors' configs say 1250 epochs,
-    # the paper 1200: we follow the paper, with the configs' StepLR period of 400 epochs.
+    # The paper's per-category runs (§VI-A; [PaintNet-code] in docs/REFERENCES.md). The authors'
+    # configs say 1250 epochs, the paper 1200: we follow the paper, with the configs' StepLR period
+    # of 400 epochs.
     "paper-cuboids": {**_PAPER_COMMON, "categories": ("cuboids",), "traj_points": 2000},
     "paper-windows": {**_PAPER_COMMON, "categories": ("windows",), "traj_points": 500},
     "paper-shelves": {**_PAPER_COMMON, "categories": ("shelves",), "traj_points": 4000},

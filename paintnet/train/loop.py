@@ -299,8 +299,8 @@ def _fit(t: _Trainer, progress: bool, resumed: bool) -> dict[str, Any]:
     if metrics is not None:
         metrics.truncate_after(t.epoch)
     bar = _progress_bar(cfg.epochs, t.epoch) if progress and main else None
-    sampler = torch.utils.data.DistributedSampler(
-        range(len(t.train_set)),
+    sampler: torch.utils.data.DistributedSampler[int] = torch.utils.data.DistributedSampler(
+        range(len(t.train_set)),  # type: ignore[arg-type]  # any sized sequence of indices
         num_replicas=t.info.world_size,
         rank=t.info.rank,
         shuffle=True,
@@ -379,7 +379,11 @@ def _validate_and_save(t: _Trainer) -> dict[str, float]:
     if improved:
         t.best = {"epoch": t.epoch, "metric": float(metric)}
     if t.info.is_main:
-        common = {"model": t.model.state_dict(), "config": t.cfg.to_dict(), "epoch": t.epoch}
+        common: dict[str, Any] = {
+            "model": t.model.state_dict(),
+            "config": t.cfg.to_dict(),
+            "epoch": t.epoch,
+        }
         if improved:
             ckpt.save_checkpoint(
                 t.run_dir / ckpt.BEST,

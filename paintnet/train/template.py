@@ -91,7 +91,7 @@ def init_head_from_template(
 
 def apply_head_init(model: nn.Module, items: Sequence[dict[str, Any]], seed: int) -> str | None:
     """Template-initialise ``model``'s segment head from training ``items``; returns the name."""
-    head = getattr(model, "head", None)
+    head: Any = getattr(model, "head", None)
     out = getattr(head, "out", None)
     if not isinstance(out, nn.Linear) or getattr(head, "poses_per_item", 0) < 1:
         raise ValueError("template initialisation needs a segment head with an 'out' layer")

@@ -11,6 +11,7 @@ from __future__ import annotations
 import colorsys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -32,17 +33,21 @@ def stroke_colours(n: int) -> np.ndarray:
     return np.array([colorsys.hsv_to_rgb((k * 0.618033988749895) % 1, 0.85, 0.9) for k in range(n)])
 
 
-def _pyplot():
-    import matplotlib  # noqa: TID251 - optional dependency, imported lazily
+def pyplot() -> Any:
+    """matplotlib's pyplot on the headless Agg backend, imported on first use (``viz`` extra).
+
+    paintnet imports matplotlib only inside :mod:`paintnet.viz` (ruff's TID251 ban elsewhere).
+    """
+    import matplotlib  # optional dependency, imported lazily
 
     matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt  # noqa: TID251
+    import matplotlib.pyplot as plt
 
     return plt
 
 
 def draw_program(
-    ax,  # noqa: ANN001 - a matplotlib 3-D Axes
+    ax,  # a matplotlib 3-D Axes
     program: Program,
     vertices: np.ndarray | None = None,
     faces: np.ndarray | None = None,
@@ -67,7 +72,7 @@ def draw_program(
         n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
         shade = 0.4 + 0.6 * np.abs(n @ eye)
         if th is not None:
-            import matplotlib  # noqa: TID251
+            import matplotlib
 
             base = matplotlib.colormaps["viridis"](th[f].mean(axis=1) / max(th.max(), 1e-12))[:, :3]
         else:
@@ -138,7 +143,7 @@ def render_panels(
     """A grid PNG: one row per panel ``(caption, program, thickness)``, one column per view."""
     import io
 
-    plt = _pyplot()
+    plt = pyplot()
     import textwrap
 
     rows, cols = len(panels), len(views)

@@ -30,10 +30,10 @@ VIEWS = (("iso", 30.0, -60.0), ("front", 0.0, -90.0), ("top", 90.0, -90.0))
 def render_reach_png(
     path: str | Path,
     program: Program,
-    status: Sequence[str],
+    status: Sequence[str] | np.ndarray,
     vertices: np.ndarray | None = None,
     faces: np.ndarray | None = None,
-    bases_mm: np.ndarray | None = None,
+    bases_mm: np.ndarray | Sequence[np.ndarray] | None = None,
     title: str = "",
     max_faces: int = 4000,
 ) -> Path:
@@ -44,7 +44,7 @@ def render_reach_png(
     import matplotlib.pyplot as plt
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    status = np.asarray(status)
+    labels = np.asarray(status)
     pts = [program.poses[:, :3]]
     tri = None
     if vertices is not None and faces is not None and len(faces):
@@ -67,7 +67,7 @@ def render_reach_png(
                     Poly3DCollection(tri, facecolors="#c8cad0", edgecolors="none", alpha=0.35)
                 )
             for s, colour in STATUS_COLOURS.items():
-                m = status == s
+                m = labels == s
                 if m.any():
                     label = f"{s} ({int(m.sum())})" if c == 0 else None
                     p = program.poses[m, :3]

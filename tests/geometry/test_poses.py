@@ -12,7 +12,7 @@ from paintnet.geometry.poses import (
 
 
 def _closed_form(a, b, c):
-    """The closed form of reference §1.2, written out term by term."""
+    """The closed form of the PaintNet file convention, written out term by term."""
     return np.stack(
         [
             np.cos(c) * np.cos(b),

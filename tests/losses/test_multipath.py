@@ -4,7 +4,7 @@ import numpy as np
 import torch
 
 from paintnet.losses import multipath_loss, segment_chamfer, strokes_to_fixed
-from paintnet.losses.multipath import resample_stroke, strokes_to_fixed_batch
+from paintnet.losses.multipath import resample_to_count, strokes_to_fixed_batch
 
 
 def _stroke(n, x0, w=0.25):
@@ -15,12 +15,12 @@ def _stroke(n, x0, w=0.25):
 
 def test_resample_equal_arc_length_keeps_ends_and_direction_length():
     s = _stroke(17, 0.0)
-    r = resample_stroke(s, 40)
+    r = resample_to_count(s, 40)
     np.testing.assert_allclose(r[[0, -1]], s[[0, -1]], atol=1e-12)
     steps = np.linalg.norm(np.diff(r[:, :3], axis=0), axis=1)
     assert steps.std() / steps.mean() < 0.05  # equal spacing on the polyline (up to chords)
     np.testing.assert_allclose(np.linalg.norm(r[:, 3:], axis=1), 0.25, rtol=1e-9)
-    assert np.allclose(resample_stroke(s[:1], 5), s[:1])
+    assert np.allclose(resample_to_count(s[:1], 5), s[:1])
 
 
 def test_strokes_to_fixed_pads_and_keeps_longest():
@@ -32,8 +32,8 @@ def test_strokes_to_fixed_pads_and_keeps_longest():
     assert out.shape == (4, 8, 6) and n == 3 and not out[3].any()
     out2, n2 = strokes_to_fixed(poses, idx, 2, 8)
     assert n2 == 2
-    np.testing.assert_allclose(out2[0], resample_stroke(strokes[0], 8), atol=1e-6)
-    np.testing.assert_allclose(out2[1], resample_stroke(strokes[2], 8), atol=1e-6)
+    np.testing.assert_allclose(out2[0], resample_to_count(strokes[0], 8), atol=1e-6)
+    np.testing.assert_allclose(out2[1], resample_to_count(strokes[2], 8), atol=1e-6)
     batch, counts = strokes_to_fixed_batch([(poses, idx), (poses[:10], idx[:10])], 3, 8)
     assert batch.shape == (2, 3, 8, 6) and counts.tolist() == [3, 1]
 

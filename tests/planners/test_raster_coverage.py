@@ -3,13 +3,11 @@ inside of a shelf, and six sides beat noether's single mesh normal on a closed p
 
 from __future__ import annotations
 
-import pytest
 import trimesh
 
+from paintnet import sim
 from paintnet.planners import RasterConfig, plan_raster
 from tests.planners.parts import open_shelf
-
-sim = pytest.importorskip("paintnet.sim")
 
 
 def _metrics(mesh, cfg=None):

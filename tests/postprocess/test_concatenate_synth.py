@@ -15,14 +15,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from paintnet import synth
 from paintnet.conventions import PAPER_SCALE_FACTORS_MM
 from paintnet.data.preprocess import resample_time_uniform
 from paintnet.data.segments import make_segments
 from paintnet.geometry.normalize import make_normalization
 from paintnet.postprocess.concatenate import join_segment_chains, link_costs, link_features
 from tests.postprocess.synthetic_strokes import covered_strokes
-
-synth = pytest.importorskip("paintnet.synth")
 
 TRAJ_POINTS = {"cuboids": 2000, "windows": 500, "shelves": 4000, "containers": 1000}
 SCALE = {

@@ -5,14 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from paintnet import synth
 from paintnet.conventions import PAPER_SCALE_FACTORS_MM
 from paintnet.data.preprocess import resample_time_uniform
 from paintnet.data.segments import make_segments
 from paintnet.geometry.normalize import make_normalization
 from paintnet.postprocess.masks import assign_paths, join_by_masks, merge_path, order_path
 from tests.postprocess.synthetic_strokes import covered_strokes
-
-synth = pytest.importorskip("paintnet.synth")
 
 
 def _cuboid_segments(index: int):
