@@ -190,7 +190,7 @@ def solve_speeds(
     return np.where(off, 0.0, np.clip(u, lo, hi))
 
 
-def _dilate(surface, mask: np.ndarray, within: np.ndarray, radius_mm: float) -> np.ndarray:  # noqa: ANN001
+def _dilate(surface, mask: np.ndarray, within: np.ndarray, radius_mm: float) -> np.ndarray:
     from scipy.spatial import cKDTree
 
     if not mask.any() or radius_mm <= 0:
@@ -294,7 +294,7 @@ def complete_coverage(
     )
 
 
-def _program(strokes: list[np.ndarray]):  # noqa: ANN202
+def _program(strokes: list[np.ndarray]):
     from paintnet.program import Program
 
     return Program.from_strokes(strokes) if strokes else Program.empty()
