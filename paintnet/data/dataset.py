@@ -12,6 +12,7 @@ import hashlib
 import json
 import logging
 import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -239,34 +240,93 @@ class PaintNetDataset:
             mesh, program, self.cfg, self.scale_mm, sample_seed(self.cfg.seed, sp.name)
         )
 
-    def __getitem__(self, i: int) -> dict[str, Any]:
-        if i in self._memory:
-            return self._memory[i]
+    def _cache_path(self, sp: SamplePaths) -> Path | None:
+        return self.cache_dir / f"{self._cache_key(sp)}.npz" if self.use_cache else None
+
+    @staticmethod
+    def _read_cache(path: Path | None) -> dict[str, Any] | None:
+        if path is None or not path.is_file():
+            return None
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                item = {k: z[k] for k in z.files if k != "normalization_json"}
+                item["normalization"] = json.loads(str(z["normalization_json"]))
+                return item
+        except (OSError, ValueError, KeyError):
+            log.warning("ignoring unreadable cache file %s", path)
+            return None
+
+    def _store(self, i: int, item: dict[str, Any], path: Path | None) -> dict[str, Any]:
+        if path is not None:
+            arrays = {k: v for k, v in item.items() if k != "normalization"}
+            with atomic_open(path, "wb") as f:
+                np.savez(f, normalization_json=json.dumps(item["normalization"]), **arrays)
         sp = self.samples[i]
-        item: dict[str, Any] | None = None
-        path = None
-        if self.use_cache:
-            path = self.cache_dir / f"{self._cache_key(sp)}.npz"
-            if path.is_file():
-                try:
-                    with np.load(path, allow_pickle=False) as z:
-                        item = {k: z[k] for k in z.files if k != "normalization_json"}
-                        item["normalization"] = json.loads(str(z["normalization_json"]))
-                except (OSError, ValueError, KeyError):
-                    log.warning("ignoring unreadable cache file %s", path)
-                    item = None
-        if item is None:
-            item = self._load(sp)
-            if path is not None:
-                arrays = {k: v for k, v in item.items() if k != "normalization"}
-                with atomic_open(path, "wb") as f:
-                    np.savez(f, normalization_json=json.dumps(item["normalization"]), **arrays)
         item = {**item, "name": sp.name, "category": sp.category, "index": i}
         self._memory[i] = item
         return item
 
+    def __getitem__(self, i: int) -> dict[str, Any]:
+        if i in self._memory:
+            return self._memory[i]
+        sp = self.samples[i]
+        path = self._cache_path(sp)
+        item = self._read_cache(path)
+        if item is not None:
+            return self._store(i, item, None)
+        return self._store(i, self._load(sp), path)
+
+    def prefetch(
+        self,
+        indices: list[int] | None = None,
+        workers: int = 1,
+        progress: Callable[[int], None] | None = None,
+    ) -> None:
+        """Preprocess the samples not yet in memory or in the cache in ``workers`` processes
+        (the slow step on a first run: Poisson-disk sampling and reading the trajectory text,
+        ~0.3–0.5 s per part on one core); items are the same as :meth:`__getitem__`'s.
+        ``progress(1)`` is called per sample preprocessed."""
+        todo, jobs = [], []
+        for i in range(len(self)) if indices is None else indices:
+            if i in self._memory:
+                continue
+            sp = self.samples[i]
+            path = self._cache_path(sp)
+            item = self._read_cache(path)
+            if item is not None:
+                self._store(i, item, None)
+                continue
+            todo.append((i, path))
+            jobs.append((str(sp.mesh), str(sp.trajectory), self.cfg, self.scale_mm, sp.name))
+        if not jobs:
+            return
+        if workers <= 1 or len(jobs) < 2:
+            results = map(_preprocess_job, jobs)
+        else:
+            import multiprocessing as mp
+
+            pool = mp.get_context("spawn").Pool(min(int(workers), len(jobs)))
+            results = pool.imap(_preprocess_job, jobs, chunksize=8)
+        try:
+            for (i, path), item in zip(todo, results, strict=True):
+                self._store(i, item, path)
+                if progress is not None:
+                    progress(1)
+        finally:
+            if workers > 1 and len(jobs) >= 2:
+                pool.close()
+                pool.join()
+
     def normalization(self, i: int) -> Normalization:
         return Normalization.from_dict(self[i]["normalization"])
+
+
+def _preprocess_job(job: tuple[str, str, PreprocessConfig, float | None, str]) -> dict[str, Any]:
+    """One sample's preprocessing from its files (a process-pool task of ``prefetch``)."""
+    mesh_path, traj_path, cfg, scale_mm, name = job
+    mesh = load_mesh(Path(mesh_path), check_scale=False)
+    program = read_trajectory(Path(traj_path))
+    return preprocess_sample(mesh, program, cfg, scale_mm, sample_seed(cfg.seed, name))
 
 
 def collate_samples(items: list[dict[str, Any]]) -> dict[str, Any]:

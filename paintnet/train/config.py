@@ -75,6 +75,21 @@ class TrainConfig:
     program (:mod:`paintnet.train.template`); ignored when fine-tuning (``init_from``)."""
     num_threads: int = setting(0, low=0)
     """torch intra-op threads (0: torch's default)."""
+    time_budget_min: float | None = setting(None, low=0, low_open=True)
+    """Wall-clock budget of the whole run in minutes (data loading included); when set, the
+    LR follows a cosine over the budget and the run stops cleanly after the last epoch that
+    fits, ``epochs`` being an upper bound (:mod:`paintnet.train.budget`)."""
+    data_workers: int = setting(2, low=1)
+    """Processes preprocessing the samples missing from the cache when a run starts."""
+    aug_rotate_deg: float = setting(0.0, low=0)
+    """Augmentation: rotate each training sample about the vertical (z) axis by an angle
+    uniform in ±this (180: any angle); cloud, poses and segments together
+    (:mod:`paintnet.train.augment`)."""
+    aug_mirror: bool = False
+    """Augmentation: mirror half of the training samples (x → −x), reversing every segment's
+    pose order so that strokes keep the expert's handedness."""
+    aug_scale: float = setting(0.0, low=0)
+    """Augmentation: scale positions by a factor uniform in 1 ± this (directions unchanged)."""
 
     def __post_init__(self) -> None:
         if isinstance(self.data, dict):
@@ -84,6 +99,10 @@ class TrainConfig:
         object.__setattr__(self, "categories", tuple(self.categories))
         if not self.categories:
             raise InputError("at least one category is needed")
+        if self.time_budget_min is not None and not self.time_budget_min > 0:
+            raise InputError(f"time_budget_min must be > 0, got {self.time_budget_min}")
+        if not 0.0 <= self.aug_scale < 0.5 or not 0.0 <= self.aug_rotate_deg <= 180.0:
+            raise InputError("aug_scale must be in [0, 0.5) and aug_rotate_deg in [0, 180]")
         for name in ("epochs", "batch_size", "lr_step_size", "eval_every"):
             if int(getattr(self, name)) < 1:
                 raise InputError(f"{name} must be >= 1, got {getattr(self, name)}")
@@ -194,6 +213,27 @@ PRESETS: dict[str, dict[str, Any]] = {
         "lr": 2e-3,
         "alpha": 0.5,
         "eval_every": 10,
+        "head_init": "template",
+        "precision": "fp32",
+    },
+    # 30 minutes of wall clock on 2 CPU cores, on ~1000 generated parts (docs/TRAINING.md): the
+    # quick model and data, trained against a time budget (cosine LR over the budget, as many
+    # epochs as fit), validating every 2 epochs on 5 % of train.
+    "cpu": {
+        "pc_points": 2048,
+        "traj_points": 1000,
+        "lambda_points": 4,
+        "overlap": 1,
+        "normalization": "per-dataset",
+        "encoder": "small",
+        "hidden": (512, 512),
+        "epochs": 10000,
+        "time_budget_min": 30.0,
+        "batch_size": 8,
+        "lr": 2e-3,
+        "alpha": 0.5,
+        "eval_every": 2,
+        "val_fraction": 0.05,
         "head_init": "template",
         "precision": "fp32",
     },

@@ -98,6 +98,7 @@ def build_sample_sets(
     """Load the train and validation samples of ``splits`` (preprocessed with ``cfg.data``)."""
     ds = PaintNetDataset(root, list(cfg.categories), "train", cfg.data, cfg.dataset_scale_mm)
     where = {f"{sp.category}/{sp.name}": i for i, sp in enumerate(ds.samples)}
+    ds.prefetch([where[k] for k in splits.train + splits.val], workers=cfg.data_workers)
     tr = load_samples(ds, [where[k] for k in splits.train], cfg.model)
     va = load_samples(ds, [where[k] for k in splits.val], cfg.model)
     for samples in (tr, va):

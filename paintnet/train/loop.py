@@ -49,6 +49,8 @@ from paintnet.runtime import (
     set_rng_state,
 )
 from paintnet.train import checkpoint as ckpt
+from paintnet.train.augment import augment_batch
+from paintnet.train.budget import Budget
 from paintnet.train.config import TrainConfig, config_summary
 from paintnet.train.data import RunSplits, build_sample_sets, make_splits
 from paintnet.train.distributed import (
@@ -171,6 +173,9 @@ class _Trainer:
     epoch: int = 0
     step: int = 0
     best: dict[str, Any] = field(default_factory=lambda: {"epoch": None, "metric": math.inf})
+    budget: Budget | None = None
+    """Set with ``time_budget_min`` (:mod:`paintnet.train.budget`)."""
+    stopped_by_budget: bool = False
 
     def __post_init__(self) -> None:
         self.net = self.model
@@ -192,6 +197,10 @@ def _run(
     device = resolve_device(cfg.device)
     precision = resolve_precision(cfg.precision, device)
     info = init_distributed(device)
+    budget = None
+    if cfg.time_budget_min is not None:  # the clock starts before the data is loaded
+        used = float(state["extra"].get("budget_used_s", 0.0)) if state is not None else 0.0
+        budget = Budget(60.0 * cfg.time_budget_min, used_before_s=used)
     try:
         cfg, splits, train_set, val_set = _load_data(cfg, root, run_dir, state)
         log.info(
@@ -209,6 +218,7 @@ def _run(
         t = _Trainer(
             cfg, root, run_dir, device, precision, info, train_set, val_set, model, opt, sched
         )
+        t.budget = budget
         if state is not None:
             _restore(t, state)
         if info.is_main:
@@ -308,12 +318,25 @@ def _fit(t: _Trainer, progress: bool, resumed: bool) -> dict[str, Any]:
         drop_last=True,
     )
     t0 = time.perf_counter()
+    if t.budget is not None:
+        t.budget.start_fit()
     while t.epoch < cfg.epochs:
         sampler.set_epoch(t.epoch)
+        if t.budget is not None:  # the LR follows the share of the budget used
+            for g in t.opt.param_groups:
+                g["lr"] = cfg.lr * t.budget.lr_factor()
         row = _train_epoch(t, list(sampler))
         t.epoch += 1
-        if t.epoch % cfg.eval_every == 0 or t.epoch == cfg.epochs:
+        if t.budget is not None:
+            t.budget.epoch_done()
+        last = t.epoch == cfg.epochs
+        if t.budget is not None and not _all_agree(t.budget.fits_another(), t.info):
+            last = t.stopped_by_budget = True
+        if t.epoch % cfg.eval_every == 0 or last:
+            tv = time.perf_counter()
             row.update(_validate_and_save(t))
+            if t.budget is not None:
+                t.budget.last_val_s = time.perf_counter() - tv
         row["seconds"] = time.perf_counter() - t0
         if metrics is not None:
             metrics.write(row)
@@ -324,6 +347,8 @@ def _fit(t: _Trainer, progress: bool, resumed: bool) -> dict[str, Any]:
                 val_pcd=f"{row['val_pcd']:.4g}" if "val_pcd" in row else "-",
             )
         barrier(t.info)
+        if t.stopped_by_budget:
+            break
     if bar is not None:
         bar.close()
     summary = _summary(t, time.perf_counter() - t0)
@@ -331,6 +356,13 @@ def _fit(t: _Trainer, progress: bool, resumed: bool) -> dict[str, Any]:
         metrics.close()
         _write_json(t.run_dir / "summary.json", summary)
     return summary
+
+
+def _all_agree(flag: bool, info: DistInfo) -> bool:
+    """``flag`` on every process (under DDP all ranks must stop at the same epoch)."""
+    if not info.enabled:
+        return flag
+    return bool(all_reduce_mean(torch.tensor([float(flag)], dtype=torch.float64), info)[0] == 1.0)
 
 
 def _progress_bar(total: int, initial: int) -> Any:
@@ -346,6 +378,14 @@ def _train_epoch(t: _Trainer, order: list[int]) -> dict[str, Any]:
     sums: dict[str, float] = {}
     for b in range(n_batches):
         batch = t.train_set.batch(order[b * t.per_rank : (b + 1) * t.per_rank], t.device)
+        batch = augment_batch(
+            batch,
+            rotate_deg=cfg.aug_rotate_deg,
+            mirror=cfg.aug_mirror,
+            scale=cfg.aug_scale,
+            seed=cfg.seed + 7919 * t.info.rank,
+            step=t.step,
+        )
         with autocast(t.device, t.precision):
             if cfg.model.kind == "masks":
                 pred = t.net(batch["points"], groups=batch["groups"], with_masks=True)
@@ -398,7 +438,11 @@ def _validate_and_save(t: _Trainer) -> dict[str, float]:
             optimizer=t.opt.state_dict(),
             scheduler=t.sched.state_dict(),
             step=t.step,
-            extra={"best": t.best, "data_root": str(t.root)},
+            extra={
+                "best": t.best,
+                "data_root": str(t.root),
+                "budget_used_s": t.budget.used() if t.budget is not None else 0.0,
+            },
         )
     return {"val_loss": val["loss"], "val_pcd": val["pcd"]}
 
@@ -416,6 +460,9 @@ def _summary(t: _Trainer, seconds: float) -> dict[str, Any]:
         "val_samples": len(t.val_set),
         "dataset_scale_mm": t.cfg.dataset_scale_mm,
         "seconds": seconds,
+        "time_budget_min": t.cfg.time_budget_min,
+        "stopped_by_budget": t.stopped_by_budget,
+        "budget_used_s": t.budget.used() if t.budget is not None else None,
     }
 
 

@@ -34,12 +34,19 @@ def _subsample(poses: np.ndarray, n: int) -> np.ndarray:
     return poses[np.round(np.linspace(0, len(poses) - 1, n)).astype(np.int64)]
 
 
-def medoid_index(pose_sets: Sequence[np.ndarray], max_poses: int = 256) -> int:
+def medoid_index(
+    pose_sets: Sequence[np.ndarray], max_poses: int = 256, max_programs: int = 128
+) -> int:
     """Index of the program with the smallest summed pose Chamfer to all the others.
 
     The Chamfer uses plain (not squared) distances, so one odd program does not pull the
-    choice towards itself: on a line of programs it picks the median one.
+    choice towards itself: on a line of programs it picks the median one. The cost is
+    quadratic in the number of programs, so beyond ``max_programs`` the medoid is taken among
+    ``max_programs`` evenly spaced ones (1000 parts would otherwise take ~15 min on one core).
     """
+    if len(pose_sets) > max_programs:
+        pick = np.round(np.linspace(0, len(pose_sets) - 1, max_programs)).astype(np.int64)
+        return int(pick[medoid_index([pose_sets[i] for i in pick], max_poses, max_programs)])
     sets = [_subsample(np.asarray(p, dtype=np.float64), max_poses) for p in pose_sets]
     n = len(sets)
     if n == 1:
