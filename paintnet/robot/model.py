@@ -152,8 +152,9 @@ class RobotModel:
     def reach_mm(self) -> float:
         """Largest distance of the nozzle from the first arm joint (sampled configurations;
         computed once)."""
-        if getattr(self, "_reach", None) is not None:
-            return self._reach
+        cached = getattr(self, "_reach", None)
+        if cached is not None:
+            return float(cached)
         rng = np.random.default_rng(0)
         arm = slice(1 if self.track_mm is not None else 0, self.nq)
         best = 0.0
