@@ -62,7 +62,7 @@ class PathMaskHead(nn.Module):
     """
 
     frequencies: torch.Tensor
-    """2π·2^k for the Fourier features of segment positions (a non-persistent buffer)."""
+    """π·2^k, k < FOURIER_OCTAVES, for the Fourier features of segment positions (not saved)."""
 
     def __init__(
         self,
