@@ -12,7 +12,7 @@ import hashlib
 import json
 import logging
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -300,6 +300,7 @@ class PaintNetDataset:
             jobs.append((str(sp.mesh), str(sp.trajectory), self.cfg, self.scale_mm, sp.name))
         if not jobs:
             return
+        results: Iterable[dict[str, Any]]
         if workers <= 1 or len(jobs) < 2:
             results = map(_preprocess_job, jobs)
         else:
