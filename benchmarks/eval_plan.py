@@ -69,15 +69,22 @@ def main() -> None:
 
     rows = []
     for cat in args.categories.split(","):
-        run = load_run(Path(args.runs) / cat)
+        run_dir = Path(args.runs) / cat
+        run = load_run(run_dir) if run_dir.exists() else None  # None: completion only
         for sp in list_samples(args.data, cat, "test")[: args.parts]:
             mesh = load_mesh(sp.mesh)
             expert = read_trajectory(sp.trajectory)
             et = Timing.per_pose(0.004)
-            norm = normalization_for(run.config, np.asarray(mesh.vertices))
+            if run is not None:
+                norm = normalization_for(run.config, np.asarray(mesh.vertices))
+            else:  # the per-dataset scale of a run is unknown: the part's own
+                from paintnet.geometry.normalize import make_normalization
+
+                norm = make_normalization(np.asarray(mesh.vertices), "per-mesh", None, 0.25)
             row = {"category": cat, "part": sp.name, "expert_spray_s": et.spray_time_s(expert)}
             t0 = time.perf_counter()
-            res = plan_part(mesh, run, sp.name, PlanConfig(), SprayParams(), None, expert, et)
+            cfg = PlanConfig(use_sketch=run is not None)
+            res = plan_part(mesh, run, sp.name, cfg, SprayParams(), None, expert, et)
             row["seconds"] = time.perf_counter() - t0
             row["stage_seconds"] = res.seconds
             for key in ("sketch", "final", "raster"):
@@ -94,9 +101,12 @@ def main() -> None:
             row["counts"] = res.info["strokes"]
             row["pcd_final"] = pcd(res.program, expert, norm, args.pcd_poses)
             row["pcd_raster"] = pcd(res.baseline, expert, norm, args.pcd_poses)
-            row["pcd_sketch"] = pcd(res.sketch, expert, norm, args.pcd_poses)
+            row["model"] = str(run_dir) if run is not None else None
+            row["pcd_sketch"] = (
+                pcd(res.sketch, expert, norm, args.pcd_poses) if res.sketch.num_strokes else None
+            )
             thr = res.metrics["final"]["pc_threshold_um"]
-            cfg_pc = PlanConfig(baseline=False)
+            cfg_pc = PlanConfig(baseline=False, use_sketch=run is not None)
             cfg_pc = replace(cfg_pc, complete=replace(cfg_pc.complete, target_film_um=thr))
             r2 = plan_part(mesh, run, sp.name, cfg_pc, SprayParams(), None, expert, et)
             m2 = r2.metrics["final"]
@@ -107,7 +117,7 @@ def main() -> None:
                 "film_cv": m2["film_cv"],
                 "cycle_time_s": m2["cycle_time_s"],
             }
-            if args.no_sketch_runs:
+            if args.no_sketch_runs and run is not None:
                 r3 = plan_part(
                     mesh, None, sp.name, PlanConfig(use_sketch=False, baseline=False),
                     SprayParams(), None, expert, et,
@@ -127,7 +137,7 @@ def main() -> None:
                 f"({r['film_cv']:.3f}), cycle {f['cycle_time_s']:.1f} s (raster "
                 f"{r['cycle_time_s']:.1f}, expert spray {row['expert_spray_s']:.1f}), PC@thr "
                 f"{row['at_pc_threshold']['pc_percent']:.1f} %, PCD {row['pcd_final']:.0f} "
-                f"(raster {row['pcd_raster']:.0f}, sketch {row['pcd_sketch']:.0f}) "
+                f"(raster {row['pcd_raster']:.0f}, sketch {row['pcd_sketch'] or 0:.0f}) "
                 f"[{row['seconds']:.0f} s]",
                 flush=True,
             )
