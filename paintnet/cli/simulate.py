@@ -40,8 +40,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     t.add_argument(
         "--reference-timing",
         choices=("constant-speed", "per-pose"),
-        help="how the --reference program runs (default: the same rule as the program; "
-        "per-pose uses --reference-seconds-per-pose)",
+        help="how the --reference program runs (default: the same rule as the program, per-pose "
+        "for a per-stroke-speed program; per-pose uses --reference-seconds-per-pose)",
     )
     t.add_argument(
         "--reference-seconds-per-pose",
@@ -102,14 +102,21 @@ def run(args: argparse.Namespace) -> int:
         read_timing(args.timing_from) if args.timing_from else None,
         params.gun_speed_mm_s,
     )
-    ref_rule = args.reference_timing or timing.rule
-    ref_timing = choose_timing(
-        ref_rule,
-        (args.reference_seconds_per_pose or SAMPLE_DT_S)
-        if ref_rule == "per-pose"
-        else args.reference_seconds_per_pose,
-        params.gun_speed_mm_s,
-    )
+    ref_timing = None
+    if reference is not None:
+        # A reference is a plain trajectory file: it can run at constant speed or per pose, but
+        # per-stroke speeds exist only in a sidecar, so a planned program's reference runs per
+        # pose at PaintNet's recording interval unless told otherwise.
+        ref_rule = args.reference_timing or (
+            "per-pose" if timing.rule == "per-stroke-speed" else timing.rule
+        )
+        ref_timing = choose_timing(
+            ref_rule,
+            (args.reference_seconds_per_pose or SAMPLE_DT_S)
+            if ref_rule == "per-pose"
+            else args.reference_seconds_per_pose,
+            params.gun_speed_mm_s,
+        )
     result = simulate_part(mesh, program, reference, params, timing, ref_timing)
     files = {
         "mesh": args.mesh,

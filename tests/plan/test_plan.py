@@ -246,7 +246,6 @@ def test_simulate_timing_from_plan_json_replays_the_final_figures(tmp_path, box)
     sim = tmp_path / "sim"
     argv = ["simulate", "--mesh", str(mesh), "--trajectory", str(out / "trajectory.txt"),
             "--timing-from", str(out / "plan.json"), "--target-film-um", "18", "--no-png",
-            "--reference-timing", "constant-speed",
             "--out", str(sim)]  # fmt: skip
     assert main(argv) == 0
     final = json.loads((out / "plan.json").read_text())["final"]
@@ -254,3 +253,26 @@ def test_simulate_timing_from_plan_json_replays_the_final_figures(tmp_path, box)
     for key in ("paintable_above_target_percent", "area_above_target_percent", "film_cv",
                 "mean_film_um", "overspray_percent", "spray_time_s"):  # fmt: skip
         assert replay[key] == pytest.approx(final[key], rel=1e-9, abs=1e-9), key
+
+
+def test_simulate_plan_against_a_reference_runs_the_reference_per_pose(tmp_path, box):
+    """A planned program's reference is a plain trajectory: per pose at 4 ms, unless told."""
+    from paintnet.cli import main
+
+    mesh = tmp_path / "part.obj"
+    box.export(mesh)
+    out = tmp_path / "plan"
+    argv = ["plan", "--mesh", str(mesh), "--out", str(out), "--no-sketch", "--no-report",
+            "--no-baseline", "--no-progress"]  # fmt: skip
+    assert main(argv) == 0
+    sim = tmp_path / "sim"
+    argv = ["simulate", "--mesh", str(mesh), "--trajectory", str(out / "trajectory.txt"),
+            "--timing-from", str(out / "plan.json"), "--reference", str(out / "trajectory.txt"),
+            "--no-png", "--out", str(sim)]  # fmt: skip
+    assert main(argv) == 0
+    report = json.loads((sim / "report.json").read_text())
+    assert report["timing"] == "per-stroke-speed"
+    assert report["metrics"]["pc_percent"] is not None
+    ref = report["metrics"]["reference"]
+    assert ref["timing"] == "per-pose"
+    assert ref["seconds_per_pose"] == pytest.approx(0.004)
