@@ -98,7 +98,11 @@ def _typed(hint: Any, value: Any) -> Any:
         return _typed(options[0], value)
     if isinstance(hint, type) and dataclasses.is_dataclass(hint) and isinstance(value, Mapping):
         from_dict = getattr(hint, "from_dict", None)
-        return from_dict(value) if callable(from_dict) else config_from_dict(hint, value, hint.__name__)
+        return (
+            from_dict(value)
+            if callable(from_dict)
+            else config_from_dict(hint, value, hint.__name__)
+        )
     if origin is tuple and isinstance(value, list | tuple):
         args = typing.get_args(hint)
         if len(args) == 2 and args[1] is Ellipsis:

@@ -9,12 +9,20 @@ def test_inspect_dataset_root_and_category(tmp_path, capsys):
     write_tiny_dataset(tmp_path / "root", n=5)
     assert main(["inspect", str(tmp_path / "root")]) == 0
     out = capsys.readouterr().out
-    for needle in ("dataset root", "train_samples: 4", "test_samples: 1", "scale_factor_mm", "strokes_per_sample_mean: 2"):
+    for needle in (
+        "dataset root",
+        "train_samples: 4",
+        "test_samples: 1",
+        "scale_factor_mm",
+        "strokes_per_sample_mean: 2",
+    ):
         assert needle in out
     sample = tmp_path / "root" / "boxes" / "box_000"
     assert main(["inspect", str(sample)]) == 0
     out = capsys.readouterr().out
-    assert "vertices: 8" in out and "faces: 12" in out and "strokes: 2" in out and "bbox_min_mm" in out
+    assert (
+        "vertices: 8" in out and "faces: 12" in out and "strokes: 2" in out and "bbox_min_mm" in out
+    )
 
 
 def test_inspect_bad_input_exits_nonzero_with_one_line(tmp_path, capsys):

@@ -30,9 +30,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--num-samples", type=int_at_least(5), default=None, help="parts to generate (>= 5)"
     )
     p.add_argument("--epochs", type=positive_int, default=None, help="training epochs")
-    p.add_argument(
-        "--tau", type=non_negative_float, default=0.15, help="concatenation threshold τ"
-    )
+    p.add_argument("--tau", type=non_negative_float, default=0.15, help="concatenation threshold τ")
 
 
 def run(args: argparse.Namespace) -> int:

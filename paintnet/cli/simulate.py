@@ -35,7 +35,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     t.add_argument("--seconds-per-pose", type=pos, help="seconds between poses (per-pose)")
     t.add_argument(
         "--timing-from",
-        help="sidecar JSON whose \"timing\" key to use (prediction.json, plan.json, ...)",
+        help='sidecar JSON whose "timing" key to use (prediction.json, plan.json, ...)',
     )
     t.add_argument(
         "--reference-timing",

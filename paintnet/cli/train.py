@@ -45,7 +45,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     keys += add_config_arguments(g, ModelConfig, MODEL_FLAGS)
     g.add_argument("--encoder", choices=sorted(ENCODER_PRESETS), help="encoder preset")
     g.add_argument(
-        "--pred-poses", type=positive_int, help="predicted pose budget fixing K* (default traj points)"
+        "--pred-poses",
+        type=positive_int,
+        help="predicted pose budget fixing K* (default traj points)",
     )
     p.set_defaults(override_keys=(*keys, "encoder", "pred_poses"))
 
@@ -59,9 +61,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.resume:
         root = resolve_root(args.data) if args.data or os.environ.get("PAINTNET_ROOT") else None
-        summary = resume(
-            args.resume, args.epochs, data_root=root, progress=not args.no_progress
-        )
+        summary = resume(args.resume, args.epochs, data_root=root, progress=not args.no_progress)
         print(json.dumps(summary, indent=2))
         return 0
     overrides = given_values(args, args.override_keys)

@@ -67,9 +67,21 @@ class Budget:
     few_shot_epoch_factors: tuple[float, ...] = (0.5, 1.0)
     """Epoch shares at which few-shot runs are reported (the paper's 600 and 1200)."""
     lambda_grid: tuple[tuple[int, int], ...] = (
-        (1, 0), (2, 0), (4, 0), (6, 0), (8, 0), (10, 0),
-        (2, 1), (4, 1), (6, 1), (8, 1), (10, 1),
-        (4, 2), (6, 2), (8, 2), (10, 2),
+        (1, 0),
+        (2, 0),
+        (4, 0),
+        (6, 0),
+        (8, 0),
+        (10, 0),
+        (2, 1),
+        (4, 1),
+        (6, 1),
+        (8, 1),
+        (10, 1),
+        (4, 2),
+        (6, 2),
+        (8, 2),
+        (10, 2),
     )
     """(λ, overlap) pairs of the sensitivity study."""
     lambda_category: str = "cuboids"
@@ -93,14 +105,23 @@ class Budget:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
-        object.__setattr__(self, "traj_points", {str(k): int(v) for k, v in self.traj_points.items()})
+        object.__setattr__(
+            self, "traj_points", {str(k): int(v) for k, v in self.traj_points.items()}
+        )
         object.__setattr__(
             self, "lambda_grid", tuple((int(a), int(b)) for a, b in self.lambda_grid)
         )
-        for name in ("few_shot_fractions", "convergence_fractions", "taus", "few_shot_epoch_factors"):
+        for name in (
+            "few_shot_fractions",
+            "convergence_fractions",
+            "taus",
+            "few_shot_epoch_factors",
+        ):
             object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
         if self.epochs < 1 or self.repetitions < 1 or self.batch_size < 1:
-            raise InputError(f"budget {self.name!r}: epochs, repetitions and batch size must be >= 1")
+            raise InputError(
+                f"budget {self.name!r}: epochs, repetitions and batch size must be >= 1"
+            )
         for lam, ov in self.lambda_grid:
             if not 0 <= ov < lam:
                 raise InputError(f"budget {self.name!r}: overlap {ov} must be in [0, λ={lam})")
@@ -108,7 +129,9 @@ class Budget:
     def traj_points_for(self, category: str) -> int:
         """L of one category (unknown, e.g. real ``cuboids-v1``, falls back to its base name)."""
         base = category.split("-")[0]
-        return int(self.traj_points.get(category, self.traj_points.get(base, self.joint_traj_points)))
+        return int(
+            self.traj_points.get(category, self.traj_points.get(base, self.joint_traj_points))
+        )
 
     def spray_params(self):
         """The simulator parameters of this budget (:class:`paintnet.sim.SprayParams`)."""
@@ -130,11 +153,24 @@ class Budget:
         import hashlib
         import json
 
-        study_level = {"name", "epochs", "repetitions", "few_shot_fractions",
-                       "convergence_fractions", "convergence_factor", "few_shot_epoch_factors",
-                       "lambda_grid", "lambda_category", "taus", "concat_ablation",
-                       "multipath_strokes", "generate_train", "generate_test", "num_threads",
-                       "pose_plots"}
+        study_level = {
+            "name",
+            "epochs",
+            "repetitions",
+            "few_shot_fractions",
+            "convergence_fractions",
+            "convergence_factor",
+            "few_shot_epoch_factors",
+            "lambda_grid",
+            "lambda_category",
+            "taus",
+            "concat_ablation",
+            "multipath_strokes",
+            "generate_train",
+            "generate_test",
+            "num_threads",
+            "pose_plots",
+        }
         d = {k: v for k, v in self.to_dict().items() if k not in study_level}
         for k, neutral in _NEUTRAL_LATER_FIELDS.items():  # keeps older run folders valid
             if d.get(k) == neutral:

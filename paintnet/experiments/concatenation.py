@@ -42,8 +42,9 @@ def _strokes_program(strokes: list[np.ndarray], norm: Any) -> Program:
     return Program.from_strokes([norm.poses_from_model(s) for s in strokes])
 
 
-def score_part(exp: Experiment, category: str, pred: Any, overlap: int,
-               taus: tuple[float, ...]) -> dict[str, Any]:
+def score_part(
+    exp: Experiment, category: str, pred: Any, overlap: int, taus: tuple[float, ...]
+) -> dict[str, Any]:
     """Stroke counts and PC of one test part's prediction, before joining and per τ."""
     from paintnet.postprocess.concatenate import join_segments
     from paintnet.sim import segments_program
@@ -52,13 +53,21 @@ def score_part(exp: Experiment, category: str, pred: Any, overlap: int,
     segs = pred.segments
     before = exp.coverage(category, pred.name, segments_program(norm.poses_from_model(segs)))
     expert = exp.expert_program(category, pred.name)
-    out: dict[str, Any] = {"name": pred.name, "segments": len(segs),
-                           "expert_strokes": expert.num_strokes, "pc_before": before, "taus": {}}
+    out: dict[str, Any] = {
+        "name": pred.name,
+        "segments": len(segs),
+        "expert_strokes": expert.num_strokes,
+        "pc_before": before,
+        "taus": {},
+    }
     for tau in sorted({*taus, PAPER_TAU}):
         strokes = join_segments(segs, tau, norm.weight_orient, overlap)
         pc = exp.coverage(category, pred.name, _strokes_program(strokes, norm))
-        out["taus"][f"{tau:g}"] = {"strokes": len(strokes), "pc_after": pc,
-                                   "long_strokes": sum(len(s) > 2 * segs.shape[1] for s in strokes)}
+        out["taus"][f"{tau:g}"] = {
+            "strokes": len(strokes),
+            "pc_after": pc,
+            "long_strokes": sum(len(s) > 2 * segs.shape[1] for s in strokes),
+        }
     return out
 
 
@@ -81,30 +90,43 @@ def run(exp: Experiment) -> dict[str, Any]:
                 atomic_write_text(cache, json.dumps(parts, indent=2) + "\n")
             tau_key = f"{PAPER_TAU:g}"
             ref = paper.CONCATENATION_PC.get(cat, {}).get(key)
-            rows.append({
-                "category": cat, "variant": key, "label": label,
-                "pc_before": float(np.mean([p["pc_before"] for p in parts])),
-                "pc_after": float(np.mean([p["taus"][tau_key]["pc_after"] for p in parts])),
-                "segments": float(np.mean([p["segments"] for p in parts])),
-                "strokes_after": float(np.mean([p["taus"][tau_key]["strokes"] for p in parts])),
-                "expert_strokes": float(np.mean([p["expert_strokes"] for p in parts])),
-                "paper_pc_before": ref[0] if ref else None,
-                "paper_pc_after": ref[1] if ref else None,
-                "n_test": len(parts), "run": spec.key(),
-            })
+            rows.append(
+                {
+                    "category": cat,
+                    "variant": key,
+                    "label": label,
+                    "pc_before": float(np.mean([p["pc_before"] for p in parts])),
+                    "pc_after": float(np.mean([p["taus"][tau_key]["pc_after"] for p in parts])),
+                    "segments": float(np.mean([p["segments"] for p in parts])),
+                    "strokes_after": float(np.mean([p["taus"][tau_key]["strokes"] for p in parts])),
+                    "expert_strokes": float(np.mean([p["expert_strokes"] for p in parts])),
+                    "paper_pc_before": ref[0] if ref else None,
+                    "paper_pc_after": ref[1] if ref else None,
+                    "n_test": len(parts),
+                    "run": spec.key(),
+                }
+            )
             for tau in sorted({*exp.budget.taus, PAPER_TAU}):
                 k = f"{tau:g}"
-                sweep.append({
-                    "category": cat, "variant": key, "tau": tau,
-                    "strokes": float(np.mean([p["taus"][k]["strokes"] for p in parts])),
-                    "pc_after": float(np.mean([p["taus"][k]["pc_after"] for p in parts])),
-                    "expert_strokes": float(np.mean([p["expert_strokes"] for p in parts])),
-                })
+                sweep.append(
+                    {
+                        "category": cat,
+                        "variant": key,
+                        "tau": tau,
+                        "strokes": float(np.mean([p["taus"][k]["strokes"] for p in parts])),
+                        "pc_after": float(np.mean([p["taus"][k]["pc_after"] for p in parts])),
+                        "expert_strokes": float(np.mean([p["expert_strokes"] for p in parts])),
+                    }
+                )
     wall = time.perf_counter() - t0
     plots = _plots(exp, sweep, cats)
     md = render(rows, sweep, exp, wall, plots)
-    write_results(exp.out_dir / NAME, NAME, {"budget": exp.budget.to_dict(), "rows": rows,
-                                             "tau_sweep": sweep, "wall_s": wall}, md)
+    write_results(
+        exp.out_dir / NAME,
+        NAME,
+        {"budget": exp.budget.to_dict(), "rows": rows, "tau_sweep": sweep, "wall_s": wall},
+        md,
+    )
     return {"rows": rows, "tau_sweep": sweep, "wall_s": wall}
 
 
@@ -119,27 +141,62 @@ def _plots(exp: Experiment, sweep: list[dict[str, Any]], cats: list[str]) -> lis
             if metric == "strokes":
                 exp_strokes = next(r["expert_strokes"] for r in sweep if r["category"] == cat)
                 series["expert"] = [(t, exp_strokes) for t, _ in next(iter(series.values()))]
-            p = line_plot(exp.out_dir / NAME / f"tau_{metric}_{cat}.png", series, "τ", ylabel,
-                          f"{cat}: τ sensitivity", logy=metric == "strokes")
+            p = line_plot(
+                exp.out_dir / NAME / f"tau_{metric}_{cat}.png",
+                series,
+                "τ",
+                ylabel,
+                f"{cat}: τ sensitivity",
+                logy=metric == "strokes",
+            )
             if p is not None:
                 paths.append(p.name)
     return paths
 
 
-def render(rows: list[dict[str, Any]], sweep: list[dict[str, Any]], exp: Experiment,
-           wall_s: float, plots: list[str]) -> str:
-    out = [f"## {TITLE}\n",
-           f"Budget `{exp.budget.name}`; λ = 4; τ = {PAPER_TAU} "
-           "(normalised units). PC before: every segment executed as its own stroke. Paper values "
-           "(single examples, not test means) in the last two columns.\n",
-           markdown_table(rows, ["category", "label", "segments", "strokes_after",
-                                 "expert_strokes", "pc_before", "pc_after",
-                                 "paper_pc_before", "paper_pc_after"],
-                          ["category", "model", "segments", "strokes (joined)", "strokes (expert)",
-                           "PC before %", "PC after %", "paper before", "paper after"]),
-           "\n### τ sensitivity\n",
-           markdown_table(sweep, ["category", "variant", "tau", "strokes", "expert_strokes",
-                                  "pc_after"],
-                          ["category", "model", "τ", "strokes", "expert strokes", "PC after %"])]
+def render(
+    rows: list[dict[str, Any]],
+    sweep: list[dict[str, Any]],
+    exp: Experiment,
+    wall_s: float,
+    plots: list[str],
+) -> str:
+    out = [
+        f"## {TITLE}\n",
+        f"Budget `{exp.budget.name}`; λ = 4; τ = {PAPER_TAU} "
+        "(normalised units). PC before: every segment executed as its own stroke. Paper values "
+        "(single examples, not test means) in the last two columns.\n",
+        markdown_table(
+            rows,
+            [
+                "category",
+                "label",
+                "segments",
+                "strokes_after",
+                "expert_strokes",
+                "pc_before",
+                "pc_after",
+                "paper_pc_before",
+                "paper_pc_after",
+            ],
+            [
+                "category",
+                "model",
+                "segments",
+                "strokes (joined)",
+                "strokes (expert)",
+                "PC before %",
+                "PC after %",
+                "paper before",
+                "paper after",
+            ],
+        ),
+        "\n### τ sensitivity\n",
+        markdown_table(
+            sweep,
+            ["category", "variant", "tau", "strokes", "expert_strokes", "pc_after"],
+            ["category", "model", "τ", "strokes", "expert strokes", "PC after %"],
+        ),
+    ]
     out += [f"\n![{p}]({p})" for p in plots]
     return "\n".join(out) + "\n"

@@ -124,8 +124,12 @@ def limited_view(
         }
     if not needed:
         return Path(source_root)
-    log.info("using a view of %s limited to %s train / %s test parts per category",
-             source_root, max_train, max_test)
+    log.info(
+        "using a view of %s limited to %s train / %s test parts per category",
+        source_root,
+        max_train,
+        max_test,
+    )
     return make_view(view_root, source_root, splits)
 
 
@@ -150,9 +154,11 @@ def generate_synthetic(
         done = out_root / cat / ".complete"
         if done.is_file():
             continue
-        log.info("generating %s synthetic %s parts into %s", num or "the paper's count of",
-                 cat, out_root)
+        log.info(
+            "generating %s synthetic %s parts into %s", num or "the paper's count of", cat, out_root
+        )
         stats = generate_dataset(out_root, cat, num_samples=num, seed=seed, overwrite=True)
-        atomic_write_text(done, json.dumps({"num_samples": num, "seed": seed,
-                                            "stats": stats.to_dict()}) + "\n")
+        atomic_write_text(
+            done, json.dumps({"num_samples": num, "seed": seed, "stats": stats.to_dict()}) + "\n"
+        )
     return out_root

@@ -244,17 +244,27 @@ class Experiment:
                 preds.append(Prediction(arr[j], norm, "mesh", "mesh-vertex-mean", item["name"]))
                 program = segments_program(norm.poses_from_model(arr[j].astype(np.float64)))
                 pc = self.coverage(category, item["name"], program)
-                parts.append({"name": item["name"], "pcd": float(out.pcd[j]),
-                              "pcd_common": float(pcd_c[j]), "pc_percent": pc})
+                parts.append(
+                    {
+                        "name": item["name"],
+                        "pcd": float(out.pcd[j]),
+                        "pcd_common": float(pcd_c[j]),
+                        "pc_percent": pc,
+                    }
+                )
         save_predictions(out_dir / "segments.npz", preds)
         return {
             "pcd": _mean(parts, "pcd"),
             "pcd_common": _mean(parts, "pcd_common"),
             "pc_percent": _mean(parts, "pc_percent"),
             "common_scale_mm": cfg.dataset_scale_mm / ratio if cfg.dataset_scale_mm else None,
-            "parts": parts, "checkpoint": run.checkpoint, "epoch": run.epoch,
-            "dataset_scale_mm": cfg.dataset_scale_mm, "k_star": cfg.model.output_shape[0],
-            "poses_per_item": cfg.model.output_shape[1], "train_parts": _train_parts(run_dir),
+            "parts": parts,
+            "checkpoint": run.checkpoint,
+            "epoch": run.epoch,
+            "dataset_scale_mm": cfg.dataset_scale_mm,
+            "k_star": cfg.model.output_shape[0],
+            "poses_per_item": cfg.model.output_shape[1],
+            "train_parts": _train_parts(run_dir),
         }
 
     # ---------------------------------------------------------------- coverage
@@ -288,8 +298,9 @@ class Experiment:
     def mesh(self, category: str, name: str):
         from paintnet.io.mesh import load_mesh
 
-        return load_mesh(sample_paths(self.data_root, self.folder(category), name).mesh,
-                         check_scale=False)
+        return load_mesh(
+            sample_paths(self.data_root, self.folder(category), name).mesh, check_scale=False
+        )
 
 
 def _mean(parts: list[dict[str, Any]], key: str) -> float | None:
@@ -319,7 +330,12 @@ def load_predictions(path: Path) -> list[Prediction]:
     with np.load(path, allow_pickle=False) as z:
         meta = json.loads(str(z["meta"]))
         return [
-            Prediction(z[f"seg_{i}"], Normalization.from_dict(m["norm"]), "mesh",
-                       "mesh-vertex-mean", m["name"])
+            Prediction(
+                z[f"seg_{i}"],
+                Normalization.from_dict(m["norm"]),
+                "mesh",
+                "mesh-vertex-mean",
+                m["name"],
+            )
             for i, m in enumerate(meta)
         ]

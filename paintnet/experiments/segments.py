@@ -28,9 +28,16 @@ NAME = "segments"
 TITLE = "Segments prediction (Tables III and IV)"
 
 METHODS: tuple[tuple[str, str, dict[str, Any]], ...] = (
-    ("pointwise", "Point-wise prediction (λ=1)", {"lambda_points": 1, "overlap": 0, "attraction": False}),
-    ("multipath", "Multi-path regression", {"kind": "multipath", "lambda_points": 1, "overlap": 0,
-                                            "attraction": False}),
+    (
+        "pointwise",
+        "Point-wise prediction (λ=1)",
+        {"lambda_points": 1, "overlap": 0, "attraction": False},
+    ),
+    (
+        "multipath",
+        "Multi-path regression",
+        {"kind": "multipath", "lambda_points": 1, "overlap": 0, "attraction": False},
+    ),
     ("lambda10", "Ours (λ=10)", {"lambda_points": 10, "overlap": 1, "attraction": True}),
     ("lambda4", "Ours (λ=4)", {"lambda_points": 4, "overlap": 1, "attraction": True}),
 )
@@ -57,10 +64,19 @@ def raster_coverage(exp: Experiment, category: str) -> dict[str, Any]:
         t0 = time.perf_counter()
         program = plan_raster(exp.mesh(category, name), RasterConfig())
         pc = exp.coverage(category, name, program)
-        parts.append({"name": name, "pc_percent": pc, "strokes": program.num_strokes,
-                      "poses": len(program.poses), "wall_s": time.perf_counter() - t0})
-    out = {"pc_percent": float(np.mean([p["pc_percent"] for p in parts])) if parts else None,
-           "parts": parts}
+        parts.append(
+            {
+                "name": name,
+                "pc_percent": pc,
+                "strokes": program.num_strokes,
+                "poses": len(program.poses),
+                "wall_s": time.perf_counter() - t0,
+            }
+        )
+    out = {
+        "pc_percent": float(np.mean([p["pc_percent"] for p in parts])) if parts else None,
+        "parts": parts,
+    }
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(path, json.dumps(out, indent=2) + "\n")
     return out
@@ -76,25 +92,41 @@ def run(exp: Experiment) -> dict[str, Any]:
                 continue
             spec = method_spec(exp, key, cat)
             m = exp.evaluate(spec, cat)
-            rows.append({
-                "method": key, "label": label, "category": cat, "pcd": m["pcd"],
-                "pc_percent": m["pc_percent"], "n_test": len(m.get("parts", [])),
-                "train_wall_s": exp.train_wall_s(spec), "run": spec.key(),
-                "paper_pcd": paper.TABLE3_PCD.get(key, {}).get(cat),
-                "paper_pc_percent": paper.TABLE4_PC.get(key, {}).get(cat),
-            })
+            rows.append(
+                {
+                    "method": key,
+                    "label": label,
+                    "category": cat,
+                    "pcd": m["pcd"],
+                    "pc_percent": m["pc_percent"],
+                    "n_test": len(m.get("parts", [])),
+                    "train_wall_s": exp.train_wall_s(spec),
+                    "run": spec.key(),
+                    "paper_pcd": paper.TABLE3_PCD.get(key, {}).get(cat),
+                    "paper_pc_percent": paper.TABLE4_PC.get(key, {}).get(cat),
+                }
+            )
     for cat in cats:
         r = raster_coverage(exp, cat)
-        rows.append({"method": "raster", "label": "Raster baseline (plane slicer)", "category": cat,
-                     "pcd": None, "pc_percent": r["pc_percent"], "n_test": len(r["parts"])})
+        rows.append(
+            {
+                "method": "raster",
+                "label": "Raster baseline (plane slicer)",
+                "category": cat,
+                "pcd": None,
+                "pc_percent": r["pc_percent"],
+                "n_test": len(r["parts"]),
+            }
+        )
     wall = time.perf_counter() - t0
     md = render(rows, cats, exp, wall)
     for cat in cats[: exp.budget.pose_plots]:
         plot = qualitative_plot(exp, cat)
         if plot is not None:
             md += f"\n![{plot.name}]({plot.name})\n"
-    write_results(exp.out_dir / NAME, NAME,
-                  {"budget": exp.budget.to_dict(), "rows": rows, "wall_s": wall}, md)
+    write_results(
+        exp.out_dir / NAME, NAME, {"budget": exp.budget.to_dict(), "rows": rows, "wall_s": wall}, md
+    )
     return {"rows": rows, "wall_s": wall}
 
 
@@ -117,8 +149,11 @@ def qualitative_plot(exp: Experiment, category: str):
             mm = pred.normalization.poses_from_model(pred.segments.reshape(-1, 6).astype(float))
             panels.append((label.replace(" prediction", ""), mm))
     panels.append(("expert", exp.expert_program(category, name).poses[::20]))
-    return poses_plot(exp.out_dir / NAME / f"poses_{category}.png", panels,
-                      f"{category} test part {name}: pose positions (mm)")
+    return poses_plot(
+        exp.out_dir / NAME / f"poses_{category}.png",
+        panels,
+        f"{category} test part {name}: pose positions (mm)",
+    )
 
 
 def _cell(v: Any, ref: Any, fmt: str) -> str:
@@ -138,9 +173,12 @@ def render(rows: list[dict[str, Any]], cats: list[str], exp: Experiment, wall_s:
         if r["label"] not in labels:
             labels.append(r["label"])
     by = {(r["label"], r["category"]): r for r in rows}
-    out = [f"## {TITLE}\n", f"Budget `{exp.budget.name}`. "
-           "Cells: ours (paper). PCD ×10⁴ in normalised units, lower is better; PC (%) of the "
-           "disconnected segments in the open simulator, higher is better.\n"]
+    out = [
+        f"## {TITLE}\n",
+        f"Budget `{exp.budget.name}`. "
+        "Cells: ours (paper). PCD ×10⁴ in normalised units, lower is better; PC (%) of the "
+        "disconnected segments in the open simulator, higher is better.\n",
+    ]
     for metric, ref_key, fmt, title in (
         ("pcd", "paper_pcd", ".2f", "Table III — PCD ×10⁴"),
         ("pc_percent", "paper_pc_percent", ".1f", "Table IV — paint coverage (%)"),

@@ -33,23 +33,54 @@ def run(exp: Experiment) -> dict[str, Any]:
         k = max(1, round(poses / lam))
         spec = exp.spec(cat, lambda_points=lam, overlap=ov, attraction=lam > 1, num_segments=k)
         m = exp.evaluate(spec, cat)
-        rows.append({"lambda": lam, "overlap": ov, "segments": k, "predicted_poses": k * lam,
-                     "pcd": m["pcd"], "pc_percent": m["pc_percent"],
-                     "train_wall_s": exp.train_wall_s(spec), "run": spec.key()})
+        rows.append(
+            {
+                "lambda": lam,
+                "overlap": ov,
+                "segments": k,
+                "predicted_poses": k * lam,
+                "pcd": m["pcd"],
+                "pc_percent": m["pc_percent"],
+                "train_wall_s": exp.train_wall_s(spec),
+                "run": spec.key(),
+            }
+        )
     series: dict[str, list[tuple[float, float]]] = {}
     for r in rows:
         series.setdefault(f"overlap {r['overlap']}", []).append((r["lambda"], r["pcd"]))
-    plot = line_plot(exp.out_dir / NAME / "lambda_pcd.png", series, "λ (poses per segment)",
-                     "PCD ×10⁴ (test)", f"{cat}: ~{poses} predicted poses", logy=True)
+    plot = line_plot(
+        exp.out_dir / NAME / "lambda_pcd.png",
+        series,
+        "λ (poses per segment)",
+        "PCD ×10⁴ (test)",
+        f"{cat}: ~{poses} predicted poses",
+        logy=True,
+    )
     wall = time.perf_counter() - t0
-    md = "\n".join([
-        f"## {TITLE}\n",
-        f"Budget `{exp.budget.name}`; category {cat}; about {poses} predicted poses per part.\n",
-        markdown_table(rows, ["lambda", "overlap", "segments", "predicted_poses", "pcd",
-                              "pc_percent", "train_wall_s"],
-                       ["λ", "overlap", "K", "poses", "PCD ×10⁴", "PC %", "train s"]),
-        f"\n![{plot.name}]({plot.name})" if plot is not None else "",
-    ])
-    write_results(exp.out_dir / NAME, NAME, {"budget": exp.budget.to_dict(), "category": cat,
-                                             "rows": rows, "wall_s": wall}, md + "\n")
+    md = "\n".join(
+        [
+            f"## {TITLE}\n",
+            f"Budget `{exp.budget.name}`; category {cat}; about {poses} predicted poses per part.\n",
+            markdown_table(
+                rows,
+                [
+                    "lambda",
+                    "overlap",
+                    "segments",
+                    "predicted_poses",
+                    "pcd",
+                    "pc_percent",
+                    "train_wall_s",
+                ],
+                ["λ", "overlap", "K", "poses", "PCD ×10⁴", "PC %", "train s"],
+            ),
+            f"\n![{plot.name}]({plot.name})" if plot is not None else "",
+        ]
+    )
+    write_results(
+        exp.out_dir / NAME,
+        NAME,
+        {"budget": exp.budget.to_dict(), "category": cat, "rows": rows, "wall_s": wall},
+        md + "\n",
+    )
     return {"rows": rows, "wall_s": wall}

@@ -37,17 +37,20 @@ def open_experiment(
     out.mkdir(parents=True, exist_ok=True)
     if data is None:
         cats = list(categories) if categories else list(CATEGORIES)
-        source = generate_synthetic(out / "data", cats, budget.generate_train,
-                                    budget.generate_test, budget.seed)
+        source = generate_synthetic(
+            out / "data", cats, budget.generate_train, budget.generate_test, budget.seed
+        )
     else:
         source = resolve_root(data)
         ensure_outside(out, [source])
     folders = resolve_categories(source, categories)
-    root = limited_view(out / "views" / "limited", source, list(folders.values()),
-                        budget.max_train, budget.max_test)
+    root = limited_view(
+        out / "views" / "limited", source, list(folders.values()), budget.max_train, budget.max_test
+    )
     atomic_write_text(out / "budget.json", json.dumps(budget.to_dict(), indent=2) + "\n")
-    log.info("experiment in %s: budget %s, data %s, categories %s", out, budget.name, source,
-             folders)
+    log.info(
+        "experiment in %s: budget %s, data %s, categories %s", out, budget.name, source, folders
+    )
     return Experiment(out_dir=out, budget=budget, data_root=root, folders=folders, device=device)
 
 
@@ -81,9 +84,13 @@ def run_studies(exp: Experiment, names: Sequence[str]) -> dict[str, Any]:
         prev = study_timing(exp, name) or {}
         # Summed over invocations: an interrupted study resumed later counts both parts, and a
         # rerun that only reuses finished runs adds little.
-        record = {"wall_s": wall + float(prev.get("wall_s", 0.0)), "last_wall_s": wall,
-                  "invocations": int(prev.get("invocations", 0)) + 1, "budget": exp.budget.name,
-                  "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+        record = {
+            "wall_s": wall + float(prev.get("wall_s", 0.0)),
+            "last_wall_s": wall,
+            "invocations": int(prev.get("invocations", 0)) + 1,
+            "budget": exp.budget.name,
+            "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        }
         atomic_write_text(exp.out_dir / name / "timing.json", json.dumps(record, indent=2) + "\n")
         log.info("study %s finished in %.0f s -> %s", name, wall, exp.out_dir / name)
     write_summary(exp)
@@ -108,14 +115,18 @@ def write_summary(
     out = Path(path) if path is not None else exp.out_dir / "RESULTS.md"
     timings = {n: t for n in STUDIES if (t := study_timing(exp, n)) is not None}
     threads = exp.budget.num_threads or "default"
-    parts = [f"Machine: {machine_description()}; torch threads per run: {threads}. Data: "
-             f"`{exp.data_root}` ({', '.join(f'{k}={v}' for k, v in exp.folders.items())}).\n",
-             "| study | wall time (s) | invocations | finished (UTC) |", "|---|---|---|---|"]
+    parts = [
+        f"Machine: {machine_description()}; torch threads per run: {threads}. Data: "
+        f"`{exp.data_root}` ({', '.join(f'{k}={v}' for k, v in exp.folders.items())}).\n",
+        "| study | wall time (s) | invocations | finished (UTC) |",
+        "|---|---|---|---|",
+    ]
     for name in STUDIES:
         if name in timings:
             t = timings[name]
-            parts.append(f"| {name} | {t['wall_s']:.0f} | {t.get('invocations', 1)} | "
-                         f"{t['finished_utc']} |")
+            parts.append(
+                f"| {name} | {t['wall_s']:.0f} | {t.get('invocations', 1)} | {t['finished_utc']} |"
+            )
     parts.append("")
     for name in STUDIES:
         md = exp.out_dir / name / "results.md"

@@ -34,7 +34,10 @@ def pretrain_spec(exp: Experiment):
 
 
 def transfer_study(
-    exp: Experiment, name: str, title: str, fractions: tuple[float, ...],
+    exp: Experiment,
+    name: str,
+    title: str,
+    fractions: tuple[float, ...],
     epochs_list: tuple[int, ...],
 ) -> dict[str, Any]:
     t0 = time.perf_counter()
@@ -46,48 +49,100 @@ def transfer_study(
     for epochs in epochs_list:
         for f in fractions:
             for rep in range(exp.budget.repetitions):
-                base = exp.spec(TARGET, traj_points=traj, epochs=epochs, train_fraction=f,
-                                subset_seed=rep, seed=exp.budget.seed + rep)
+                base = exp.spec(
+                    TARGET,
+                    traj_points=traj,
+                    epochs=epochs,
+                    train_fraction=f,
+                    subset_seed=rep,
+                    seed=exp.budget.seed + rep,
+                )
                 for method in METHODS:
                     spec = base if method == "scratch" else base.with_(init_from=pre)
                     m = exp.evaluate(spec, TARGET)
-                    rows.append({"epochs": epochs, "fraction": f, "repetition": rep,
-                                 "method": method, "pcd": m["pcd"],
-                                 "pcd_common": m.get("pcd_common"), "pc_percent": m["pc_percent"],
-                                 "train_parts": m.get("train_parts"),
-                                 "train_wall_s": exp.train_wall_s(spec), "run": spec.key()})
+                    rows.append(
+                        {
+                            "epochs": epochs,
+                            "fraction": f,
+                            "repetition": rep,
+                            "method": method,
+                            "pcd": m["pcd"],
+                            "pcd_common": m.get("pcd_common"),
+                            "pc_percent": m["pc_percent"],
+                            "train_parts": m.get("train_parts"),
+                            "train_wall_s": exp.train_wall_s(spec),
+                            "run": spec.key(),
+                        }
+                    )
     summary = summarise(rows)
     plots = []
     for epochs in epochs_list:
-        for metric, ylabel in (("pcd_common", "PCD ×10⁴ (containers test, containers scale)"),
-                               ("pc_percent", "PC % (containers test)")):
+        for metric, ylabel in (
+            ("pcd_common", "PCD ×10⁴ (containers test, containers scale)"),
+            ("pc_percent", "PC % (containers test)"),
+        ):
             groups: dict[str, dict[str, list[float]]] = {}
             for r in rows:
                 if r["epochs"] == epochs and r[metric] is not None:
                     groups.setdefault(f"{r['fraction']:.1%}".replace(".0%", "%"), {}).setdefault(
-                        r["method"], []).append(r[metric])
-            p = box_plot(exp.out_dir / name / f"{name}_{metric}_e{epochs}.png", groups, ylabel,
-                         f"{title}: {epochs} epochs, {exp.budget.repetitions} repetitions")
+                        r["method"], []
+                    ).append(r[metric])
+            p = box_plot(
+                exp.out_dir / name / f"{name}_{metric}_e{epochs}.png",
+                groups,
+                ylabel,
+                f"{title}: {epochs} epochs, {exp.budget.repetitions} repetitions",
+            )
             if p is not None:
                 plots.append(p.name)
     wall = time.perf_counter() - t0
-    md = "\n".join([
-        f"## {title}\n",
-        f"Budget `{exp.budget.name}`; pre-trained on {'+'.join(pre.categories)} for {pre.epochs} "
-        f"epochs (run `{pre.key()}`, {exp.train_wall_s(pre) or float('nan'):.0f} s); "
-        f"L = {traj}; {exp.budget.repetitions} repetitions (random training subsets). Median [min, max] over repetitions on the containers test split. "
-        "PCD common: in the containers' own normalisation for both models (the fine-tuned model "
-        "keeps its pre-training scale, which alone would shrink its own-scale PCD); PCD own: "
-        "each model's own normalisation.\n",
-        markdown_table(summary, ["epochs", "fraction", "method", "train_parts", "pcd_common",
-                                 "pcd", "pc_percent", "n"],
-                       ["epochs", "train fraction", "model", "train parts", "PCD common ×10⁴",
-                        "PCD own ×10⁴", "PC %", "reps"]),
-        *[f"\n![{p}]({p})" for p in plots],
-    ])
-    write_results(exp.out_dir / name, name, {
-        "budget": exp.budget.to_dict(), "pretrain_run": pre.key(), "rows": rows,
-        "summary": summary, "wall_s": wall}, md + "\n")
+    md = "\n".join(
+        [
+            f"## {title}\n",
+            f"Budget `{exp.budget.name}`; pre-trained on {'+'.join(pre.categories)} for {pre.epochs} "
+            f"epochs (run `{pre.key()}`, {exp.train_wall_s(pre) or float('nan'):.0f} s); "
+            f"L = {traj}; {exp.budget.repetitions} repetitions (random training subsets). Median [min, max] over repetitions on the containers test split. "
+            "PCD common: in the containers' own normalisation for both models (the fine-tuned model "
+            "keeps its pre-training scale, which alone would shrink its own-scale PCD); PCD own: "
+            "each model's own normalisation.\n",
+            markdown_table(
+                summary,
+                [
+                    "epochs",
+                    "fraction",
+                    "method",
+                    "train_parts",
+                    "pcd_common",
+                    "pcd",
+                    "pc_percent",
+                    "n",
+                ],
+                [
+                    "epochs",
+                    "train fraction",
+                    "model",
+                    "train parts",
+                    "PCD common ×10⁴",
+                    "PCD own ×10⁴",
+                    "PC %",
+                    "reps",
+                ],
+            ),
+            *[f"\n![{p}]({p})" for p in plots],
+        ]
+    )
+    write_results(
+        exp.out_dir / name,
+        name,
+        {
+            "budget": exp.budget.to_dict(),
+            "pretrain_run": pre.key(),
+            "rows": rows,
+            "summary": summary,
+            "wall_s": wall,
+        },
+        md + "\n",
+    )
     return {"rows": rows, "summary": summary, "wall_s": wall}
 
 
@@ -107,10 +162,17 @@ def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     out = []
     for e, f, m in keys:
         sel = [r for r in rows if (r["epochs"], r["fraction"], r["method"]) == (e, f, m)]
-        out.append({"epochs": e, "fraction": f"{f:.1%}".replace(".0%", "%"), "method": m,
-                    "n": len(sel), "train_parts": sel[0].get("train_parts"),
-                    "pcd": _stat([r["pcd"] for r in sel]),
-                    "pcd_common": _stat([r["pcd_common"] for r in sel]),
-                    "pc_percent": _stat([r["pc_percent"] for r in sel]),
-                    "pcd_common_median": float(np.median([r["pcd_common"] for r in sel]))})
+        out.append(
+            {
+                "epochs": e,
+                "fraction": f"{f:.1%}".replace(".0%", "%"),
+                "method": m,
+                "n": len(sel),
+                "train_parts": sel[0].get("train_parts"),
+                "pcd": _stat([r["pcd"] for r in sel]),
+                "pcd_common": _stat([r["pcd_common"] for r in sel]),
+                "pc_percent": _stat([r["pc_percent"] for r in sel]),
+                "pcd_common_median": float(np.median([r["pcd_common"] for r in sel])),
+            }
+        )
     return out

@@ -63,9 +63,7 @@ def format_krl(
     timing: Timing | None = None,
 ) -> tuple[str, str]:
     """Texts of the ``.src`` and ``.dat`` files (see the module docstring)."""
-    m = robot_motion(
-        program, timing, gun_speed_mm_s, travel_speed_mm_s, standoff_mm, clearance_mm
-    )
+    m = robot_motion(program, timing, gun_speed_mm_s, travel_speed_mm_s, standoff_mm, clearance_mm)
     name = identifier(name, 24)
     t, stats, dur, tcp, total_mm = m.timing, m.strokes, m.durations_s, m.tcp_speeds_mm_s, m.path_mm
     approach, retract = m.approach, m.retract

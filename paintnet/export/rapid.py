@@ -82,9 +82,7 @@ def format_rapid(
     timing: Timing | None = None,
 ) -> str:
     """The text of a RAPID module running ``program`` (see the module docstring)."""
-    m = robot_motion(
-        program, timing, gun_speed_mm_s, travel_speed_mm_s, standoff_mm, clearance_mm
-    )
+    m = robot_motion(program, timing, gun_speed_mm_s, travel_speed_mm_s, standoff_mm, clearance_mm)
     name = identifier(module_name, 32)
     t, stats, total_mm, approach, retract = m.timing, m.strokes, m.path_mm, m.approach, m.retract
     dur, tcp, turn = m.durations_s, m.tcp_speeds_mm_s, m.turn_deg_s

@@ -177,4 +177,3 @@ class ModelConfig:
     def from_dict(cls, data: dict[str, Any]) -> ModelConfig:
         """Inverse of :meth:`to_dict`; unknown keys (also the encoder's) are an InputError."""
         return config_from_dict(cls, data, "model config")
-

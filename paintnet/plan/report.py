@@ -113,7 +113,11 @@ def write_plan(
         payload["files"]["exports"] = [str(f.relative_to(out)) for f in files]
     from paintnet.optional import available
 
-    if report and mesh is not None and available("matplotlib", "report.html (plan.json has it all)"):
+    if (
+        report
+        and mesh is not None
+        and available("matplotlib", "report.html (plan.json has it all)")
+    ):
         payload["files"]["report"] = "report.html"
         write_html(out / "report.html", result, payload, mesh)
     else:

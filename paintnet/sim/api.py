@@ -121,7 +121,9 @@ def simulate_part(
         ref_metrics["gun_positions"] = len(ref_samples)
         ref_metrics["spray_time_s"] = float(ref_samples.dt_s.sum())
         ref_metrics.update(
-            _timing_metrics(reference_program, reference_timing, params, ref_metrics["spray_time_s"])
+            _timing_metrics(
+                reference_program, reference_timing, params, ref_metrics["spray_time_s"]
+            )
         )
         ref_metrics.update(
             paintable_metrics(ref_film, surface.vertex_areas, paintable, params.target_film_um)
@@ -144,9 +146,7 @@ def evaluate_coverage(
     reference_timing: Timing | None = None,
 ) -> dict[str, Any]:
     """Metrics only (see :mod:`paintnet.sim.coverage`); PC keys need a reference program."""
-    return simulate_part(
-        mesh, program, reference_program, params, timing, reference_timing
-    ).metrics
+    return simulate_part(mesh, program, reference_program, params, timing, reference_timing).metrics
 
 
 def simulate_many(

@@ -57,17 +57,13 @@ def _interval_at(cum: np.ndarray, s: np.ndarray) -> np.ndarray:
     return np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(cum) - 2)
 
 
-def _travel_time(
-    cum: np.ndarray, cum_t: np.ndarray, pace: np.ndarray, s: np.ndarray
-) -> np.ndarray:
+def _travel_time(cum: np.ndarray, cum_t: np.ndarray, pace: np.ndarray, s: np.ndarray) -> np.ndarray:
     """Time at arc length ``s``: linear in ``s`` inside each pose interval."""
     j = _interval_at(cum, s)
     return cum_t[j] + (s - cum[j]) * pace[j]
 
 
-def gun_samples(
-    program: Program, params: SprayParams, timing: Timing | None = None
-) -> GunSamples:
+def gun_samples(program: Program, params: SprayParams, timing: Timing | None = None) -> GunSamples:
     """Timed gun positions of a whole program (vectorised over strokes).
 
     ``timing`` None means constant speed at ``params.gun_speed_mm_s``.

@@ -35,11 +35,17 @@ def test_per_dataset_scale_uses_train_only(tiny):
     train = read_split(tiny, "boxes", "train")
     test = read_split(tiny, "boxes", "test")
     expected = np.mean(
-        [max_vertex_distance_mm(load_mesh(sample_paths(tiny, "boxes", n).mesh).vertices) for n in train]
+        [
+            max_vertex_distance_mm(load_mesh(sample_paths(tiny, "boxes", n).mesh).vertices)
+            for n in train
+        ]
     )
     assert dataset_scale_mm(tiny, ["boxes"]) == pytest.approx(expected)
     with_test = np.mean(
-        [max_vertex_distance_mm(load_mesh(sample_paths(tiny, "boxes", n).mesh).vertices) for n in train + test]
+        [
+            max_vertex_distance_mm(load_mesh(sample_paths(tiny, "boxes", n).mesh).vertices)
+            for n in train + test
+        ]
     )
     assert dataset_scale_mm(tiny, ["boxes"]) != pytest.approx(with_test)
 
@@ -62,7 +68,14 @@ def test_dataset_items_and_cache(tiny, tmp_path):
         np.testing.assert_array_equal(it[k], again[k])
     assert sorted(p.relative_to(tiny) for p in tiny.rglob("*")) == before  # nothing written
     # Another seed gives another point subset, and another cache entry.
-    other = PaintNetDataset(tiny, "boxes", "train", PreprocessConfig(**{**CFG.to_dict(), "seed": 1}), scale, cache_dir=cache)[0]
+    other = PaintNetDataset(
+        tiny,
+        "boxes",
+        "train",
+        PreprocessConfig(**{**CFG.to_dict(), "seed": 1}),
+        scale,
+        cache_dir=cache,
+    )[0]
     assert not np.array_equal(other["points"], it["points"])
     # Denormalising the poses gives back the file's poses (time-uniform subset).
     from paintnet.geometry.normalize import Normalization

@@ -18,7 +18,9 @@ def test_normalisation_inverts_exactly(mode, rng):
     poses[:, 3:] /= np.linalg.norm(poses[:, 3:], axis=1, keepdims=True)
     back = norm.poses_from_model(norm.poses_to_model(poses))
     np.testing.assert_allclose(back, poses, atol=1e-9)
-    np.testing.assert_allclose(norm.points_from_model(norm.points_to_model(verts)), verts, atol=1e-9)
+    np.testing.assert_allclose(
+        norm.points_from_model(norm.points_to_model(verts)), verts, atol=1e-9
+    )
     model = norm.poses_to_model(poses)
     np.testing.assert_allclose(np.linalg.norm(model[:, 3:], axis=1), norm.weight_orient)
     # JSON round trip of the transform itself.
@@ -28,7 +30,9 @@ def test_normalisation_inverts_exactly(mode, rng):
 
 def test_modes_use_the_right_scale(rng):
     verts = rng.uniform(-500, 800, size=(100, 3))
-    assert make_normalization(verts, "per-mesh").scale_mm == pytest.approx(max_vertex_distance_mm(verts))
+    assert make_normalization(verts, "per-mesh").scale_mm == pytest.approx(
+        max_vertex_distance_mm(verts)
+    )
     assert make_normalization(verts, "per-dataset", 900.0).scale_mm == 900.0
     assert make_normalization(verts, "none").scale_mm == 1.0
     np.testing.assert_allclose(make_normalization(verts, "none").center, verts.mean(axis=0))

@@ -36,7 +36,9 @@ def test_segments_are_consecutive_poses_of_one_stroke(overlap, rng):
         assert np.all(np.diff(rows) == 1)
         assert np.all(sidx[rows] == k)
     # Neighbouring segments of a stroke share exactly `overlap` poses.
-    for a, b, ka, kb in zip(seg.segments[:-1], seg.segments[1:], seg.stroke_index[:-1], seg.stroke_index[1:]):
+    for a, b, ka, kb in zip(
+        seg.segments[:-1], seg.segments[1:], seg.stroke_index[:-1], seg.stroke_index[1:]
+    ):
         if ka == kb:
             shared = len(set(a[:, 0]) & set(b[:, 0]))
             assert shared == overlap

@@ -11,7 +11,11 @@ def test_demo_tiny_end_to_end_and_rerun(tmp_path):
     res = run_demo(DemoConfig(out=str(out), budget="tiny"), say=msgs.append)
     html = (out / "report.html").read_text()
     md = (out / "report.md").read_text()
-    assert "<table>" in html and "data:image/png;base64," in html and "http" not in html.split("<pre>")[0]
+    assert (
+        "<table>" in html
+        and "data:image/png;base64," in html
+        and "http" not in html.split("<pre>")[0]
+    )
     assert "| part |" in md and "**mean**" in md
     part = res["parts"][0]
     assert 0.0 <= part["pc_joined"] <= 100.0 and part["pcd"] > 0

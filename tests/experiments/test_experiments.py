@@ -206,8 +206,11 @@ def test_view_links_samples_without_touching_the_source(tmp_path):
 
 
 def test_markdown_table_and_pivot():
-    rows = [{"m": "a", "c": "x", "v": 1.0}, {"m": "a", "c": "y", "v": None},
-            {"m": "b", "c": "x", "v": 2.5e6}]
+    rows = [
+        {"m": "a", "c": "x", "v": 1.0},
+        {"m": "a", "c": "y", "v": None},
+        {"m": "b", "c": "x", "v": 2.5e6},
+    ]
     table, cols = pivot(rows, "m", "c", "v")
     assert cols == ["x", "y"]
     md = markdown_table(table, ["m", *cols])

@@ -12,7 +12,9 @@ from paintnet.io.trajectory import write_trajectory
 from paintnet.program import Program
 
 
-def box_raster_program(extents_mm: np.ndarray, passes: int = 4, poses_per_pass: int = 30) -> Program:
+def box_raster_program(
+    extents_mm: np.ndarray, passes: int = 4, poses_per_pass: int = 30
+) -> Program:
     """One boustrophedon raster on the +z face of a centred box, gun pointing down (-z)."""
     ex, ey, ez = extents_mm
     strokes = []

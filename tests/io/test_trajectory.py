@@ -37,7 +37,13 @@ def test_written_file_is_paintnet_format(tmp_path):
     lines = (tmp_path / "t.txt").read_text().splitlines()
     assert lines[0] == "X;Y;Z;A;B;C;strokeId"
     assert lines[1].split(";") == [
-        "1.000000", "2.000000", "3.000000", "0.0000000000", "0.0000000000", "0.0000000000", "4"
+        "1.000000",
+        "2.000000",
+        "3.000000",
+        "0.0000000000",
+        "0.0000000000",
+        "0.0000000000",
+        "4",
     ]
 
 
