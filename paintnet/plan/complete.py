@@ -24,13 +24,14 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from scipy import sparse
 
-from paintnet.config_keys import reject_unknown_keys
+from paintnet.config_keys import config_from_dict, config_to_dict
 from paintnet.conventions import GUN_SPEED_MM_S, PASS_SPACING_MM
 from paintnet.errors import InputError
 from paintnet.plan.film import FilmOperator
@@ -80,13 +81,12 @@ class CompleteConfig:
             if not getattr(self, name) > 0:
                 raise InputError(f"complete config: {name} must be positive")
 
-    def to_dict(self) -> dict:
-        return asdict(self)
+    def to_dict(self) -> dict[str, Any]:
+        return config_to_dict(self)
 
     @classmethod
-    def from_dict(cls, d: dict) -> CompleteConfig:
-        reject_unknown_keys(cls, d, "complete config")
-        return cls(**d)
+    def from_dict(cls, d: Mapping[str, Any]) -> CompleteConfig:
+        return config_from_dict(cls, d, "complete config")
 
 
 @dataclass

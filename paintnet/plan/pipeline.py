@@ -22,14 +22,14 @@ import logging
 import math
 import tempfile
 import time
-from collections.abc import Callable
-from dataclasses import asdict, dataclass, field, replace
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from paintnet.config_keys import reject_unknown_keys
+from paintnet.config_keys import config_from_dict, config_to_dict
 from paintnet.conventions import AIR_SPEED_MM_S
 from paintnet.errors import InputError
 from paintnet.plan.complete import CompleteConfig, Completion, complete_coverage
@@ -71,16 +71,12 @@ class PlanConfig:
     def target_film_um(self) -> float:
         return self.complete.target_film_um
 
-    def to_dict(self) -> dict:
-        return asdict(self)
+    def to_dict(self) -> dict[str, Any]:
+        return config_to_dict(self)
 
     @classmethod
-    def from_dict(cls, d: dict) -> PlanConfig:
-        reject_unknown_keys(cls, d, "plan config")
-        d = dict(d)
-        d["refine"] = RefineConfig.from_dict(d.get("refine", {}))
-        d["complete"] = CompleteConfig.from_dict(d.get("complete", {}))
-        return cls(**d)
+    def from_dict(cls, d: Mapping[str, Any]) -> PlanConfig:
+        return config_from_dict(cls, d, "plan config")
 
 
 @dataclass(eq=False)

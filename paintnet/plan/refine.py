@@ -22,12 +22,13 @@ corners (surface normal turning by more than ``corner_deg`` between poses) and a
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from paintnet.config_keys import reject_unknown_keys
+from paintnet.config_keys import config_from_dict, config_to_dict
 from paintnet.errors import InputError
 from paintnet.postprocess.modifiers import resample_stroke
 from paintnet.program import Program
@@ -55,13 +56,12 @@ class RefineConfig:
             if not 0 < getattr(self, name) <= 180:
                 raise InputError(f"refine config: {name} must be in (0, 180]")
 
-    def to_dict(self) -> dict:
-        return asdict(self)
+    def to_dict(self) -> dict[str, Any]:
+        return config_to_dict(self)
 
     @classmethod
-    def from_dict(cls, d: dict) -> RefineConfig:
-        reject_unknown_keys(cls, d, "refine config")
-        return cls(**d)
+    def from_dict(cls, d: Mapping[str, Any]) -> RefineConfig:
+        return config_from_dict(cls, d, "refine config")
 
 
 def unit(v: np.ndarray) -> np.ndarray:

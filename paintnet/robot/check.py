@@ -24,13 +24,14 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from paintnet.config_keys import reject_unknown_keys
+from paintnet.config_keys import config_from_dict, config_to_dict
 from paintnet.conventions import STANDOFF_MM
 from paintnet.errors import InputError
 from paintnet.program import Program, Timing
@@ -60,12 +61,11 @@ class ReachConfig:
     placement_poses: int = 150
 
     def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        return config_to_dict(self)
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> ReachConfig:
-        reject_unknown_keys(cls, d, "reach config")
-        return cls(**d)
+    def from_dict(cls, d: Mapping[str, Any]) -> ReachConfig:
+        return config_from_dict(cls, d, "reach config")
 
 
 @dataclass(frozen=True)
