@@ -186,6 +186,22 @@ _PAPER_COMMON: dict[str, Any] = {
     "eval_every": 10,
 }
 
+_QUICK_COMMON: dict[str, Any] = {
+    "pc_points": 2048,
+    "traj_points": 1000,
+    "lambda_points": 4,
+    "overlap": 1,
+    "normalization": "per-dataset",
+    "encoder": "small",
+    "hidden": (512, 512),
+    "batch_size": 8,
+    "lr": 2e-3,
+    "alpha": 0.5,
+    "head_init": "template",
+    "precision": "fp32",
+}
+"""The model and data of the CPU presets ``quick`` and ``cpu``."""
+
 PRESETS: dict[str, dict[str, Any]] = {
     # The paper's per-category runs (§VI-A; [PaintNet-code] in docs/REFERENCES.md). The authors'
     # configs say 1250 epochs, the paper 1200: we follow the paper, with the configs' StepLR period
@@ -199,43 +215,16 @@ PRESETS: dict[str, dict[str, Any]] = {
     # only ~20 % faster for this model and its train-mode BatchNorm gradients are far from fp32's,
     # docs/BENCHMARKS.md). On 120 synthetic cuboids the template head halved the test PCD at 30
     # epochs (273 vs 467, docs/TRAINING.md).
-    "quick": {
-        "pc_points": 2048,
-        "traj_points": 1000,
-        "lambda_points": 4,
-        "overlap": 1,
-        "normalization": "per-dataset",
-        "encoder": "small",
-        "hidden": (512, 512),
-        "epochs": 200,
-        "lr_step_size": 60,
-        "batch_size": 8,
-        "lr": 2e-3,
-        "alpha": 0.5,
-        "eval_every": 10,
-        "head_init": "template",
-        "precision": "fp32",
-    },
+    "quick": {**_QUICK_COMMON, "epochs": 200, "lr_step_size": 60, "eval_every": 10},
     # 30 minutes of wall clock on 2 CPU cores, on ~1000 generated parts (docs/TRAINING.md): the
     # quick model and data, trained against a time budget (cosine LR over the budget, as many
     # epochs as fit), validating every 2 epochs on 5 % of train.
     "cpu": {
-        "pc_points": 2048,
-        "traj_points": 1000,
-        "lambda_points": 4,
-        "overlap": 1,
-        "normalization": "per-dataset",
-        "encoder": "small",
-        "hidden": (512, 512),
+        **_QUICK_COMMON,
         "epochs": 10000,
         "time_budget_min": 30.0,
-        "batch_size": 8,
-        "lr": 2e-3,
-        "alpha": 0.5,
         "eval_every": 2,
         "val_fraction": 0.05,
-        "head_init": "template",
-        "precision": "fp32",
     },
     # For tests: a model of a few hundred thousand weights that trains in seconds.
     "tiny": {
