@@ -437,7 +437,7 @@ def stage_report(
                 f"{p['plan_at_target']:.1f} % (PC {p['plan_pc'] or 0:.0f} %, film CV "
                 f"{p['plan_cv']:.2f}), {p['kept_from_sketch']} strokes kept from the sketch, "
                 f"{p['added_passes']} passes added, cycle {p['plan_cycle_s']:.0f} s (expert spray "
-                f"{p['expert_spray_s']:.0f} s); report in {out / 'plan' / (plans or [p])[0]['name']}"
+                f"{p['expert_spray_s']:.0f} s); report in {out / 'plan' / p['name']}"
                 for p in plans or []
             ],
         ],
