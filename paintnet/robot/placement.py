@@ -17,7 +17,10 @@ from typing import Any
 import numpy as np
 
 from paintnet.program import Program, Timing
+from paintnet.robot.cell import BasePose
+from paintnet.robot.ik import seeds, solve_ik
 from paintnet.robot.model import RobotModel
+from paintnet.robot.solve import evaluate, sub_timing
 
 log = logging.getLogger(__name__)
 
@@ -62,8 +65,6 @@ def candidates(
     robot: RobotModel, nozzles: np.ndarray, part_lo: np.ndarray, part_hi: np.ndarray
 ) -> list[Any]:
     """Base poses around the part's bounding box (see the module docstring)."""
-    from paintnet.robot.check import BasePose
-
     centre = 0.5 * (part_lo + part_hi)
     half = 0.5 * (part_hi - part_lo)
     shoulder_z = float(
@@ -98,8 +99,6 @@ def candidates(
 def stroke_candidates(robot: RobotModel, program: Program, standoff_mm: float) -> list[Any]:
     """Bases facing each stroke: behind the gun at a comfortable distance (a side stroke), or
     beside it (a stroke spraying up or down), at several heights."""
-    from paintnet.robot.check import BasePose
-
     reach = robot.reach_mm()
     shoulder_z = float(
         robot.origins_mm(np.clip(np.zeros(robot.nq), robot.lower, robot.upper))[
@@ -167,8 +166,6 @@ def _sample_score(
     robot: RobotModel, base: Any, nozzles: np.ndarray, axes: np.ndarray, cfg: Any
 ) -> int:
     """How many sample poses (part frame) the arm solves from this base (IK from a few seeds)."""
-    from paintnet.robot.ik import seeds, solve_ik
-
     nb, ab = base.to_base(nozzles), axes @ base.rotation()
     hits = 0
     for p, a in zip(nb, ab):
@@ -214,8 +211,6 @@ def auto_stations(
     goes to the station that runs the largest share of it. Returns the bases, the station index
     of every stroke ``(S,)`` and the share of thinned poses passing every check.
     """
-    from paintnet.robot.check import _sub_timing, evaluate
-
     d = program.poses[:, 3:6]
     nozzles = program.poses[:, :3] - cfg.standoff_mm * d
     pts = nozzles if mesh is None else np.vstack([nozzles, np.asarray(mesh.vertices)])
@@ -246,7 +241,7 @@ def auto_stations(
     chosen: set[int] = set()
     for _ in range(max(1, stations)):
         sub = _subprogram(thin, todo)
-        sub_timing = _sub_timing(timing, todo)
+        st_timing = sub_timing(timing, todo)
         mask = np.isin(thin.stroke_index, todo)
         free = np.array([i not in chosen for i in range(len(cands))])
         if not bases:
@@ -270,7 +265,7 @@ def auto_stations(
         order = short[np.argsort(-np.array(scores), kind="stable")]
         best, best_gain, best_share = int(order[0]), -1.0, np.zeros(len(todo))
         for ci in order[:FULL_CHECKS]:
-            status, _, _ = evaluate(robot, sub, cands[ci], sub_timing, collider, cfg)
+            status, _, _ = evaluate(robot, sub, cands[ci], st_timing, collider, cfg)
             per = _ok_per_stroke(status, sub)
             # Gain: poses this station runs that no chosen station runs yet.
             gain = float(np.sum(np.maximum(per - covered[todo], 0.0) * sub.stroke_lengths))
