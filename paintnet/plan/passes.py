@@ -29,7 +29,8 @@ from scipy import sparse
 from scipy.ndimage import gaussian_filter1d
 from scipy.sparse.csgraph import connected_components
 
-from paintnet.plan.refine import nozzle_clear, split_runs, unit
+from paintnet.geometry.poses import unit_rows
+from paintnet.plan.refine import nozzle_clear, split_runs
 from paintnet.planners.slicing import plane_offsets
 
 TravelHint = Callable[[np.ndarray, np.ndarray], np.ndarray | None]
@@ -39,7 +40,7 @@ TravelHint = Callable[[np.ndarray, np.ndarray], np.ndarray | None]
 def facing_directions(axes: np.ndarray) -> np.ndarray:
     """The 26 unit directions (cube faces, edges, corners) in the frame of ``axes`` (rows)."""
     dirs = [np.array(c, float) for c in itertools.product((-1, 0, 1), repeat=3) if any(c)]
-    local = unit(np.array(dirs))
+    local = unit_rows(np.array(dirs))
     return local @ np.asarray(axes)
 
 
@@ -68,7 +69,7 @@ def _patch_frame(
     points: np.ndarray, normals: np.ndarray, areas: np.ndarray, hint: TravelHint | None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(normal, travel, cut)`` unit vectors of one patch."""
-    nbar = unit((normals * areas[:, None]).sum(axis=0))
+    nbar = unit_rows((normals * areas[:, None]).sum(axis=0))
     t = hint(points, nbar) if hint is not None else None
     if t is None:
         c = points - points.mean(axis=0)
@@ -78,7 +79,7 @@ def _patch_frame(
     t = t - (t @ nbar) * nbar
     if np.linalg.norm(t) < 1e-6:  # hint along the normal: any perpendicular
         t = np.cross(nbar, np.eye(3)[np.argmin(np.abs(nbar))])
-    t = unit(t)
+    t = unit_rows(t)
     return nbar, t, np.cross(nbar, t)
 
 
@@ -86,8 +87,8 @@ def _extend(points: np.ndarray, dirs: np.ndarray, dist_mm: float, step_mm: float
     n = max(1, math.ceil(dist_mm / step_mm))
     f = (np.arange(n, 0, -1) / n * dist_mm)[:, None]
     if len(points) >= 2:
-        t0 = unit(points[0] - points[min(3, len(points) - 1)])
-        t1 = unit(points[-1] - points[max(len(points) - 4, 0)])
+        t0 = unit_rows(points[0] - points[min(3, len(points) - 1)])
+        t1 = unit_rows(points[-1] - points[max(len(points) - 4, 0)])
     else:
         return points, dirs
     head, tail = points[0] + f * t0, points[-1] + f[::-1] * t1
@@ -133,7 +134,7 @@ def band_passes(
             if len(q) == 1:  # a one-cell patch: a short pass across it
                 q = np.stack([q[0] - 0.5 * step_mm * travel, q[0] + 0.5 * step_mm * travel])
                 m = np.repeat(m, 2, axis=0)
-            d = -unit(gaussian_filter1d(m, 2.0, axis=0, mode="nearest"))
+            d = -unit_rows(gaussian_filter1d(m, 2.0, axis=0, mode="nearest"))
             if extend_mm > 0:
                 q, d = _extend(q, d, extend_mm, step_mm)
             ok = nozzle_clear(surface.occluder, q, d, standoff_mm)

@@ -32,11 +32,12 @@ import numpy as np
 from paintnet.config_keys import config_from_dict, config_to_dict
 from paintnet.conventions import AIR_SPEED_MM_S
 from paintnet.errors import InputError
+from paintnet.geometry.poses import unit_rows
 from paintnet.plan.complete import CompleteConfig, Completion, complete_coverage
 from paintnet.plan.film import FilmOperator
 from paintnet.plan.keepout import KeepOut
 from paintnet.plan.order import order_tour
-from paintnet.plan.refine import RefineConfig, refine_program, unit
+from paintnet.plan.refine import RefineConfig, refine_program
 from paintnet.program import Program, Timing
 
 log = logging.getLogger(__name__)
@@ -115,7 +116,7 @@ def travel_hint(program: Program, radius_mm: float, min_samples: int = 5):
             continue
         t = np.gradient(s[:, :3], axis=0)
         pts.append(s[:, :3])
-        tans.append(unit(t))
+        tans.append(unit_rows(t))
         dirs.append(s[:, 3:])
     if not pts:
         return None

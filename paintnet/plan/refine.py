@@ -30,6 +30,7 @@ import numpy as np
 
 from paintnet.config_keys import config_from_dict, config_to_dict
 from paintnet.errors import InputError
+from paintnet.geometry.poses import unit_rows
 from paintnet.postprocess.modifiers import resample_stroke
 from paintnet.program import Program
 
@@ -64,15 +65,9 @@ class RefineConfig:
         return config_from_dict(cls, d, "refine config")
 
 
-def unit(v: np.ndarray) -> np.ndarray:
-    """Rows scaled to unit length (zero rows stay zero)."""
-    n = np.linalg.norm(v, axis=-1, keepdims=True)
-    return v / np.where(n > 1e-12, n, 1.0)
-
-
 def limit_tilt(d: np.ndarray, inward: np.ndarray, max_tilt_rad: float) -> np.ndarray:
     """Rotate each unit ``d`` towards unit ``inward`` until their angle is ≤ ``max_tilt_rad``."""
-    d, inward = unit(d), unit(inward)
+    d, inward = unit_rows(d), unit_rows(inward)
     cos = np.clip(np.einsum("ij,ij->i", d, inward), -1.0, 1.0)
     ang = np.arccos(cos)
     out = d.copy()
@@ -89,14 +84,14 @@ def limit_tilt(d: np.ndarray, inward: np.ndarray, max_tilt_rad: float) -> np.nda
             inward[over],
         )
         out[over] = rot
-    return unit(out)
+    return unit_rows(out)
 
 
 def nozzle_clear(occluder, points: np.ndarray, d: np.ndarray, standoff_mm: float) -> np.ndarray:
     """``(n,)`` bool: the segment from 1 mm off each deposit point back to its nozzle is clear."""
     if len(points) == 0:
         return np.zeros(0, dtype=bool)
-    back = -unit(d)
+    back = -unit_rows(d)
     origins = points + 1.0 * back
     lengths = np.full(len(points), standoff_mm - 1.0)
     return ~np.asarray(occluder.blocked(origins, back, lengths), dtype=bool)
@@ -123,7 +118,7 @@ def snap_to_surface(
 ) -> Snap:
     """Deposit points and outward normals on the part for ``(n, 6)`` poses (module docstring)."""
     n = len(poses)
-    p, d = poses[:, :3], unit(poses[:, 3:])
+    p, d = poses[:, :3], unit_rows(poses[:, 3:])
     out_p = np.zeros((n, 3))
     out_n = np.zeros((n, 3))
     ok = np.zeros(n, dtype=bool)
@@ -172,7 +167,7 @@ def _smooth(stroke: np.ndarray, sigma: float) -> np.ndarray:
         return stroke
     out = gaussian_filter1d(stroke, sigma, axis=0, mode="nearest")
     out[[0, -1], :3] = stroke[[0, -1], :3]
-    out[:, 3:] = unit(out[:, 3:])
+    out[:, 3:] = unit_rows(out[:, 3:])
     return out
 
 
@@ -187,7 +182,7 @@ def _turn_breaks(pts: np.ndarray, normals: np.ndarray, cfg: RefineConfig) -> np.
     cos_n = np.einsum("ij,ij->i", normals[1:], normals[:-1])
     br[1:] |= cos_n < math.cos(math.radians(cfg.corner_deg))
     if n >= 3:
-        t = unit(np.diff(pts, axis=0))
+        t = unit_rows(np.diff(pts, axis=0))
         cos_t = np.einsum("ij,ij->i", t[1:], t[:-1])
         moving = (step[1:] > 1e-6) & (step[:-1] > 1e-6)
         br[1:-1] |= moving & (cos_t < math.cos(math.radians(cfg.reversal_deg)))
@@ -226,7 +221,9 @@ def refine_program(
         inward = -snap.normals
         d = limit_tilt(s[:, 3:], np.where(snap.ok[:, None], inward, s[:, 3:]), max_tilt)
         stats["tilt_limited"] += int(
-            (snap.ok & (np.einsum("ij,ij->i", unit(s[:, 3:]), inward) < math.cos(max_tilt))).sum()
+            (
+                snap.ok & (np.einsum("ij,ij->i", unit_rows(s[:, 3:]), inward) < math.cos(max_tilt))
+            ).sum()
         )
         clear = snap.ok & nozzle_clear(surface.occluder, snap.points, d, standoff_mm)
         retry = snap.ok & ~clear

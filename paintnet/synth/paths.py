@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from paintnet.conventions import STANDOFF_MM
+from paintnet.geometry.poses import unit_rows
 
 
 @dataclass
@@ -34,28 +35,23 @@ class Waypoints:
         d = np.atleast_2d(np.asarray(dirs, dtype=np.float64))
         d = np.broadcast_to(d, p.shape)
         self.points.append(p)
-        self.dirs.append(unit(d))
+        self.dirs.append(unit_rows(d))
         return self
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
         return np.concatenate(self.points), np.concatenate(self.dirs)
 
 
-def unit(v: np.ndarray) -> np.ndarray:
-    v = np.asarray(v, dtype=np.float64)
-    return v / np.linalg.norm(v, axis=-1, keepdims=True)
-
-
 def tilted(into: np.ndarray, toward: np.ndarray, tilt_rad: float) -> np.ndarray:
     """A spray direction at ``tilt_rad`` from ``into`` (the direction into the surface, i.e. the
     negated outward normal) leaning towards ``toward`` (both unit, roughly perpendicular)."""
-    return unit(np.cos(tilt_rad) * np.asarray(into) + np.sin(tilt_rad) * np.asarray(toward))
+    return unit_rows(np.cos(tilt_rad) * np.asarray(into) + np.sin(tilt_rad) * np.asarray(toward))
 
 
 def sweep(point: np.ndarray, d_from: np.ndarray, d_to: np.ndarray, steps: int = 4) -> np.ndarray:
     """Directions for swinging the gun about a fixed deposit point (an edge), ``(steps+1, 3)``."""
     t = np.linspace(0.0, 1.0, steps + 1)[:, None]
-    return unit((1 - t) * np.asarray(d_from) + t * np.asarray(d_to))
+    return unit_rows((1 - t) * np.asarray(d_from) + t * np.asarray(d_to))
 
 
 EDGE_PASS_MM = 30.0
@@ -112,7 +108,7 @@ def execute(
     swing about an edge takes the time the nozzle needs to travel its arc.
     """
     p = np.asarray(points, dtype=np.float64)
-    d = unit(dirs)
+    d = unit_rows(dirs)
     nozzle = p - standoff_mm * d
     seg = np.maximum(
         np.linalg.norm(np.diff(p, axis=0), axis=1), np.linalg.norm(np.diff(nozzle, axis=0), axis=1)
@@ -127,7 +123,7 @@ def execute(
     k = np.clip(np.searchsorted(s, t, side="right") - 1, 0, len(s) - 2)
     w = ((t - s[k]) / (s[k + 1] - s[k]))[:, None]
     pos = (1 - w) * p[k] + w * p[k + 1]
-    di = unit((1 - w) * d[k] + w * d[k + 1])
+    di = unit_rows((1 - w) * d[k] + w * d[k + 1])
     return np.concatenate([pos, di], axis=1)
 
 

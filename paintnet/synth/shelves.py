@@ -23,10 +23,11 @@ from __future__ import annotations
 import numpy as np
 
 from paintnet.conventions import PASS_SPACING_MM
+from paintnet.geometry.poses import unit_rows
 from paintnet.synth.cuboids import box_faces, face_raster
 from paintnet.synth.meshes import grid_solid
 from paintnet.synth.part import SynthPart, spacing, uniform
-from paintnet.synth.paths import Waypoints, corner_loop, pass_offsets, raster_rect, tilted, unit
+from paintnet.synth.paths import Waypoints, corner_loop, pass_offsets, raster_rect, tilted
 
 STROKE_RANGE = (6, 34)
 EXTERIOR_STROKES = 6
@@ -65,7 +66,7 @@ def cell_strokes(
     x0, x1, z0, z1 = box
     normals = [EZ, -EX, -EZ, EX]  # floor, right wall, ceiling, left wall (pointing into the cell)
     face_dirs = [tilted(-n, EY, tilt) for n in normals]
-    corner_dirs = [tilted(unit(-(normals[k - 1] + normals[k])), EY, tilt) for k in range(4)]
+    corner_dirs = [tilted(unit_rows(-(normals[k - 1] + normals[k])), EY, tilt) for k in range(4)]
     wp = Waypoints.new()
     for y in pass_offsets(depth_in, s):
         c = [

@@ -26,9 +26,10 @@ from itertools import product
 import numpy as np
 
 from paintnet.conventions import PASS_SPACING_MM
+from paintnet.geometry.poses import unit_rows
 from paintnet.synth.meshes import grid_solid
 from paintnet.synth.part import SynthPart, spacing, uniform
-from paintnet.synth.paths import Waypoints, corner_loop, pass_offsets, tilted, unit
+from paintnet.synth.paths import Waypoints, corner_loop, pass_offsets, tilted
 
 STROKE_RANGE = (5, 15)
 MIN_OPENING_MM = 260.0
@@ -80,7 +81,7 @@ def reveal_loop(
     normals = [EZ, -EX, -EZ, EX]  # outward normals of the reveal faces: bottom, right, top, left
     into = side * EY
     face_dirs = [tilted(-n, into, tilt) for n in normals]
-    corner_dirs = [tilted(unit(-(normals[k - 1] + normals[k])), into, tilt) for k in range(4)]
+    corner_dirs = [tilted(unit_rows(-(normals[k - 1] + normals[k])), into, tilt) for k in range(4)]
     return corner_loop(corners, face_dirs, corner_dirs, overlap_mm=100.0, blend_mm=BLEND_MM)
 
 
@@ -97,7 +98,7 @@ def side_loops(width: float, height: float, depth: float, s: float) -> Waypoints
     """Loops around the outer sides (bottom, right, top, left), as many as the depth needs."""
     side_n = [-EZ, EX, EZ, -EX]
     face_dirs = [-n for n in side_n]
-    corner_dirs = [unit(-(side_n[k - 1] + side_n[k])) for k in range(4)]
+    corner_dirs = [unit_rows(-(side_n[k - 1] + side_n[k])) for k in range(4)]
     loops = []
     for y in pass_offsets(depth, s):
         c = [
