@@ -57,6 +57,10 @@ def main() -> None:
     ap.add_argument("--pcd-poses", type=int, default=1000)
     ap.add_argument("--out", required=True)
     ap.add_argument("--no-sketch-runs", action="store_true", help="also plan without the sketch")
+    ap.add_argument(
+        "--retime-only-runs", action="store_true", help="also the sketch re-timed, no added pass"
+    )
+    ap.add_argument("--names", help="comma-separated sample names: only these test parts")
     args = ap.parse_args()
 
     from paintnet.io.layout import list_samples
@@ -71,7 +75,10 @@ def main() -> None:
     for cat in args.categories.split(","):
         run_dir = Path(args.runs) / cat
         run = load_run(run_dir) if run_dir.exists() else None  # None: completion only
-        for sp in list_samples(args.data, cat, "test")[: args.parts]:
+        samples = list_samples(args.data, cat, "test")
+        if args.names:
+            samples = [sp for sp in samples if sp.name in args.names.split(",")]
+        for sp in samples[: args.parts]:
             mesh = load_mesh(sp.mesh)
             expert = read_trajectory(sp.trajectory)
             et = Timing.per_pose(0.004)
@@ -116,6 +123,8 @@ def main() -> None:
                 "paintable_above_target_percent": m2["paintable_above_target_percent"],
                 "film_cv": m2["film_cv"],
                 "cycle_time_s": m2["cycle_time_s"],
+                "kept_from_sketch": r2.info["strokes"]["kept_from_sketch"],
+                "added_passes": r2.info["strokes"]["added_passes"],
             }
             if args.no_sketch_runs and run is not None:
                 r3 = plan_part(
@@ -129,6 +138,17 @@ def main() -> None:
                     "cycle_time_s": m3["cycle_time_s"],
                     "pcd": pcd(r3.program, expert, norm, args.pcd_poses),
                 }
+            if args.retime_only_runs and run is not None:
+                r4 = plan_part(
+                    mesh, run, sp.name, PlanConfig(do_complete=False, baseline=False),
+                    SprayParams(), None, expert, et,
+                )  # fmt: skip
+                m4 = r4.metrics["final"]
+                row["retime_only"] = {
+                    "paintable_above_target_percent": m4["paintable_above_target_percent"],
+                    "film_cv": m4["film_cv"],
+                    "cycle_time_s": m4["cycle_time_s"],
+                }
             rows.append(row)
             f, r = row["final"], row["raster"]
             print(
@@ -136,7 +156,9 @@ def main() -> None:
                 f"(raster {r['paintable_above_target_percent']:.2f}), CV {f['film_cv']:.3f} "
                 f"({r['film_cv']:.3f}), cycle {f['cycle_time_s']:.1f} s (raster "
                 f"{r['cycle_time_s']:.1f}, expert spray {row['expert_spray_s']:.1f}), PC@thr "
-                f"{row['at_pc_threshold']['pc_percent']:.1f} %, PCD {row['pcd_final']:.0f} "
+                f"{row['at_pc_threshold']['pc_percent']:.1f} % (CV "
+                f"{row['at_pc_threshold']['film_cv']:.3f}, cycle "
+                f"{row['at_pc_threshold']['cycle_time_s']:.1f} s), PCD {row['pcd_final']:.0f} "
                 f"(raster {row['pcd_raster']:.0f}, sketch {row['pcd_sketch'] or 0:.0f}) "
                 f"[{row['seconds']:.0f} s]",
                 flush=True,

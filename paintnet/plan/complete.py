@@ -13,9 +13,12 @@ learned strokes are kept wherever they do the job as well). The
 either-or bound is handled by solving the relaxation ``0 ≤ u_k ≤ u_max``, dropping strokes
 below half the minimum, then re-solving with the rest held within the robot's speed range.
 
-Rounds: solve with the current strokes; find the target vertices still below the target; lay
-added passes over them and a margin around them (:func:`paintnet.plan.passes.region_passes`,
-along the learned strokes' direction there); solve again with everything; repeat until the
+Round 0 offers the sketch's strokes *and* passes over the whole target area (``seed_passes``),
+so where learned strokes overlap or wander the programme takes the level passes instead of
+adding passes on top of them, and keeps a learned stroke wherever it paints as much for at most
+``added_pass_weight`` times less time. Rounds: solve with the current strokes; find the target
+vertices still below the target; lay added passes over them and a margin around them
+(:func:`paintnet.plan.passes.region_passes`, along the learned strokes' direction there); solve again with everything; repeat until the
 coverage goal is met, the rounds are spent or the added-pass budget is reached. Passes the
 solution does not use are dropped.
 """
@@ -32,7 +35,7 @@ import numpy as np
 from scipy import sparse
 
 from paintnet.config_keys import config_from_dict, config_to_dict
-from paintnet.conventions import GUN_SPEED_MM_S, PASS_SPACING_MM
+from paintnet.conventions import FOOTPRINT_RADIUS_MM, GUN_SPEED_MM_S
 from paintnet.errors import InputError
 from paintnet.plan.film import FilmOperator
 from paintnet.plan.passes import TravelHint, region_passes
@@ -50,12 +53,15 @@ class CompleteConfig:
 
     target_film_um: float = 15.0
     coverage_goal_percent: float = 99.0
-    max_added_passes: int = 400
+    max_added_passes: int = 1000
     rounds: int = 3
     min_speed_mm_s: float = 100.0
     max_speed_mm_s: float = 1000.0
     ref_speed_mm_s: float = GUN_SPEED_MM_S
-    spacing_mm: float = PASS_SPACING_MM
+    spacing_mm: float = 0.7 * FOOTPRINT_RADIUS_MM
+    """Band spacing of added passes: 0.7 × the footprint radius (70 mm) leaves less ripple
+    between bands than the raster's 100 mm (film CV 0.101 vs 0.112 at 80 mm and 0.123 at 100 mm
+    on a held-out cuboid, docs/PLANNING.md) at no cost in spray time: the speeds rise instead."""
     step_mm: float = 20.0
     extend_mm: float = 50.0
     margin_mm: float = 100.0
@@ -67,6 +73,11 @@ class CompleteConfig:
     docs/PLANNING.md: it lowers the film CV of a poor sketch on a flat panel but costs coverage
     on a box, so it is off."""
     excess_cap: float = 1.3
+    seed_passes: bool = True
+    """Round 0 also offers passes over the whole target area (along the learned direction), so
+    the programme replaces sketch strokes that overlap badly by level passes instead of laying
+    passes over them (film CV 0.415 -> 0.123 and cycle 186 -> 132 s on a held-out cuboid with
+    the 200-epoch quick model, docs/PLANNING.md)."""
     lp_max_rows: int = 12000
     lp_polish: int = 2
 
@@ -232,6 +243,21 @@ def complete_coverage(
     rounds: list[dict] = []
     u = np.zeros(len(strokes))
     offsets = (0.0, 0.5, 0.25, 0.75)
+    if cfg.seed_passes and cfg.rounds > 0:
+        seed = region_passes(
+            surface, targets, axes, cfg.spacing_mm, cfg.step_mm, operator.params.standoff_mm,
+            hint, 0.0, cfg.extend_mm,
+        )  # fmt: skip
+        if forbidden is not None:
+            seed = _drop_forbidden(seed, forbidden)
+        if seed:
+            nf = operator.stroke_films(_program(seed), cfg.ref_speed_mm_s)
+            strokes += seed
+            added = np.concatenate([added, np.ones(len(seed), dtype=bool)])
+            ids = np.concatenate([ids, np.full(len(seed), -1)])
+            A = sparse.hstack([A, nf.matrix], format="csc")
+            lengths = np.concatenate([lengths, nf.lengths_mm])
+            offsets = (0.5, 0.25, 0.75, 0.0)  # later rounds fall between the seed's bands
     for r in range(cfg.rounds + 1):
         weights = np.where(added, cfg.added_pass_weight, 1.0)
         extra = _keepout_cost(A, areas, keepout, lengths, weights, cfg)
