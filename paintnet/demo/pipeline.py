@@ -14,7 +14,7 @@ import logging
 import shutil
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -22,20 +22,31 @@ import numpy as np
 
 from paintnet.demo.report import PartRow
 from paintnet.io.atomic import atomic_write_text
+from paintnet.train.config import TrainConfig, build_config
 
 log = logging.getLogger(__name__)
 
-BUDGETS: dict[str, dict[str, Any]] = {
+
+@dataclass(frozen=True)
+class DemoBudget:
+    """How much the demo does. As in an experiment's budget
+    (:class:`paintnet.experiments.budget.Budget`), the training part is a training preset with
+    overrides; the demo sets the category and seed on top."""
+
+    train: TrainConfig
+    num_samples: int
+    """Parts generated (split into train and test by the generator)."""
+    test_parts: int
+    """Held-out parts predicted, simulated and reported."""
+    plan_parts: int
+    """Held-out parts that also go through ``paintnet plan``."""
+
+
+BUDGETS: dict[str, DemoBudget] = {
     # ≤ 10 min on 2 CPU cores, end to end.
-    "default": {
-        "num_samples": 120,
-        "epochs": None,
-        "preset": "quick",
-        "test_parts": 6,
-        "plan_parts": 2,
-    },
+    "default": DemoBudget(build_config("quick"), num_samples=120, test_parts=6, plan_parts=2),
     # Seconds: the test suite runs the whole demo at this budget.
-    "tiny": {"num_samples": 5, "epochs": 2, "preset": "tiny", "test_parts": 1, "plan_parts": 1},
+    "tiny": DemoBudget(build_config("tiny", epochs=2), num_samples=5, test_parts=1, plan_parts=1),
 }
 
 
@@ -51,13 +62,14 @@ class DemoConfig:
     """Training epochs (default: the preset's)."""
     tau: float = 0.15
 
-    def resolved(self) -> dict[str, Any]:
-        b = dict(BUDGETS[self.budget])
-        if self.num_samples is not None:
-            b["num_samples"] = self.num_samples
-        if self.epochs is not None:
-            b["epochs"] = self.epochs
-        return b
+    def resolved(self) -> DemoBudget:
+        """The budget with this demo's ``num_samples`` and ``epochs`` (where given)."""
+        b = BUDGETS[self.budget]
+        return replace(
+            b,
+            train=build_config(b.train, epochs=self.epochs),
+            num_samples=b.num_samples if self.num_samples is None else self.num_samples,
+        )
 
 
 Progress = Callable[[str], None]
@@ -89,7 +101,7 @@ def stage_data(cfg: DemoConfig, out: Path, say: Progress) -> Path:
     if _done(folder):
         say("data: already generated")
         return folder
-    n = cfg.resolved()["num_samples"]
+    n = cfg.resolved().num_samples
     say(f"data: generating {n} synthetic {cfg.category} parts with expert programs")
     cat_dir = folder / cfg.category
     if cat_dir.exists():  # a previous, interrupted generation: start that category again
@@ -101,21 +113,16 @@ def stage_data(cfg: DemoConfig, out: Path, say: Progress) -> Path:
 
 def stage_train(cfg: DemoConfig, data: Path, out: Path, say: Progress) -> Path:
     """Train the budget's preset; resume when a previous run was interrupted."""
-    from paintnet.train.config import build_config
     from paintnet.train.loop import resume, train
 
     run = _stage(out, "run")
     if (run / "summary.json").is_file() and _done(run):
         say("train: already trained")
         return run
-    b = cfg.resolved()
-    overrides: dict[str, Any] = {"categories": (cfg.category,), "seed": cfg.seed}
-    if b["epochs"] is not None:
-        overrides["epochs"] = b["epochs"]
-    tcfg = build_config(b["preset"], **overrides)
+    tcfg = build_config(cfg.resolved().train, categories=(cfg.category,), seed=cfg.seed)
     resuming = (run / "last.pt").is_file()
     say(
-        f"train: {'resuming' if resuming else 'training'} preset {b['preset']!r} "
+        f"train: {'resuming' if resuming else 'training'} preset {tcfg.preset!r} "
         f"({tcfg.epochs} epochs) on {cfg.category}"
     )
     if resuming:
@@ -170,7 +177,7 @@ def stage_plan_and_score(
         say("plan + simulate: already done")
         return [PartRow(**r) for r in done["parts"]]
     run = load_run(run_dir)
-    samples = list_samples(data, cfg.category, "test")[: cfg.resolved()["test_parts"]]
+    samples = list_samples(data, cfg.category, "test")[: cfg.resolved().test_parts]
     ds = PaintNetDataset(
         data,
         cfg.category,
@@ -357,7 +364,7 @@ def stage_plan(
         say("plan: already done")
         return done["parts"]
     run = load_run(run_dir)
-    n = cfg.resolved().get("plan_parts", 1)
+    n = cfg.resolved().plan_parts
     samples = list_samples(data, cfg.category, "test")[:n]
     pcfg, params = PlanConfig(baseline=False), SprayParams()
     rows: list[dict[str, Any]] = []
@@ -414,10 +421,10 @@ def stage_report(
     rep = Report(
         title=f"paintnet demo — {cfg.category}",
         summary=[
-            f"{b['num_samples']} synthetic parts of the {cfg.category} category "
+            f"{b.num_samples} synthetic parts of the {cfg.category} category "
             f"({n_train} train / {n_test} test), seed {cfg.seed}",
             f"model: PaintNet {trained.model.kind} (λ={trained.data.lambda_points}, overlap "
-            f"{trained.data.overlap}), preset {b['preset']!r}, "
+            f"{trained.data.overlap}), preset {b.train.preset!r}, "
             f"{summary.get('epochs', '?')} epochs, best epoch {summary.get('best_epoch', '?')}, "
             f"{summary.get('seconds', float('nan')):.0f} s of training on {summary.get('device', '?')} "
             f"({summary.get('precision', '?')})",

@@ -3,18 +3,22 @@
 One frozen dataclass fixes everything that scales an experiment, so the same study code runs as a
 seconds-long smoke test (``tiny``), as a CPU reproduction that finishes all six studies in about
 half an hour on 2 cores (``cpu``), and at the paper's scale on a GPU (``paper``: 1200 epochs,
-5120 input points, the paper's L per category, 12 repetitions, the full splits). The budget is
-saved with every result so that a table always says what it was computed with.
+5120 input points, the paper's L per category, 12 repetitions, the full splits). Its training
+part is a training preset with overrides (:attr:`Budget.train`, a
+:class:`~paintnet.train.config.TrainConfig`), the shape the demo's budgets have too. The budget
+is saved with every result so that a table always says what it was computed with.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 from paintnet.config_keys import config_from_dict, config_to_dict
 from paintnet.conventions import CATEGORIES
 from paintnet.errors import InputError
+from paintnet.model.config import ENCODER_PRESETS
+from paintnet.train.config import TrainConfig, build_config
 
 PAPER_TRAJ_POINTS: dict[str, int] = {
     "cuboids": 2000,
@@ -33,23 +37,13 @@ class Budget:
     """Everything that makes an experiment cheaper or dearer; nothing that changes its meaning."""
 
     name: str
-    epochs: int
-    """Training epochs of a full run (the paper's 1200)."""
-    batch_size: int = 32
-    lr: float = 1e-3
-    pc_points: int = 5120
+    train: TrainConfig
+    """What every run starts from: a training preset with the budget's model, input points,
+    optimiser, epochs of a full run, precision and torch threads. Each run sets its own
+    categories, poses, λ, schedule and seed on top (:meth:`Experiment.train_config
+    <paintnet.experiments.runner.Experiment.train_config>`)."""
     traj_points: dict[str, int] = field(default_factory=lambda: dict(PAPER_TRAJ_POINTS))
     joint_traj_points: int = PAPER_JOINT_TRAJ_POINTS
-    encoder: str = "paper"
-    """Encoder preset of :class:`paintnet.model.config.EncoderConfig` (paper / small / tiny)."""
-    hidden: tuple[int, ...] = (1024, 1024)
-    dropout: float = 0.3
-    head_init: str = "default"
-    """Output-layer initialisation (``default`` or ``template``, see paintnet.train.template).
-    The results in docs/RESULTS.md used ``default``."""
-    precision: str = "auto"
-    """``auto`` (bf16 where the hardware has it), ``fp32`` or ``bf16``. On a loaded 2-core CPU
-    the tiny CPU model ran 35 % faster in fp32 than under bf16 autocast."""
     max_train: int | None = None
     """Train parts used per category (first N of the split); ``None`` = the whole split."""
     max_test: int | None = None
@@ -98,13 +92,9 @@ class Budget:
     """Arc-length integration step of the simulator (``None``: its default, 10 mm). PC is
     relative to the expert simulated the same way; 40 mm / 20 mm moved PC by < 1 point on
     cuboids and halved the simulation time."""
-    num_threads: int = 0
-    """torch threads per run (0: torch's default). On a shared 2-core machine 1 is much faster
-    than 2: two threads contending with other jobs made a training step 20× slower."""
     seed: int = 0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
         object.__setattr__(
             self, "traj_points", {str(k): int(v) for k, v in self.traj_points.items()}
         )
@@ -118,13 +108,16 @@ class Budget:
             "few_shot_epoch_factors",
         ):
             object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
-        if self.epochs < 1 or self.repetitions < 1 or self.batch_size < 1:
-            raise InputError(
-                f"budget {self.name!r}: epochs, repetitions and batch size must be >= 1"
-            )
+        if self.repetitions < 1:
+            raise InputError(f"budget {self.name!r}: repetitions must be >= 1")
         for lam, ov in self.lambda_grid:
             if not 0 <= ov < lam:
                 raise InputError(f"budget {self.name!r}: overlap {ov} must be in [0, λ={lam})")
+
+    @property
+    def epochs(self) -> int:
+        """Training epochs of a full run (the paper's 1200)."""
+        return self.train.epochs
 
     def traj_points_for(self, category: str) -> int:
         """L of one category (unknown, e.g. real ``cuboids-v1``, falls back to its base name)."""
@@ -155,7 +148,7 @@ class Budget:
 
         study_level = {
             "name",
-            "epochs",
+            "train",
             "repetitions",
             "few_shot_fractions",
             "convergence_fractions",
@@ -168,10 +161,10 @@ class Budget:
             "multipath_strokes",
             "generate_train",
             "generate_test",
-            "num_threads",
             "pose_plots",
         }
         d = {k: v for k, v in self.to_dict().items() if k not in study_level}
+        d.update(_fingerprinted_training(self.train))
         for k, neutral in _NEUTRAL_LATER_FIELDS.items():  # keeps older run folders valid
             if d.get(k) == neutral:
                 d.pop(k)
@@ -191,73 +184,117 @@ class Budget:
 _NEUTRAL_LATER_FIELDS: dict[str, Any] = {"head_init": "default"}
 """Fields added after runs were recorded: at this value they leave the fingerprint unchanged."""
 
+
+def _fingerprinted_training(t: TrainConfig) -> dict[str, Any]:
+    """The training values in a budget's fingerprint, under the names they had as budget fields
+    (before a budget held a :class:`TrainConfig`), so that the run folders recorded then stay
+    valid. The rest of a run's training config comes from its preset, as it did then."""
+    encoder = next((k for k, v in ENCODER_PRESETS.items() if v == t.model.encoder), None)
+    return {
+        "batch_size": t.batch_size,
+        "lr": t.lr,
+        "pc_points": t.data.pc_points,
+        "encoder": encoder if encoder is not None else config_to_dict(t.model.encoder),
+        "hidden": list(t.model.hidden),
+        "dropout": t.model.dropout,
+        "head_init": t.head_init,
+        "precision": t.precision,
+    }
+
+
 _SMALL_LAMBDA_GRID = ((2, 0), (4, 0), (8, 0), (2, 1), (4, 1), (8, 1))
 
+
+def _cpu_budget(
+    name: str, parts: int, test_parts: int, poses: int, training: dict[str, Any], **study: Any
+) -> Budget:
+    """A budget for the CPU: ``parts`` train and ``test_parts`` test parts per category
+    generated and used, ``poses`` per program in every category, the ``quick`` preset made
+    smaller (``training`` on top), one epoch share for few-shot, no concatenation ablation and
+    a coarser simulator (40 mm surface, 20 mm step)."""
+    return Budget(
+        name=name,
+        train=build_config(
+            "quick",
+            encoder="tiny",
+            dropout=0.0,
+            # on a loaded 2-core CPU the tiny model ran 35 % faster in fp32 than under bf16
+            precision="fp32",
+            # two threads contending with other jobs made a training step 20x slower than one
+            num_threads=1,
+            head_init="default",
+            **training,
+        ),
+        traj_points=dict.fromkeys(CATEGORIES, poses),
+        joint_traj_points=poses,
+        max_train=parts,
+        max_test=test_parts,
+        generate_train=parts,
+        generate_test=test_parts,
+        few_shot_epoch_factors=(1.0,),
+        concat_ablation=False,
+        sim_max_edge_mm=40.0,
+        sim_step_mm=20.0,
+        **study,
+    )
+
+
 BUDGETS: dict[str, Budget] = {
-    "paper": Budget(name="paper", epochs=1200),
-    "cpu": Budget(
-        name="cpu",
-        epochs=60,
-        batch_size=4,
-        lr=3e-3,
-        pc_points=1024,
-        traj_points=dict.fromkeys(CATEGORIES, 600),
-        joint_traj_points=600,
-        encoder="tiny",
-        hidden=(256, 256),
-        dropout=0.0,
-        precision="fp32",
-        max_train=60,
-        max_test=4,
-        generate_train=60,
-        generate_test=4,
+    # The paper's values; the head starts as the paper's (``default``), as in docs/RESULTS.md.
+    "paper": Budget(name="paper", train=build_config("paper-cuboids", n_dense=20480)),
+    "cpu": _cpu_budget(
+        "cpu",
+        parts=60,
+        test_parts=4,
+        poses=600,
+        training={
+            "epochs": 60,
+            "batch_size": 4,
+            "lr": 3e-3,
+            "pc_points": 1024,
+            "n_dense": 4096,
+            "hidden": (256, 256),
+        },
         repetitions=2,
         few_shot_fractions=(0.05, 0.1, 0.25, 0.5),
         convergence_fractions=(0.5, 1.0),
-        few_shot_epoch_factors=(1.0,),
         lambda_grid=_SMALL_LAMBDA_GRID,
         taus=(0.02, 0.05, 0.15, 0.5),
-        concat_ablation=False,
-        sim_max_edge_mm=40.0,
-        sim_step_mm=20.0,
-        num_threads=1,
     ),
-    "tiny": Budget(
-        name="tiny",
-        epochs=1,
-        batch_size=4,
-        pc_points=256,
-        traj_points=dict.fromkeys(CATEGORIES, 96),
-        joint_traj_points=96,
-        encoder="tiny",
-        hidden=(32,),
-        dropout=0.0,
-        precision="fp32",
-        max_train=4,
-        max_test=2,
-        generate_train=4,
-        generate_test=2,
+    "tiny": _cpu_budget(
+        "tiny",
+        parts=4,
+        test_parts=2,
+        poses=96,
+        training={
+            "epochs": 1,
+            "batch_size": 4,
+            "lr": 1e-3,
+            "pc_points": 256,
+            "n_dense": 2048,
+            "hidden": (32,),
+        },
         repetitions=1,
         few_shot_fractions=(0.5,),
         convergence_fractions=(1.0,),
-        few_shot_epoch_factors=(1.0,),
         lambda_grid=((2, 0), (4, 1)),
         taus=(0.15,),
         multipath_strokes=2,
-        concat_ablation=False,
         pose_plots=1,
-        sim_max_edge_mm=40.0,
-        sim_step_mm=20.0,
-        num_threads=1,
     ),
 }
 
 
 def get_budget(name: str, **overrides: Any) -> Budget:
-    """A named budget, optionally with fields replaced (e.g. ``epochs=5``)."""
+    """A named budget, optionally with fields replaced (``repetitions=2``); a training value
+    (``epochs=5``, ``head_init="template"``) replaces that value of :attr:`Budget.train`."""
     try:
         b = BUDGETS[name]
     except KeyError:
         raise InputError(f"unknown budget {name!r}; choose from {sorted(BUDGETS)}") from None
     overrides = {k: v for k, v in overrides.items() if v is not None}
+    own = {f.name for f in fields(Budget)}
+    training = {k: overrides.pop(k) for k in list(overrides) if k not in own}
+    if training:
+        overrides["train"] = build_config(b.train, **training)
     return replace(b, **overrides) if overrides else b

@@ -145,34 +145,24 @@ class Experiment:
         b = self.budget
         over: dict[str, Any] = {
             "categories": tuple(self.folder(c) for c in spec.categories),
-            "pc_points": b.pc_points,
-            "n_dense": max(4 * b.pc_points, 2048),
             "traj_points": spec.traj_points,
             "lambda_points": spec.lambda_points,
             "overlap": spec.overlap,
-            "encoder": b.encoder,
-            "hidden": tuple(b.hidden),
-            "dropout": b.dropout,
-            "precision": b.precision,
             "epochs": spec.epochs,
             "lr_step_size": max(1, round(spec.epochs / 3)),
-            "batch_size": b.batch_size,
-            "lr": b.lr,
             "alpha": 0.5 if spec.attraction else 0.0,
             "eval_every": max(1, min(100, spec.epochs // 4)),  # the authors validate every 100
             "seed": spec.seed,
             "device": self.device,
-            "num_threads": b.num_threads,
             "init_from": str(init) if init is not None else None,
-            # Explicit, so that a preset gaining options never changes a budget's runs silently.
-            "head_init": b.head_init if spec.kind == "segments" else "default",
+            "head_init": b.train.head_init if spec.kind == "segments" else "default",
         }
         if spec.kind == "multipath":
             over["kind"] = "multipath"
             over["num_strokes"] = int(spec.num_segments or b.multipath_strokes)
         else:
             over["pred_poses"] = pred_poses_for(spec)
-        return build_config("paper-cuboids" if b.name == "paper" else "quick", **over)
+        return build_config(b.train, **over)
 
     def _train_run(self, spec: RunSpec, data_root: Path, run_dir: Path, init: Path | None) -> None:
         """Train ``spec`` on ``data_root`` into ``run_dir``; a partial run (``last.pt``) resumes."""
@@ -222,7 +212,7 @@ class Experiment:
         from paintnet.predict import infer_batches, load_run
         from paintnet.sim import segments_program
 
-        run = load_run(run_dir, device=self.device, precision=self.budget.precision)
+        run = load_run(run_dir, device=self.device, precision=self.budget.train.precision)
         cfg = run.config
         ds = PaintNetDataset(
             self.data_root, [self.folder(category)], "test", cfg.data, cfg.dataset_scale_mm

@@ -114,7 +114,7 @@ def write_summary(
 
     out = Path(path) if path is not None else exp.out_dir / "RESULTS.md"
     timings = {n: t for n in STUDIES if (t := study_timing(exp, n)) is not None}
-    threads = exp.budget.num_threads or "default"
+    threads = exp.budget.train.num_threads or "default"
     parts = [
         f"Machine: {machine_description()}; torch threads per run: {threads}. Data: "
         f"`{exp.data_root}` ({', '.join(f'{k}={v}' for k, v in exp.folders.items())}).\n",
