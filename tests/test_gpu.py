@@ -1,6 +1,6 @@
 """On a CUDA device: the one inference path and a training step agree with the CPU.
 
-Marked ``gpu`` (CI runs ``-m "not slow and not gpu"``); on a machine without CUDA they skip.
+Marked ``gpu`` (CI runs ``-m "not gpu"``); on a machine without CUDA they skip.
 Run them with ``pytest -m gpu`` where a GPU is present.
 """
 
