@@ -2,7 +2,8 @@
 
 :func:`config_to_dict` / :func:`config_from_dict` are the generic pair (nested configs as
 dicts, tuples as lists and back, driven by the field annotations); :func:`reject_unknown_keys`
-makes a typo in a saved config or an override fail loudly instead of being ignored.
+makes a typo in a saved config or an override fail loudly instead of being ignored;
+:class:`JsonConfig` gives a config class the pair as ``to_dict`` / ``from_dict``.
 :func:`setting` declares a field together with what the command line is generated from
 (:mod:`paintnet.cli.fields`): help, choices and the valid range of its value.
 """
@@ -14,11 +15,12 @@ import types
 import typing
 from collections.abc import Mapping
 from dataclasses import fields
-from typing import Any, TypeVar
+from typing import Any, ClassVar, TypeVar
 
 from paintnet.errors import InputError
 
 T = TypeVar("T")
+C = TypeVar("C", bound="JsonConfig")
 
 
 def reject_unknown_keys(cls: type, d: Mapping[str, Any], what: str) -> None:
@@ -111,3 +113,21 @@ def _typed(hint: Any, value: Any) -> Any:
             return tuple(_typed(a, v) for a, v in zip(args, value, strict=True))
         return tuple(value)
     return value
+
+
+class JsonConfig:
+    """Base of the frozen dataclass configs saved as plain JSON: ``to_dict`` and ``from_dict``
+    are :func:`config_to_dict` and :func:`config_from_dict`, and ``CONFIG_NAME`` is what the
+    error of an unknown key calls the config (``unknown training config keys: [...]``)."""
+
+    CONFIG_NAME: ClassVar[str] = "config"
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-able dict (nested configs as dicts, tuples as lists)."""
+        return config_to_dict(self)
+
+    @classmethod
+    def from_dict(cls: type[C], d: Mapping[str, Any]) -> C:
+        """Inverse of :meth:`to_dict`; unknown keys are an :class:`InputError` naming them,
+        missing keys take their defaults."""
+        return config_from_dict(cls, d, cls.CONFIG_NAME)

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from paintnet.config_keys import config_from_dict, config_to_dict, setting
+from paintnet.config_keys import JsonConfig, setting
 from paintnet.conventions import (
     LAMBDA_POINTS,
     OVERLAP,
@@ -55,8 +55,10 @@ TRAJ_SAMPLINGS = ("time-uniform", "equal-spaced")
 
 
 @dataclass(frozen=True)
-class PreprocessConfig:
+class PreprocessConfig(JsonConfig):
     """Every parameter that turns a part and its program into a training sample."""
+
+    CONFIG_NAME = "preprocessing config"
 
     pc_points: int = setting(PC_POINTS, low=1)
     """Points in the encoder's input cloud."""
@@ -90,13 +92,6 @@ class PreprocessConfig:
             raise ValueError("overlap must be in [0, lambda_points)")
         if not self.sample_dt_s > 0:
             raise ValueError("sample_dt_s must be positive")
-
-    def to_dict(self) -> dict[str, Any]:
-        return config_to_dict(self)
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> PreprocessConfig:
-        return config_from_dict(cls, d, "preprocessing config")
 
 
 def sample_seed(seed: int, name: str) -> np.random.SeedSequence:

@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
-from paintnet.config_keys import config_from_dict, config_to_dict
+from paintnet.config_keys import JsonConfig, config_to_dict
 from paintnet.conventions import CATEGORIES
 from paintnet.errors import InputError
 from paintnet.model.config import ENCODER_PRESETS
@@ -33,8 +33,10 @@ PAPER_JOINT_TRAJ_POINTS = 2000
 
 
 @dataclass(frozen=True)
-class Budget:
+class Budget(JsonConfig):
     """Everything that makes an experiment cheaper or dearer; nothing that changes its meaning."""
+
+    CONFIG_NAME = "budget"
 
     name: str
     train: TrainConfig
@@ -172,13 +174,6 @@ class Budget:
 
     def short_epochs(self) -> int:
         return max(1, round(self.epochs * self.convergence_factor))
-
-    def to_dict(self) -> dict[str, Any]:
-        return config_to_dict(self)
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> Budget:
-        return config_from_dict(cls, d, "budget")
 
 
 _NEUTRAL_LATER_FIELDS: dict[str, Any] = {"head_init": "default"}

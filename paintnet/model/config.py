@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from paintnet.config_keys import config_from_dict, config_to_dict, setting
+from paintnet.config_keys import JsonConfig, setting
 from paintnet.conventions import LAMBDA_POINTS, OVERLAP, WEIGHT_ORIENT
 from paintnet.data.segments import k_star
 from paintnet.errors import InputError
@@ -91,7 +91,7 @@ ENCODER_PRESETS: dict[str, EncoderConfig] = {
 
 
 @dataclass(frozen=True)
-class ModelConfig:
+class ModelConfig(JsonConfig):
     """Everything that fixes the network's shape and behaviour.
 
     ``kind="segments"`` predicts ``num_segments`` (K*) segments of ``lambda_points`` poses
@@ -99,6 +99,8 @@ class ModelConfig:
     ``stroke_points`` poses (the multi-path regression baseline); ``kind="masks"`` predicts K*
     segments plus, for each, logits over ``num_paths`` path queries (:mod:`paintnet.model.masks`).
     """
+
+    CONFIG_NAME = "model config"
 
     kind: str = setting(
         "segments",
@@ -168,12 +170,3 @@ class ModelConfig:
     def with_encoder(self, preset: str) -> ModelConfig:
         """A copy using a named encoder preset."""
         return replace(self, encoder=EncoderConfig.preset(preset))
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain JSON-able dict (tuples become lists)."""
-        return config_to_dict(self)
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> ModelConfig:
-        """Inverse of :meth:`to_dict`; unknown keys (also the encoder's) are an InputError."""
-        return config_from_dict(cls, data, "model config")

@@ -22,14 +22,14 @@ import logging
 import math
 import tempfile
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from paintnet.config_keys import config_from_dict, config_to_dict
+from paintnet.config_keys import JsonConfig
 from paintnet.conventions import AIR_SPEED_MM_S
 from paintnet.errors import InputError
 from paintnet.geometry.poses import unit_rows
@@ -48,8 +48,10 @@ STAGES = ("predict", "refine", "complete", "order", "simulate", "baseline")
 
 
 @dataclass(frozen=True)
-class PlanConfig:
+class PlanConfig(JsonConfig):
     """Everything :func:`plan_part` does; saved in ``plan.json``."""
+
+    CONFIG_NAME = "plan config"
 
     tau: float = 0.15
     refine: RefineConfig = field(default_factory=RefineConfig)
@@ -71,13 +73,6 @@ class PlanConfig:
     @property
     def target_film_um(self) -> float:
         return self.complete.target_film_um
-
-    def to_dict(self) -> dict[str, Any]:
-        return config_to_dict(self)
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> PlanConfig:
-        return config_from_dict(cls, d, "plan config")
 
 
 @dataclass(eq=False)

@@ -22,13 +22,12 @@ corners (surface normal turning by more than ``corner_deg`` between poses) and a
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
-from paintnet.config_keys import config_from_dict, config_to_dict
+from paintnet.config_keys import JsonConfig
 from paintnet.errors import InputError
 from paintnet.geometry.poses import unit_rows
 from paintnet.postprocess.modifiers import resample_stroke
@@ -36,8 +35,10 @@ from paintnet.program import Program
 
 
 @dataclass(frozen=True)
-class RefineConfig:
+class RefineConfig(JsonConfig):
     """Parameters of :func:`refine_program` (mm, degrees at this boundary)."""
+
+    CONFIG_NAME = "refine config"
 
     spacing_mm: float = 20.0
     smooth_sigma_poses: float = 1.5
@@ -56,13 +57,6 @@ class RefineConfig:
         for name in ("max_tilt_deg", "corner_deg", "reversal_deg"):
             if not 0 < getattr(self, name) <= 180:
                 raise InputError(f"refine config: {name} must be in (0, 180]")
-
-    def to_dict(self) -> dict[str, Any]:
-        return config_to_dict(self)
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> RefineConfig:
-        return config_from_dict(cls, d, "refine config")
 
 
 def limit_tilt(d: np.ndarray, inward: np.ndarray, max_tilt_rad: float) -> np.ndarray:

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from paintnet.config_keys import config_from_dict, config_to_dict
+from paintnet.config_keys import JsonConfig
 from paintnet.conventions import (
     FOOTPRINT_RADIUS_MM,
     GUN_SPEED_MM_S,
@@ -49,7 +49,7 @@ FACE_SIDES = ("auto", "two-sided", "as-wound")
 
 
 @dataclass(frozen=True)
-class RasterConfig:
+class RasterConfig(JsonConfig):
     """Parameters of the raster planner (mm, s, degrees at this boundary); saved as plain JSON.
 
     ``spacing_mm=None`` derives the pass spacing from the footprint and the overlap:
@@ -63,6 +63,8 @@ class RasterConfig:
     are painted too; ``"auto"`` uses the outward normals of closed, consistently wound meshes
     (turned outwards if the mesh is inside out) and two-sided faces otherwise.
     """
+
+    CONFIG_NAME = "raster config"
 
     spacing_mm: float | None = None
     overlap: float = 1.0 - PASS_SPACING_MM / (2.0 * FOOTPRINT_RADIUS_MM)
@@ -125,13 +127,6 @@ class RasterConfig:
     @property
     def link_limit_mm(self) -> float:
         return 1.5 * self.pass_spacing_mm if self.link_max_mm is None else float(self.link_max_mm)
-
-    def to_dict(self) -> dict:
-        return config_to_dict(self)
-
-    @classmethod
-    def from_dict(cls, d: dict) -> RasterConfig:
-        return config_from_dict(cls, d, "raster config")
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from paintnet.config_keys import config_from_dict, config_to_dict, setting
+from paintnet.config_keys import JsonConfig, setting
 from paintnet.conventions import FOOTPRINT_RADIUS_MM, GUN_SPEED_MM_S, STANDOFF_MM
 from paintnet.errors import InputError
 
@@ -26,7 +26,7 @@ PROFILES = ("beta", "gaussian")
 
 
 @dataclass(frozen=True)
-class SprayParams:
+class SprayParams(JsonConfig):
     """Everything that determines a simulated film (saved with every report).
 
     Attributes:
@@ -55,6 +55,8 @@ class SprayParams:
         target_film_um: film thickness that counts as "painted" in the absolute metrics.
         pc_percentile: the PC threshold percentile of the non-zero reference film (paper: 10).
     """
+
+    CONFIG_NAME = "spray parameter"
 
     standoff_mm: float = setting(STANDOFF_MM, low=0, low_open=True)
     footprint_radius_mm: float = setting(FOOTPRINT_RADIUS_MM, low=0, low_open=True)
@@ -103,10 +105,3 @@ class SprayParams:
     def half_angle_rad(self) -> float:
         """Half-angle of the spray cone spanned by the footprint at standoff."""
         return math.atan2(self.footprint_radius_mm, self.standoff_mm)
-
-    def to_dict(self) -> dict[str, object]:
-        return config_to_dict(self)
-
-    @classmethod
-    def from_dict(cls, d: dict[str, object]) -> SprayParams:
-        return config_from_dict(cls, d, "spray parameter")

@@ -13,7 +13,7 @@ import logging
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
-from paintnet.config_keys import config_from_dict, config_to_dict, setting
+from paintnet.config_keys import JsonConfig, setting
 from paintnet.conventions import GUN_SPEED_MM_S
 from paintnet.data.dataset import PreprocessConfig
 from paintnet.data.segments import k_star
@@ -25,8 +25,10 @@ log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
-class TrainConfig:
+class TrainConfig(JsonConfig):
     """Everything that determines a training run (besides the data on disk)."""
+
+    CONFIG_NAME = "training config"
 
     data: PreprocessConfig = field(default_factory=PreprocessConfig, metadata={"cli": False})
     model: ModelConfig = field(default_factory=ModelConfig, metadata={"cli": False})
@@ -133,10 +135,6 @@ class TrainConfig:
                 f"({self.model.encoder.min_points})"
             )
 
-    def to_dict(self) -> dict[str, Any]:
-        """Plain JSON-able dict (nested configs as dicts, tuples as lists)."""
-        return config_to_dict(self)
-
     def program_timing(self) -> Timing:
         """How this run's predicted programs are executed: per-pose at the train split's mean
         seconds per resampled pose (each pose stands for the same share of the expert's time),
@@ -149,11 +147,6 @@ class TrainConfig:
             GUN_SPEED_MM_S,
         )
         return Timing.constant_speed(GUN_SPEED_MM_S)
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> TrainConfig:
-        """Inverse of :meth:`to_dict`; unknown keys are an :class:`InputError`."""
-        return config_from_dict(cls, d, "training config")
 
 
 # Flat override names understood by build_config (CLI flags map onto these 1:1).
