@@ -27,14 +27,13 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from scipy import sparse
 
-from paintnet.config_keys import config_from_dict, config_to_dict
+from paintnet.config_keys import JsonConfig
 from paintnet.conventions import FOOTPRINT_RADIUS_MM, GUN_SPEED_MM_S
 from paintnet.errors import InputError
 from paintnet.plan.film import FilmOperator
@@ -48,8 +47,10 @@ solution puts exactly at the target does not count it short."""
 
 
 @dataclass(frozen=True)
-class CompleteConfig:
+class CompleteConfig(JsonConfig):
     """Parameters of :func:`complete_coverage` (mm, mm/s, µm)."""
+
+    CONFIG_NAME = "complete config"
 
     target_film_um: float = 15.0
     coverage_goal_percent: float = 99.0
@@ -91,13 +92,6 @@ class CompleteConfig:
         for name in ("spacing_mm", "step_mm", "ref_speed_mm_s", "added_pass_weight"):
             if not getattr(self, name) > 0:
                 raise InputError(f"complete config: {name} must be positive")
-
-    def to_dict(self) -> dict[str, Any]:
-        return config_to_dict(self)
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> CompleteConfig:
-        return config_from_dict(cls, d, "complete config")
 
 
 @dataclass
@@ -251,12 +245,9 @@ def complete_coverage(
         if forbidden is not None:
             seed = _drop_forbidden(seed, forbidden)
         if seed:
-            nf = operator.stroke_films(_program(seed), cfg.ref_speed_mm_s)
-            strokes += seed
-            added = np.concatenate([added, np.ones(len(seed), dtype=bool)])
-            ids = np.concatenate([ids, np.full(len(seed), -1)])
-            A = sparse.hstack([A, nf.matrix], format="csc")
-            lengths = np.concatenate([lengths, nf.lengths_mm])
+            strokes, added, ids, A, lengths = _with_passes(
+                seed, operator, cfg, strokes, added, ids, A, lengths
+            )
             offsets = (0.5, 0.25, 0.75, 0.0)  # later rounds fall between the seed's bands
     for r in range(cfg.rounds + 1):
         weights = np.where(added, cfg.added_pass_weight, 1.0)
@@ -301,12 +292,9 @@ def complete_coverage(
             new = _drop_forbidden(new, forbidden)
         if not new:
             break
-        nf = operator.stroke_films(_program(new), cfg.ref_speed_mm_s)
-        strokes += new
-        added = np.concatenate([added, np.ones(len(new), dtype=bool)])
-        ids = np.concatenate([ids, np.full(len(new), -1)])
-        A = sparse.hstack([A, nf.matrix], format="csc")
-        lengths = np.concatenate([lengths, nf.lengths_mm])
+        strokes, added, ids, A, lengths = _with_passes(
+            new, operator, cfg, strokes, added, ids, A, lengths
+        )
     keep = u > 0
     film = np.asarray(A @ u).ravel()
     speeds = cfg.ref_speed_mm_s / u[keep]
@@ -317,6 +305,28 @@ def complete_coverage(
         ids[keep],
         film,
         rounds,
+    )
+
+
+def _with_passes(
+    new: list[np.ndarray],
+    operator: FilmOperator,
+    cfg: CompleteConfig,
+    strokes: list[np.ndarray],
+    added: np.ndarray,
+    ids: np.ndarray,
+    A: sparse.csc_matrix,
+    lengths: np.ndarray,
+) -> tuple[list[np.ndarray], np.ndarray, np.ndarray, sparse.csc_matrix, np.ndarray]:
+    """The candidates (strokes, added flags, stroke ids, film matrix, lengths) with the passes
+    ``new`` appended: added, without a stroke id, their films at the reference speed."""
+    nf = operator.stroke_films(_program(new), cfg.ref_speed_mm_s)
+    return (
+        strokes + new,
+        np.concatenate([added, np.ones(len(new), dtype=bool)]),
+        np.concatenate([ids, np.full(len(new), -1)]),
+        sparse.hstack([A, nf.matrix], format="csc"),
+        np.concatenate([lengths, nf.lengths_mm]),
     )
 
 

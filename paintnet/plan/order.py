@@ -65,27 +65,14 @@ def order_tour(
             # reverse block i..j: edges (i-1 -> i) and (j -> j+1) become (i-1 -> j') and (i' -> j+1)
             a_exit = exit_[flip_a[i - 1], order_a[i - 1]]
             j = np.arange(i, n)
-            old = np.linalg.norm(entry[flip_a[i], order_a[i]] - a_exit)
-            old = old + np.where(
-                j < n - 1,
-                np.linalg.norm(
-                    entry[flip_a[np.minimum(j + 1, n - 1)], order_a[np.minimum(j + 1, n - 1)]]
-                    - exit_[flip_a[j], order_a[j]],
-                    axis=1,
-                ),
-                0.0,
-            )
+            after = np.minimum(j + 1, n - 1)
+            after_entry, inner = entry[flip_a[after], order_a[after]], j < n - 1  # none after n-1
+            i_entry, j_exit = entry[flip_a[i], order_a[i]], exit_[flip_a[j], order_a[j]]
+            old = np.linalg.norm(i_entry - a_exit)
+            old = old + np.where(inner, np.linalg.norm(after_entry - j_exit, axis=1), 0.0)
             # after reversal stroke j runs flipped: its entry is its old exit
-            new = np.linalg.norm(exit_[flip_a[j], order_a[j]] - a_exit, axis=1)
-            new = new + np.where(
-                j < n - 1,
-                np.linalg.norm(
-                    entry[flip_a[np.minimum(j + 1, n - 1)], order_a[np.minimum(j + 1, n - 1)]]
-                    - entry[flip_a[i], order_a[i]],
-                    axis=1,
-                ),
-                0.0,
-            )
+            new = np.linalg.norm(j_exit - a_exit, axis=1)
+            new = new + np.where(inner, np.linalg.norm(after_entry - i_entry, axis=1), 0.0)
             gain = old - new
             best = int(np.argmax(gain))
             if gain[best] > 1e-6:
