@@ -169,7 +169,7 @@ def ball_query_numba(
     return out if batched else out[0]
 
 
-def _sq_dist(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+def sq_dist(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
     """``|a - b|²`` over the last axis (size 3), summed in the fixed order x, y, z."""
     d = a - b
     return d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2]
@@ -186,7 +186,7 @@ def fps_torch(points: torch.Tensor, npoint: int, start: int = 0) -> torch.Tensor
     rows = torch.arange(batch, device=points.device)
     for i in range(npoint):
         out[:, i] = far
-        d = _sq_dist(points, points[rows, far][:, None, :])
+        d = sq_dist(points, points[rows, far][:, None, :])
         torch.minimum(dist, d, out=dist)
         far = dist.argmax(dim=1)  # first maximum on ties, like the numba loop
     return out
@@ -214,7 +214,7 @@ def ball_query_torch(
     out = torch.empty(batch, s, nsample, dtype=torch.long, device=points.device)
     for c0 in range(0, s, step):
         ctr = centers[:, c0 : c0 + step]
-        d = _sq_dist(points[:, None, :, :], ctr[:, :, None, :])  # (B, s, N)
+        d = sq_dist(points[:, None, :, :], ctr[:, :, None, :])  # (B, s, N)
         inside = d <= r2
         key = torch.where(inside, order, n)
         idx = key.topk(k, dim=-1, largest=False, sorted=True).values  # first k in index order

@@ -3,17 +3,15 @@
 They exist to check :mod:`paintnet.model.ops` (tests compare indices exactly) and as the "naive"
 side of ``benchmarks/bench_train_step.py``: a Python loop over a dense distance tensor for FPS and
 a full sort of the ``(B, S, N)`` distance block for the ball query, as in the authors' code — but
-deterministic (fixed start) and with the fixed x, y, z summation order of the fast versions.
+deterministic (fixed start) and with the fast versions' distance
+(:func:`~paintnet.model.ops.sq_dist`, summed in the fixed order x, y, z).
 """
 
 from __future__ import annotations
 
 import torch
 
-
-def _sq_dist(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
-    d = a - b
-    return d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2]
+from paintnet.model.ops import sq_dist
 
 
 @torch.no_grad()
@@ -27,7 +25,7 @@ def fps_reference(points: torch.Tensor, npoint: int, start: int = 0) -> torch.Te
     for i in range(npoint):
         centroids[:, i] = farthest
         centroid = points[rows, farthest, :].view(batch, 1, 3)
-        dist = _sq_dist(points, centroid)
+        dist = sq_dist(points, centroid)
         mask = dist < distance
         distance[mask] = dist[mask]
         farthest = torch.max(distance, -1)[1]
@@ -41,7 +39,7 @@ def ball_query_reference(
     """Ball query by sorting the masked index of every point: ``(B, S, nsample)`` int64."""
     batch, n, _ = points.shape
     s = centers.shape[1]
-    d = _sq_dist(points[:, None, :, :], centers[:, :, None, :])  # (B, S, N) dense
+    d = sq_dist(points[:, None, :, :], centers[:, :, None, :])  # (B, S, N) dense
     r2 = torch.tensor(float(radius) ** 2, dtype=points.dtype)
     idx = torch.arange(n, dtype=torch.long).view(1, 1, n).repeat(batch, s, 1)
     idx[d > r2] = n

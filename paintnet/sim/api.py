@@ -12,10 +12,10 @@ import numpy as np
 
 from paintnet.program import Program, Timing
 from paintnet.sim.coverage import film_metrics, paint_coverage
-from paintnet.sim.film import simulate_film
+from paintnet.sim.film import Film, simulate_film
 from paintnet.sim.paintable import paintable_mask, paintable_metrics
 from paintnet.sim.params import SprayParams
-from paintnet.sim.path import gun_samples
+from paintnet.sim.path import GunSamples, gun_samples
 from paintnet.sim.surface import Surface, prepare_surface
 
 log = logging.getLogger(__name__)
@@ -58,6 +58,26 @@ def _timing_metrics(
     return {**t.describe(), "air_speed_mm_s": t.air_speed_mm_s, "cycle_time_s": spray_time_s + air}
 
 
+def _film_report(
+    program: Program,
+    timing: Timing | None,
+    samples: GunSamples,
+    film: Film,
+    surface: Surface,
+    paintable: np.ndarray,
+    params: SprayParams,
+) -> dict[str, Any]:
+    """Film, time and paintable-area metrics of one simulated program (the program's and the
+    reference's are the same keys)."""
+    thickness, areas, target = film.thickness_um, surface.vertex_areas, params.target_film_um
+    metrics: dict[str, Any] = film_metrics(thickness, areas, film.emitted_um_mm2, target)
+    metrics["gun_positions"] = len(samples)
+    metrics["spray_time_s"] = float(samples.dt_s.sum())
+    metrics.update(_timing_metrics(program, timing, params, metrics["spray_time_s"]))
+    metrics.update(paintable_metrics(thickness, areas, paintable, target))
+    return metrics
+
+
 def simulate_thickness(
     mesh: Any, program: Program, params: SprayParams | None = None, timing: Timing | None = None
 ) -> np.ndarray:
@@ -89,16 +109,8 @@ def simulate_part(
     t1 = time.perf_counter()
     samples = gun_samples(program, params, timing)
     film = simulate_film(surface, samples, params)
-    metrics: dict[str, Any] = film_metrics(
-        film.thickness_um, surface.vertex_areas, film.emitted_um_mm2, params.target_film_um
-    )
-    metrics["gun_positions"] = len(samples)
-    metrics["spray_time_s"] = float(samples.dt_s.sum())
-    metrics.update(_timing_metrics(program, timing, params, metrics["spray_time_s"]))
     paintable = paintable_mask(surface, params.standoff_mm)
-    metrics.update(
-        paintable_metrics(film.thickness_um, surface.vertex_areas, paintable, params.target_film_um)
-    )
+    metrics = _film_report(program, timing, samples, film, surface, paintable, params)
     ref_film = None
     if reference_program is not None:
         ref_samples = gun_samples(reference_program, params, reference_timing)
@@ -115,20 +127,9 @@ def simulate_part(
                 surface.faces,
             )  # fmt: skip
         )
-        ref_metrics = film_metrics(
-            ref_film, surface.vertex_areas, ref.emitted_um_mm2, params.target_film_um
+        metrics["reference"] = _film_report(
+            reference_program, reference_timing, ref_samples, ref, surface, paintable, params
         )
-        ref_metrics["gun_positions"] = len(ref_samples)
-        ref_metrics["spray_time_s"] = float(ref_samples.dt_s.sum())
-        ref_metrics.update(
-            _timing_metrics(
-                reference_program, reference_timing, params, ref_metrics["spray_time_s"]
-            )
-        )
-        ref_metrics.update(
-            paintable_metrics(ref_film, surface.vertex_areas, paintable, params.target_film_um)
-        )
-        metrics["reference"] = ref_metrics
     else:
         metrics["pc_percent"] = None
         metrics["pc_area_percent"] = None
