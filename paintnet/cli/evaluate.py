@@ -11,7 +11,7 @@ HELP = (
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from paintnet.cli.options import positive_int
+    from paintnet.cli.options import add_model_device_arguments, positive_int
 
     p.add_argument("--checkpoint", required=True, help="run folder (best.pt) or checkpoint file")
     p.add_argument("--data", help="dataset root (default $PAINTNET_ROOT)")
@@ -36,8 +36,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="also count joined strokes against the expert's (tau, and path masks for a "
         "--kind masks run) into strokes.json",
     )
-    p.add_argument("--device", default="auto", help="auto (CUDA when available), cpu, cuda")
-    p.add_argument("--precision", default="auto", help="auto, fp32 or bf16")
+    add_model_device_arguments(p)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -116,6 +116,12 @@ def add_units_argument(parser: argparse.ArgumentParser | Any) -> None:
     )
 
 
+def add_model_device_arguments(parser: argparse.ArgumentParser | Any) -> None:
+    """``--device`` and ``--precision`` for a command that runs a trained model."""
+    parser.add_argument("--device", default="auto", help="auto (CUDA when available), cpu, cuda")
+    parser.add_argument("--precision", default="auto", help="auto, fp32 or bf16")
+
+
 def mesh_options(args: argparse.Namespace) -> dict[str, Any]:
     """The keyword arguments of :func:`paintnet.io.mesh.load_mesh` from ``add_units_argument``."""
     return {"units": getattr(args, "units", "auto"), "strict": getattr(args, "strict_mesh", False)}

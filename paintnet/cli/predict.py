@@ -8,7 +8,11 @@ HELP = "predict spray segments for a part (mesh or point cloud) with a trained r
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from paintnet.cli.options import add_units_argument, non_negative_float
+    from paintnet.cli.options import (
+        add_model_device_arguments,
+        add_units_argument,
+        non_negative_float,
+    )
 
     p.add_argument("--checkpoint", required=True, help="run folder (best.pt) or checkpoint file")
     src = p.add_mutually_exclusive_group(required=True)
@@ -33,8 +37,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         default=None,
         help="also export the (joined) program: comma list of paintnet,csv,json,rapid,krl",
     )
-    p.add_argument("--device", default="auto", help="auto (CUDA when available), cpu, cuda")
-    p.add_argument("--precision", default="auto", help="auto, fp32 or bf16")
+    add_model_device_arguments(p)
 
 
 PREDICT_FILES = (
