@@ -29,6 +29,8 @@ NAME = "concatenation"
 TITLE = "Intra-stroke concatenation (Fig. 4)"
 CATEGORIES = ("cuboids", "windows")
 PAPER_TAU = 0.15
+LAMBDA = 4
+"""Poses per segment of every model in this study (the paper's λ)."""
 
 VARIANTS: tuple[tuple[str, str, dict[str, Any]], ...] = (
     ("without", "✗ attraction, ✗ overlap", {"overlap": 0, "attraction": False}),
@@ -79,7 +81,7 @@ def run(exp: Experiment) -> dict[str, Any]:
     sweep: list[dict[str, Any]] = []
     for cat in cats:
         for key, label, kw in variants:
-            spec = exp.spec(cat, lambda_points=4, **kw)
+            spec = exp.spec(cat, lambda_points=LAMBDA, **kw)
             taus = "_".join(f"{t:g}" for t in sorted({*exp.budget.taus, PAPER_TAU}))
             cache = exp.run_dir(spec) / f"concat-{exp.folder(cat)}-tau{taus}.json"
             if cache.is_file():
@@ -163,7 +165,7 @@ def render(
 ) -> str:
     out = [
         f"## {TITLE}\n",
-        f"Budget `{exp.budget.name}`; λ = 4; τ = {PAPER_TAU} "
+        f"Budget `{exp.budget.name}`; λ = {LAMBDA}; τ = {PAPER_TAU} "
         "(normalised units). PC before: every segment executed as its own stroke. Paper values "
         "(single examples, not test means) in the last two columns.\n",
         markdown_table(
