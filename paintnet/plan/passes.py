@@ -13,9 +13,11 @@ passes exactly there, so this module slices the region's own vertices instead of
    centred like the raster's planes (``offset`` shifts them by a share of the spacing);
 3. along each band, one deposit point per ``step_mm`` cell: the cell's vertex nearest the band's
    centre line, so every point lies on the part; the spray direction is the smoothed inward
-   vertex normal; gaps longer than ``join_gap_mm`` split the pass;
-4. passes run on ``extend_mm`` past their ends (full film at the patch's borders), and every
-   pose whose nozzle segment (standoff) is blocked is dropped, splitting the pass.
+   vertex normal, or the hint's ``aim`` there (the learned strokes' tilt, within the refine
+   stage's cone); gaps longer than ``join_gap_mm`` split the pass;
+4. passes run on ``extend_mm`` past their ends (full film at the patch's borders); a pose whose
+   nozzle segment (standoff) is blocked sprays along the inward normal, then the patch's normal,
+   and is dropped if both are blocked, splitting the pass.
 """
 
 from __future__ import annotations
@@ -34,7 +36,9 @@ from paintnet.plan.refine import nozzle_clear, split_runs
 from paintnet.planners.slicing import plane_offsets
 
 TravelHint = Callable[[np.ndarray, np.ndarray], np.ndarray | None]
-"""``hint(patch_points (n, 3), patch_normal (3,)) -> unit travel direction or None``."""
+"""``hint(patch_points (n, 3), patch_normal (3,)) -> unit travel direction or None``. A hint may
+also have ``aim(points (n, 3), inward (n, 3)) -> (n, 3)`` spray directions (the learned tilt;
+:class:`paintnet.plan.pipeline.SketchHint`); without it passes spray along the inward normal."""
 
 
 def facing_directions(axes: np.ndarray) -> np.ndarray:
@@ -114,6 +118,7 @@ def band_passes(
     nrm = surface.normals[patch]
     areas = surface.vertex_areas[patch]
     nbar, travel, cut = _patch_frame(pts, nrm, areas, hint)
+    aim: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = getattr(hint, "aim", None)
     w, u = pts @ cut, pts @ travel
     offsets = plane_offsets(w, spacing_mm) + offset * spacing_mm
     out: list[np.ndarray] = []
@@ -137,10 +142,16 @@ def band_passes(
             d = -unit_rows(gaussian_filter1d(m, 2.0, axis=0, mode="nearest"))
             if extend_mm > 0:
                 q, d = _extend(q, d, extend_mm, step_mm)
+            normal_d = d
+            if aim is not None:  # the learned tilt where the sketch sprays here
+                d = unit_rows(gaussian_filter1d(aim(q, d), 2.0, axis=0, mode="nearest"))
             ok = nozzle_clear(surface.occluder, q, d, standoff_mm)
-            retry = ~ok
-            if retry.any():  # fall back to the patch normal there
-                d[retry] = -nbar
+            for fallback in (normal_d, np.broadcast_to(-nbar, d.shape)):
+                retry = ~ok
+                if not retry.any():
+                    break
+                d = d.copy()  # blocked: the inward normal there, then the patch normal
+                d[retry] = fallback[retry]
                 ok[retry] = nozzle_clear(surface.occluder, q[retry], d[retry], standoff_mm)
             for r in split_runs(ok, np.zeros(len(q), dtype=bool)):
                 if r.stop - r.start >= 2:

@@ -96,43 +96,84 @@ class PlanResult:
     baseline: Program | None = None
 
 
-def travel_hint(program: Program, radius_mm: float, min_samples: int = 5):
-    """``hint(points, normal)``: the dominant direction of the program's strokes near a patch.
+class SketchHint:
+    """What the learned strokes suggest near a patch: travel direction (call) and tilt (``aim``).
 
-    Tangents of poses within ``radius_mm`` of the patch that spray roughly into it (within 45°
-    of its inward normal) are projected onto the patch plane; the main axis of their structure
-    tensor (sign-free) is the direction, if it is clearly dominant (eigenvalue ratio ≥ 2).
+    Built from the refined sketch's poses (deposit points, unit tangents, spray directions).
+    Only poses within ``radius_mm`` that spray roughly into the surface there (within 45° of its
+    inward normal) count, so strokes on other faces do not steer a patch.
     """
-    from scipy.spatial import cKDTree
 
-    pts, tans, dirs = [], [], []
-    for s in program.strokes():
-        if len(s) < 2:
-            continue
-        t = np.gradient(s[:, :3], axis=0)
-        pts.append(s[:, :3])
-        tans.append(unit_rows(t))
-        dirs.append(s[:, 3:])
-    if not pts:
-        return None
-    P, T, D = np.concatenate(pts), np.concatenate(tans), np.concatenate(dirs)
-    tree = cKDTree(P)
+    def __init__(
+        self,
+        points: np.ndarray,
+        tangents: np.ndarray,
+        dirs: np.ndarray,
+        radius_mm: float,
+        max_tilt_deg: float,
+        min_samples: int = 5,
+    ):
+        from scipy.spatial import cKDTree
 
-    def hint(points: np.ndarray, normal: np.ndarray) -> np.ndarray | None:
-        near = tree.query_ball_point(points, radius_mm)
+        self.P, self.T, self.D = points, tangents, dirs
+        self.tree = cKDTree(points)
+        self.radius_mm = radius_mm
+        self.max_tilt = math.radians(max_tilt_deg)
+        self.min_samples = min_samples
+        self._cos45 = math.cos(math.radians(45.0))
+
+    def __call__(self, points: np.ndarray, normal: np.ndarray) -> np.ndarray | None:
+        """Dominant travel direction over a patch: the main axis of the structure tensor of the
+        nearby tangents projected on the patch plane (sign-free), if clearly dominant
+        (eigenvalue ratio ≥ 2); else None."""
+        near = self.tree.query_ball_point(points, self.radius_mm)
         idx = np.unique(np.concatenate([np.asarray(x, dtype=np.int64) for x in near]))
-        if len(idx) < min_samples:
+        if len(idx) < self.min_samples:
             return None
-        idx = idx[D[idx] @ -normal > math.cos(math.radians(45.0))]
-        if len(idx) < min_samples:
+        idx = idx[self.D[idx] @ -normal > self._cos45]
+        if len(idx) < self.min_samples:
             return None
-        t = T[idx] - np.outer(T[idx] @ normal, normal)
+        t = self.T[idx] - np.outer(self.T[idx] @ normal, normal)
         w, v = np.linalg.eigh(t.T @ t)
         if w[-1] < 2.0 * max(w[-2], 1e-12):
             return None
         return v[:, -1]
 
-    return hint
+    def aim(self, points: np.ndarray, inward: np.ndarray) -> np.ndarray:
+        """``(n, 3)`` spray directions for pass poses at ``points``: the mean direction of the
+        nearby learned poses spraying into the surface there, held within the refine cone of
+        ``inward``; ``inward`` itself where no learned pose is near. Experts tilt the gun on
+        reveals and edges (PCD weighs directions: docs/PLANNING.md)."""
+        from paintnet.plan.refine import limit_tilt
+
+        out = np.array(inward, dtype=np.float64, copy=True)
+        for i, nb in enumerate(self.tree.query_ball_point(points, self.radius_mm)):
+            if len(nb) < self.min_samples:
+                continue
+            d = self.D[nb]
+            d = d[d @ inward[i] > self._cos45]
+            if len(d) >= self.min_samples:
+                out[i] = d.mean(axis=0)
+        return limit_tilt(out, inward, self.max_tilt)
+
+
+def travel_hint(
+    program: Program, radius_mm: float, max_tilt_deg: float = 30.0, min_samples: int = 5
+) -> SketchHint | None:
+    """The :class:`SketchHint` of a program's strokes (None for a program without strokes)."""
+    pts, tans, dirs = [], [], []
+    for s in program.strokes():
+        if len(s) < 2:
+            continue
+        pts.append(s[:, :3])
+        tans.append(unit_rows(np.gradient(s[:, :3], axis=0)))
+        dirs.append(unit_rows(s[:, 3:]))
+    if not pts:
+        return None
+    return SketchHint(
+        np.concatenate(pts), np.concatenate(tans), np.concatenate(dirs), radius_mm,
+        max_tilt_deg, min_samples,
+    )  # fmt: skip
 
 
 def _round_trip(program: Program) -> Program:
@@ -228,7 +269,11 @@ def plan_part(
     _, axes, _ = principal_axes(mesh)
     operator = FilmOperator(surface, params)
     ccfg = cfg.complete if cfg.do_complete else replace(cfg.complete, rounds=0)
-    hint = travel_hint(refined, params.footprint_radius_mm) if refined.num_strokes else None
+    hint = (
+        travel_hint(refined, params.footprint_radius_mm, cfg.refine.max_tilt_deg)
+        if refined.num_strokes
+        else None
+    )
     comp: Completion = complete_coverage(
         operator,
         refined.strokes(),
