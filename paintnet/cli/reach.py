@@ -31,8 +31,23 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--stations",
         type=positive_int,
         default=1,
-        help="with --base auto: up to N robot placements (sides of the part / turntable "
-        "positions), each stroke from the one that runs it best (default 1)",
+        help="with --base auto: up to N robot placements (sides of the part), or with "
+        "--positioner hanger N hanger angles; each face-run from the one that runs it best "
+        "(default 1)",
+    )
+    p.add_argument(
+        "--positioner",
+        choices=("none", "hanger"),
+        default="none",
+        help="with --base auto: 'hanger' = one robot, the part on a rotary hanger with a hoist; "
+        "--stations angles, each face-run of a stroke from the angle that reaches it best "
+        "(default none: every station another robot)",
+    )
+    p.add_argument(
+        "--no-split",
+        action="store_true",
+        help="never cut a stroke between stations (default: with several stations, strokes "
+        "are cut where they turn a corner, with an air move between)",
     )
     p.add_argument(
         "--timing-from",
@@ -94,6 +109,8 @@ def run(args: argparse.Namespace) -> int:
         track_mm=args.track_mm,
         config=cfg,
         stations=args.stations,
+        positioner=args.positioner,
+        split_corners=False if args.no_split else None,
     )
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -31,10 +31,11 @@ import numpy as np
 
 from paintnet.errors import InputError
 from paintnet.program import Program, Timing
-from paintnet.robot.cell import STATUSES, BasePose, ReachConfig
+from paintnet.robot.cell import POSITIONERS, STATUSES, BasePose, Hanger, ReachConfig, Station
 from paintnet.robot.collide import PartCollider
 from paintnet.robot.model import DEFAULT_ROBOT, Gun, RobotModel, load_robot
-from paintnet.robot.placement import auto_stations
+from paintnet.robot.placement import assign_runs, auto_hanger, auto_stations
+from paintnet.robot.runs import face_runs, pieces, run_program, run_stroke
 from paintnet.robot.solve import evaluate, joint_seconds, robot_reach_mm, sub_timing
 
 __all__ = [
@@ -44,6 +45,7 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
+
 @dataclass(frozen=True, eq=False)
 class ReachReport:
     """Result of :func:`check_program`; ``to_dict()`` is the ``reach.json`` document.
@@ -51,8 +53,12 @@ class ReachReport:
     ``status`` ``(N,)`` one of :data:`STATUSES` per pose; ``joints`` ``(N, nq)`` radians (the
     track, when present, first and in mm), NaN where no solution was found; ``tcp_error_mm``
     and ``axis_error_deg`` ``(N,)`` the IK residuals; ``margin`` ``(N,)`` the singularity margin.
-    ``bases`` holds every station's base pose (``base`` is the first) and ``stroke_station``
-    ``(S,)`` the station each stroke runs from; joints are those of that station's robot.
+    ``bases`` holds every station's base pose in the part frame (``base`` is the first),
+    ``stations`` the stations themselves (robot, its base in the cell frame, positioner angle),
+    ``pose_station`` ``(N,)`` the station each pose runs from and ``stroke_station`` ``(S,)``
+    the one running most of each stroke; ``piece_index`` ``(N,)`` the stroke as executed (a
+    stroke cut where it changes station); ``positioner`` the hanger, if any. Joints are those
+    of the pose's station's robot.
     """
 
     robot: str
@@ -74,6 +80,24 @@ class ReachReport:
     notes: tuple[str, ...] = field(default_factory=tuple)
     bases: tuple[BasePose, ...] = ()
     stroke_station: np.ndarray | None = None
+    stations: tuple[Station, ...] = ()
+    pose_station: np.ndarray | None = None
+    piece_index: np.ndarray | None = None
+    positioner: Hanger | None = None
+
+    def station_of_pose(self) -> np.ndarray:
+        """``(N,)`` the station each pose runs from."""
+        if self.pose_station is not None:
+            return self.pose_station
+        return np.zeros(self.num_poses, dtype=np.int64)
+
+    def positioner_deg(self) -> np.ndarray:
+        """``(N,)`` the positioner angle at each pose (degrees; NaN without a positioner)."""
+        angles = np.array(
+            [np.nan if st.positioner_deg is None else st.positioner_deg for st in self.stations]
+            or [np.nan]
+        )
+        return angles[self.station_of_pose()]
 
     @property
     def num_poses(self) -> int:
@@ -115,7 +139,13 @@ class ReachReport:
             "joint_names": list(self.joint_names),
             "units": {"joints": "deg (track: mm)", "time": "s", "position": "mm"},
             "base": asdict(self.base),
-            "stations": [asdict(b) for b in (self.bases or (self.base,))],
+            "stations": [st.to_dict() for st in self.stations]
+            or [asdict(b) for b in (self.bases or (self.base,))],
+            "positioner": None
+            if self.positioner is None
+            else {"kind": "hanger", **asdict(self.positioner)},
+            "pieces": self.pieces(),
+            "added_air_moves": max(0, len(self.pieces()) - self.num_strokes_in()),
             "stroke_station": None
             if self.stroke_station is None
             else [int(v) for v in self.stroke_station],
@@ -144,15 +174,33 @@ class ReachReport:
         }
         if per_pose:
             deg = joints_for_file(self.joints, is_track)
+            station = self.station_of_pose().tolist()
+            angle = self.positioner_deg().tolist()
             d["poses"] = [
                 {
                     "index": i,
                     "status": str(s),
                     "joints": None if not np.all(np.isfinite(q)) else [round(v, 4) for v in q],
+                    "station": station[i],
+                    "positioner_deg": None if not np.isfinite(angle[i]) else angle[i],
                 }
                 for i, (s, q) in enumerate(zip(self.status, deg.tolist()))
             ]
         return d
+
+    def num_strokes_in(self) -> int:
+        """Strokes of the checked program (before any cut at a station change)."""
+        return 0 if self.stroke_station is None else len(self.stroke_station)
+
+    def pieces(self) -> list[list[int]]:
+        """``[first_pose, last_pose, station]`` of every stroke as executed, in order."""
+        if self.piece_index is None or not self.num_poses:
+            return []
+        p = self.piece_index
+        starts = np.flatnonzero(np.r_[True, p[1:] != p[:-1]])
+        ends = np.r_[starts[1:] - 1, len(p) - 1]
+        st = self.station_of_pose()
+        return [[int(a), int(b), int(st[a])] for a, b in zip(starts, ends)]
 
 
 def joints_for_file(joints: np.ndarray, has_track: bool) -> np.ndarray:
@@ -187,6 +235,7 @@ def check_scale(program: Program, mesh: Any = None, reach_mm: float | None = Non
             f"the program spans {ext:.3g} mm, 100 times the robot's reach: wrong unit?"
         )
 
+
 def cycle_times(
     robot: RobotModel,
     program: Program,
@@ -194,12 +243,17 @@ def cycle_times(
     station: np.ndarray,
     timing: Timing,
     standoff_mm: float,
+    stations: tuple[Station, ...] = (),
+    positioner_speed_deg_s: float = 60.0,
+    lift_speed_mm_s: float = 250.0,
 ) -> tuple[float, float]:
-    """(spray, air) seconds as the robot would run them.
+    """(spray, air) seconds as the cell would run them.
 
     Each in-stroke interval takes the longer of its programmed time and the time the joints
     need at their speed limits; each air move the longer of the straight nozzle move at the
-    air speed and the joint move (a move between stations: the nozzle move only).
+    air speed and the joint move; a move to another robot's station the nozzle move only, and
+    one turning or lifting the positioner at least that move (``positioner_speed_deg_s``,
+    ``lift_speed_mm_s``).
     """
     if program.num_poses < 2:
         return 0.0, 0.0
@@ -207,9 +261,17 @@ def cycle_times(
     need = joint_seconds(robot, q)
     spray = float(np.sum(np.maximum(timing.interval_durations_s(program), need)[same]))
     air_cart = timing.air_moves_mm(program, standoff_mm) / timing.air_speed_mm_s
-    switch = (station[1:] != station[:-1])[~same]
-    air = float(np.sum(np.where(switch, air_cart, np.maximum(air_cart, need[~same]))))
+    a, b = station[:-1][~same], station[1:][~same]
+    robot_of = np.array([st.robot for st in stations] or [0])
+    angle = np.array([st.positioner_deg or 0.0 for st in stations] or [0.0])
+    lift = np.array([st.lift_mm or 0.0 for st in stations] or [0.0])
+    other_robot = robot_of[a] != robot_of[b]
+    turn = np.abs((angle[b] - angle[a] + 180.0) % 360.0 - 180.0) / positioner_speed_deg_s
+    turn = np.maximum(turn, np.abs(lift[b] - lift[a]) / lift_speed_mm_s)
+    same_robot = np.maximum(np.maximum(air_cart, need[~same]), turn)
+    air = float(np.sum(np.where(other_robot, air_cart, same_robot)))
     return spray, air
+
 
 def check_program(
     program: Program,
@@ -220,6 +282,9 @@ def check_program(
     track_mm: float | None = None,
     config: ReachConfig | None = None,
     stations: int = 1,
+    *,
+    positioner: str = "none",
+    split_corners: bool | None = None,
 ) -> ReachReport:
     """Check every pose of ``program`` (mm, part frame) on a robot; see the module docstring.
 
@@ -230,9 +295,13 @@ def check_program(
     (search the placement reaching most poses), ``"x,y,z,yaw_deg"`` or a :class:`BasePose`;
     ``track_mm``: length of a linear track under the robot (None: fixed base; ignored for a
     loaded :class:`RobotModel`, which carries its own);
-    ``stations``: with ``base="auto"``, up to this many base poses (robots on several sides of
-    the part, or turntable positions), each stroke run from the station that runs it best —
-    programs painting a part all round need more than one.
+    ``stations``: with ``base="auto"``, up to this many stations — with ``positioner="none"``
+    robots on several sides of the part, with ``positioner="hanger"`` one robot and this many
+    equally spaced angles of a rotary hanger turning the part about the vertical axis through
+    its centre (the part hangs, so its bottom is sprayed from below); programs painting a part
+    all round need more than one. ``split_corners`` (default: when ``stations > 1``): cut
+    strokes into face-runs where they turn a corner (:mod:`paintnet.robot.runs`), so each face
+    of a wrapping stroke runs from the station facing it, with an air move between.
     """
     cfg = config or ReachConfig()
     timing = timing or Timing.constant_speed()
@@ -240,6 +309,8 @@ def check_program(
         raise InputError("the program has no poses to check")
     if int(stations) < 1:
         raise InputError(f"stations must be at least 1, got {stations}")
+    if positioner not in POSITIONERS:
+        raise InputError(f"unknown positioner {positioner!r}: use one of {', '.join(POSITIONERS)}")
     if isinstance(robot, RobotModel):
         model = robot
     else:
@@ -252,45 +323,64 @@ def check_program(
         collider = PartCollider(mesh, cfg.collision_spacing_mm)
     notes: list[str] = []
     score = None
-    assign = np.zeros(program.num_strokes, dtype=np.int64)
-    if isinstance(base, str) and base.strip().lower() == "auto":
-        bases, assign, score = auto_stations(
-            model, program, mesh, timing, collider, cfg, int(stations)
+    auto = isinstance(base, str) and base.strip().lower() == "auto"
+    split = (int(stations) > 1) if split_corners is None else bool(split_corners)
+    run = face_runs(program, cfg.corner_deg) if (auto and split) else program.stroke_index.copy()
+    runs = run_program(program, run)
+    r_stroke = run_stroke(program, run)
+    hanger = None
+    if auto and positioner == "hanger":
+        pts = program.poses[:, :3] if mesh is None else np.asarray(mesh.vertices, float)
+        centre = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+        hanger = Hanger(float(centre[0]), float(centre[1]), cfg.positioner_speed_deg_s)
+        robot_base, states, share, score = auto_hanger(
+            model, runs, mesh, sub_timing(timing, r_stroke), collider, cfg, int(stations), hanger
         )
-    elif isinstance(base, str):
-        bases = [BasePose.parse(base)]
-    elif isinstance(base, BasePose):
-        bases = [base]
-    elif isinstance(base, list):
-        bases = list(base)
+        cell = tuple(
+            Station(hanger.station_base(robot_base, a, h), 0, robot_base, a, h) for a, h in states
+        )
+        run_station = assign_runs(share, runs.stroke_lengths, r_stroke)
+    elif auto:
+        bases, run_station, score = auto_stations(
+            model, runs, mesh, sub_timing(timing, r_stroke), collider, cfg, int(stations)
+        )
+        cell = tuple(Station(b, k) for k, b in enumerate(bases))
     else:
-        bases = [BasePose(*[float(v) for v in base])]
-    if len(bases) > 1 and not isinstance(base, str):
-        raise InputError("several given bases need a station per stroke: use base='auto'")
-    n = program.num_poses
-    status = np.full(n, "ok", dtype=object)
-    q = np.full((n, model.nq), np.nan)
-    pe, ae, margin = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
-    for k, b in enumerate(bases):
-        strokes = np.flatnonzero(assign == k)
-        if not len(strokes):
-            continue
-        mask = np.isin(program.stroke_index, strokes)
-        sub = Program.from_strokes(
-            [s for j, s in enumerate(program.strokes()) if j in set(strokes.tolist())]
-        )
-        st_timing = sub_timing(timing, strokes)
-        st, qq, ex = evaluate(model, sub, b, st_timing, collider, cfg)
-        status[mask], q[mask] = st, qq
-        pe[mask], ae[mask], margin[mask] = ex["tcp_error_mm"], ex["axis_error_deg"], ex["margin"]
-    pose_station = assign[program.stroke_index]
-    spray, air = cycle_times(model, program, q, pose_station, timing, cfg.standoff_mm)
+        if isinstance(base, str):
+            given = BasePose.parse(base)
+        elif isinstance(base, BasePose):
+            given = base
+        elif isinstance(base, list):
+            if len(base) != 1:
+                raise InputError("several given bases need a station per stroke: use base='auto'")
+            given = base[0]
+        else:
+            given = BasePose(*[float(v) for v in base])
+        cell = (Station(given),)
+        run_station = np.zeros(runs.num_strokes, dtype=np.int64)
+    run_station = np.asarray(run_station, dtype=np.int64)
+    ev = _Evaluation(model, program, timing, collider, cfg, cell, run, r_stroke)
+    res = ev.run(run_station, set())
+    if auto and len(cell) > 1:
+        run_station, cut = ev.repair(run_station, res)
+        res = ev.run(run_station, cut)
+    status, q, pe, ae, margin, piece = res
+    executed = Program(program.poses, piece, np.arange(int(piece[-1]) + 1))
+    pose_station = run_station[run]
+    piece_stroke = np.zeros(executed.num_strokes, dtype=np.int64)
+    piece_stroke[piece] = program.stroke_index
+    spray, air = cycle_times(
+        model, executed, q, pose_station, sub_timing(timing, piece_stroke), cfg.standoff_mm,
+        cell, cfg.positioner_speed_deg_s,
+    )  # fmt: skip
     if collider is None:
         notes.append("no part mesh: collisions not checked")
+    votes = np.zeros((program.num_strokes, len(cell)))
+    np.add.at(votes, (program.stroke_index, pose_station), 1.0)
     report = ReachReport(
         robot=model.name,
         joint_names=tuple(model.joint_names),
-        base=bases[0],
+        base=cell[0].base,
         track_mm=model.track_mm,
         status=status.astype(str),
         joints=q,
@@ -305,8 +395,77 @@ def check_program(
         config=cfg,
         placement_score=score,
         notes=tuple(notes),
-        bases=tuple(bases),
-        stroke_station=assign,
+        bases=tuple(st.base for st in cell),
+        stroke_station=np.argmax(votes, axis=1).astype(np.int64),
+        stations=cell,
+        pose_station=pose_station,
+        piece_index=piece,
+        positioner=hanger,
     )
     log.info("%s", report.summary())
     return report
+
+
+GOOD_FINAL = ("ok", "speed_limit", "wrist_flip", "singular")
+"""Statuses the station repair counts as run (reachable, no collision)."""
+
+
+class _Evaluation:
+    """The final check of a program on a cell: every station solves its pieces (runs of one
+    stroke joined while they stay on that station), in program order."""
+
+    def __init__(self, model, program, timing, collider, cfg, cell, run, r_stroke) -> None:
+        self.model, self.program, self.timing = model, program, timing
+        self.collider, self.cfg, self.cell = collider, cfg, cell
+        self.run_of, self.r_stroke = run, r_stroke
+
+    def solve(self, k: int, mask: np.ndarray, piece: np.ndarray):
+        """Statuses, joints and extras of the poses ``mask`` from station ``k`` (strokes:
+        their pieces)."""
+        sub_piece = piece[mask]
+        _, local = np.unique(sub_piece, return_inverse=True)
+        sub = Program(self.program.poses[mask], local, np.arange(int(local.max()) + 1))
+        strokes = np.zeros(sub.num_strokes, dtype=np.int64)
+        strokes[local] = self.program.stroke_index[mask]
+        st_timing = sub_timing(self.timing, strokes)
+        return evaluate(self.model, sub, self.cell[k].base, st_timing, self.collider, self.cfg)
+
+    def run(self, run_station: np.ndarray, cut: set[int]):
+        n = self.program.num_poses
+        piece = pieces(self.program, self.run_of, run_station, cut)
+        status = np.full(n, "ok", dtype=object)
+        q = np.full((n, self.model.nq), np.nan)
+        pe, ae, margin = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
+        pose_station = run_station[self.run_of]
+        for k in range(len(self.cell)):
+            mask = pose_station == k
+            if not mask.any():
+                continue
+            st, qq, ex = self.solve(k, mask, piece)
+            status[mask], q[mask] = st, qq
+            pe[mask], ae[mask] = ex["tcp_error_mm"], ex["axis_error_deg"]
+            margin[mask] = ex["margin"]
+        return status.astype(str), q, pe, ae, margin, piece
+
+    def repair(self, run_station: np.ndarray, res) -> tuple[np.ndarray, set[int]]:
+        """Every run with poses out of reach or colliding tried alone from every other
+        station (it moves where it runs more); a run whose first pose flips the wrist at a
+        corner inside a piece starts a new piece (an air move at the corner)."""
+        status, piece = res[0], res[-1]
+        good = np.isin(status, GOOD_FINAL)
+        out = run_station.copy()
+        one = np.zeros(self.program.num_poses, dtype=np.int64)
+        for r in np.unique(self.run_of[~good]):
+            mask = self.run_of == r
+            here = int(good[mask].sum())
+            for k in range(len(self.cell)):
+                if k == run_station[r]:
+                    continue
+                st, _, _ = self.solve(k, mask, one)
+                there = int(np.isin(st, GOOD_FINAL).sum())
+                if there > here:
+                    out[r], here = k, there
+        first = np.flatnonzero(np.r_[True, self.run_of[1:] != self.run_of[:-1]])
+        inner = first[(first > 0) & (piece[first] == piece[np.maximum(first - 1, 0)])]
+        cut = {int(self.run_of[i]) for i in inner if status[i] == "wrist_flip"}
+        return out, cut

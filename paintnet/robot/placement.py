@@ -35,6 +35,7 @@ SHORTLIST = 8
 SAMPLE_POSES = 16
 SAMPLE_SEEDS = 2
 FULL_CHECKS = 3
+HANGER_FULL_CHECKS = 2
 
 
 def thin_program(program: Program, max_poses: int) -> Program:
@@ -293,3 +294,194 @@ def auto_stations(
         thin.num_poses,
     )
     return bases, assign.astype(np.int64), score
+
+
+# --- a rotary hanger: one robot, the part turned between face-runs ---------------------------
+
+HANGER_CLEARANCE_MM = 300.0
+"""Gap between the circle the turning part sweeps and the robot's first axis (its column)."""
+HANGER_GAP_FRACTIONS = (0.0, 0.12, 0.25)
+"""Further base distances from that circle, as fractions of the arm's reach."""
+
+
+def run_shares(
+    robot: RobotModel,
+    program: Program,
+    bases: list[BasePose],
+    timing: Timing,
+    collider: Any,
+    cfg: Any,
+    allowed: np.ndarray | None = None,
+) -> np.ndarray:
+    """``(K, S)`` share of each stroke's poses that each base runs (statuses in
+    :data:`PLACEMENT_OK`), every stroke solved from every base (``allowed`` ``(K, S)``: only
+    those; the others count 0)."""
+    out = np.zeros((len(bases), program.num_strokes))
+    for k, b in enumerate(bases):
+        strokes = np.arange(program.num_strokes) if allowed is None else np.flatnonzero(allowed[k])
+        if not len(strokes):
+            continue
+        sub = _subprogram(program, strokes)
+        status, _, _ = evaluate(robot, sub, b, sub_timing(timing, strokes), collider, cfg)
+        out[k, strokes] = _ok_per_stroke(status, sub)
+    return out
+
+
+def assign_runs(share: np.ndarray, lengths: np.ndarray, stroke: np.ndarray) -> np.ndarray:
+    """``(R,)`` station of every run: the one running most of it; within a stroke the previous
+    run's station keeps the run unless another runs clearly more of it (fewer hand-overs)."""
+    best = np.argmax(share, axis=0)
+    out = best.copy()
+    for r in range(1, share.shape[1]):
+        if stroke[r] != stroke[r - 1]:
+            continue
+        prev = out[r - 1]
+        if (share[best[r], r] - share[prev, r]) * lengths[r] < 1.0:
+            out[r] = prev
+    return out
+
+
+def hanger_bases(
+    robot: RobotModel, part_lo: np.ndarray, part_hi: np.ndarray, swept_mm: float, axis: Any
+) -> list[BasePose]:
+    """Robot bases (cell frame) for a hanger: on the −x side of the axis, facing it, outside the
+    swept circle, at several distances and shoulder heights (a track runs along base y,
+    centred on the axis)."""
+    centre_z = 0.5 * (part_lo[2] + part_hi[2])
+    shoulder_z = float(
+        robot.origins_mm(np.clip(np.zeros(robot.nq), robot.lower, robot.upper))[
+            2 if robot.track_mm is not None else 1, 2
+        ]
+    )
+    reach = robot.reach_mm()
+    out = []
+    for f in HANGER_GAP_FRACTIONS:
+        r = swept_mm + HANGER_CLEARANCE_MM + f * reach
+        for dz in HEIGHTS_MM:
+            y0 = axis.axis_y_mm - (0.5 * robot.track_mm if robot.track_mm is not None else 0.0)
+            out.append(BasePose(axis.axis_x_mm - r, y0, centre_z - shoulder_z + dz, 0.0))
+    return out
+
+
+def auto_hanger(
+    robot: RobotModel,
+    program: Program,
+    mesh: Any,
+    timing: Timing,
+    collider: Any,
+    cfg: Any,
+    angles: int,
+    hanger: Any,
+) -> tuple[BasePose, list[tuple[float, float]], np.ndarray, float]:
+    """One robot base (cell frame) and ``angles`` hanger angles (equally spaced) for a program
+    whose strokes are face-runs (:mod:`paintnet.robot.runs`).
+
+    Candidate bases (:func:`hanger_bases`) are ranked by the cheap reach-shell test over all
+    angles; the best :data:`FULL_CHECKS` are solved in full on the thinned program from every
+    angle. When the program sprays up (a bottom face) or down (a top face) and the base stands
+    too high or too low for that, every angle is offered again with the part hoisted or
+    lowered (:func:`nozzle_height_mm`).
+    Returns the base, the hanger states ``(angle_deg, lift_mm)``, the share of each run every
+    state runs ``(A, R)`` (for :func:`assign_runs`) and the share of thinned poses run."""
+    d = program.poses[:, 3:6]
+    nozzles = program.poses[:, :3] - cfg.standoff_mm * d
+    pts = nozzles if mesh is None else np.vstack([nozzles, np.asarray(mesh.vertices)])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    swept = float(np.max(np.linalg.norm(pts[:, :2] - hanger.axis()[:2], axis=1)))
+    degs = [360.0 * k / angles for k in range(angles)]
+    thin = thin_program(program, cfg.placement_poses)
+    shell = _shell(robot)
+    flanges = thin.poses[:, :3] - (cfg.standoff_mm + cfg.gun_length_mm) * thin.poses[:, 3:6]
+    cands = hanger_bases(robot, lo, hi, swept, hanger)
+    proxy = []
+    for c in cands:
+        per = [
+            _proxy(robot, hanger.station_base(c, a), flanges, thin.poses[:, 3:6], shell)
+            for a in degs
+        ]
+        ok = np.array(per).astype(float)  # (A, M)
+        by_run = np.array([np.bincount(thin.stroke_index, o, thin.num_strokes) for o in ok])
+        proxy.append(float(by_run.max(axis=0).sum()))
+    order = np.argsort(-np.array(proxy), kind="stable")[:HANGER_FULL_CHECKS]
+    best: tuple[float, int, np.ndarray] = (
+        -1.0,
+        int(order[0]),
+        np.zeros((angles, thin.num_strokes)),
+    )
+    for ci in order:
+        share = run_shares(
+            robot, thin, [hanger.station_base(cands[ci], a) for a in degs], timing,
+            collider, cfg,
+        )  # fmt: skip
+        score = float(np.sum(share.max(axis=0) * thin.stroke_lengths) / thin.num_poses)
+        log.debug("hanger base %s: %.1f %%", cands[ci], 100 * score)
+        if score > best[0] + 1e-9:
+            best = (score, int(ci), share)
+    score, ci, share = best
+    states = [(a, 0.0) for a in degs]
+    # A gun pointing up needs its nozzle well above the robot's base, one pointing down well
+    # below the shoulder's reach: hoist the part for its bottom, lower it for its top.
+    lifts = []
+    if np.any(program.poses[:, 5] > 0.5):
+        lifts.append(cands[ci].z_mm - (lo[2] - nozzle_height_mm(robot, up=True)))
+    if np.any(program.poses[:, 5] < -0.5):
+        lifts.append(cands[ci].z_mm - (hi[2] - nozzle_height_mm(robot, up=False)))
+        lifts.append(cands[ci].z_mm - (hi[2] - nozzle_height_mm(robot, up=False, pct=50)))
+    for lift in lifts:
+        if abs(lift) > 150.0:
+            states += [(a, float(round(lift))) for a in degs]
+    if len(states) > len(degs) or (
+        program.num_poses > thin.num_poses and cfg.assign_poses > thin.num_poses
+    ):
+        # Each run's state from a finer copy: runs are short, the placement copy is coarse.
+        # Only the states the reach-shell test finds promising for a run are solved for it.
+        fine = thin_program(program, cfg.assign_poses)
+        bases = [hanger.station_base(cands[ci], a, h) for a, h in states]
+        fl = fine.poses[:, :3] - (cfg.standoff_mm + cfg.gun_length_mm) * fine.poses[:, 3:6]
+        prox = np.array(
+            [
+                np.bincount(
+                    fine.stroke_index,
+                    _proxy(robot, b, fl, fine.poses[:, 3:6], shell).astype(float),
+                    fine.num_strokes,
+                )
+                / fine.stroke_lengths
+                for b in bases
+            ]
+        )
+        rank = np.argsort(np.argsort(-prox, axis=0, kind="stable"), axis=0)
+        allowed = (rank < 3) | (prox >= 0.8 * prox.max(axis=0, keepdims=True))
+        share = run_shares(robot, fine, bases, timing, collider, cfg, allowed)
+        score = float(np.sum(share.max(axis=0) * fine.stroke_lengths) / fine.num_poses)
+    log.info(
+        "hanger: base %s, %d states, %.1f %% of the thinned poses run", cands[ci], len(states),
+        100 * score,
+    )  # fmt: skip
+    return cands[ci], states, share, score
+
+
+def nozzle_height_mm(robot: RobotModel, up: bool, pct: float | None = None) -> float:
+    """A comfortable nozzle height above the base for a gun pointing up (``up``) or down, at
+    a distance, over sampled configurations with the gun within 25° of that
+    direction and the nozzle beyond 0.45 reach from the first axis: percentile ``pct`` of their
+    heights (default: the lower quartile up, the upper one down; sampled once per model).
+    Pointing up, the wrist and the gun sit below the nozzle, so a bottom face needs the part
+    well above the robot; pointing down, a top face needs it low enough."""
+    pct = (25.0 if up else 75.0) if pct is None else pct
+    key = f"_nozzle_{'up' if up else 'down'}"
+    cached = getattr(robot, key, None)
+    if cached is not None:
+        return float(np.percentile(cached, pct)) if len(cached) >= 10 else 0.0
+    rng = np.random.default_rng(2)
+    far = 0.45 * robot.reach_mm()
+    arm = 1 if robot.track_mm is not None else 0
+    sign = 1.0 if up else -1.0
+    heights = []
+    for _ in range(6000):
+        q = rng.uniform(robot.lower, robot.upper)
+        p, z = robot.tcp(q)
+        o = robot.origins_mm(q)[arm]
+        if sign * z[2] > 0.9 and math.hypot(p[0] - o[0], p[1] - o[1]) > far:
+            heights.append(float(p[2]))
+    setattr(robot, key, np.array(heights))
+    return float(np.percentile(heights, pct)) if len(heights) >= 10 else 0.0
