@@ -1,8 +1,12 @@
 """Time the reach check (`paintnet reach`): N poses of a synthetic expert program on a robot.
 
-Run by hand (not part of the tests):
+Run by hand (not part of the tests). The #15 target (5 000 poses in <= 10 s on 2 cores) by wall
+clock, on the idle machine:
 
-    .venv/bin/python benchmarks/bench_reach.py [--poses 5000] [--category cuboids] [--auto]
+    taskset -c 0,1 .venv/bin/python benchmarks/bench_reach.py --poses 5000
+
+(first row: wall s and CPU s of 5 000 poses; ``--auto --stations 4 --positioner hanger`` adds
+the whole part with the search on a hanger cell).
 
 Takes a generated part's expert program, thins every stroke evenly to about ``--poses`` poses,
 and times :func:`paintnet.robot.check_program` with the part mesh (collisions on) from a fixed
@@ -47,6 +51,7 @@ def main() -> None:
     ap.add_argument("--robot", default="irb6640")
     ap.add_argument("--auto", action="store_true", help="also time --base auto")
     ap.add_argument("--stations", type=int, default=3)
+    ap.add_argument("--positioner", default="none", choices=("none", "hanger"))
     args = ap.parse_args()
     mesh, full, name = generate_sample(args.category, 0, args.index)
     robot = load_robot(args.robot)
@@ -66,8 +71,9 @@ def main() -> None:
     ]
     if args.auto:
         cases.append(
-            (f"whole part, --base auto, {args.stations} stations", thin_program(full, args.poses),
-             full, {"base": "auto", "stations": args.stations})
+            (f"whole part, --base auto, {args.stations} stations, positioner {args.positioner}",
+             thin_program(full, args.poses), full,
+             {"base": "auto", "stations": args.stations, "positioner": args.positioner})
         )  # fmt: skip
     cores = len(os.sched_getaffinity(0))
     print(f"# {name}, robot {args.robot}, {cores} cores, load {os.getloadavg()[0]:.1f}")
