@@ -15,6 +15,9 @@ Configurations:
 * ``bf16-online``: as ``bf16`` but FPS + ball query (numba) inside every step.
 * ``fp32-compile`` / ``bf16-compile``: ``paintnet.model.build.compile_model`` (first step, which
   compiles, reported separately).
+* ``fp32-sysmalloc`` / ``bf16-sysmalloc``: as ``fp32`` / ``bf16`` but with glibc's default malloc
+  (``PAINTNET_CPU_ALLOCATOR=system``); every other paintnet config runs with
+  :func:`paintnet.runtime.keep_freed_memory`, as training on a CPU does.
 
 Usage::
 
@@ -44,8 +47,18 @@ from torch import nn
 from paintnet.losses import paintnet_loss
 from paintnet.model.build import ModelConfig, build_model, compile_model, compute_groups
 from paintnet.model.ops_reference import ball_query_reference, fps_reference
+from paintnet.runtime import ALLOCATOR_ENV, keep_freed_memory
 
-ALL_CONFIGS = ("naive", "fp32", "bf16", "bf16-online", "fp32-compile", "bf16-compile")
+ALL_CONFIGS = (
+    "naive",
+    "fp32",
+    "bf16",
+    "bf16-online",
+    "fp32-compile",
+    "bf16-compile",
+    "fp32-sysmalloc",
+    "bf16-sysmalloc",
+)
 
 
 # ----------------------------------------------------------------------------- naive reference
@@ -158,6 +171,7 @@ def worker(name: str, batch: int, points: int, k: int, lam: int, steps: int, war
     torch.set_num_threads(int(os.environ.get("BENCH_THREADS", torch.get_num_threads())))
     pts, gt, lengths = _data(batch, points, k, lam)
     result: dict = {"config": name, "batch": batch, "points": points, "k": k, "lam": lam}
+    result["keep_freed_memory"] = name != "naive" and keep_freed_memory()
     bf16 = name.startswith("bf16")
     if name == "naive":
         model = RefPlanner(k, lam)
@@ -283,7 +297,10 @@ def main() -> int:
         for opt in ("batch", "points", "k", "lam", "steps", "warmup"):
             cmd += [f"--{opt}", str(getattr(args, opt))]
         load = os.getloadavg()[0]
-        proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+        env = dict(os.environ)
+        if name.endswith("sysmalloc"):
+            env[ALLOCATOR_ENV] = "system"
+        proc = subprocess.run(cmd, capture_output=True, text=True, check=False, env=env)
         lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT ")]
         if proc.returncode or not lines:
             print(f"{name}: failed\n{proc.stderr[-2000:]}", file=sys.stderr)

@@ -10,14 +10,21 @@ model's forward pass; losses and metrics are computed in fp32.
 :func:`rng_state` / :func:`set_rng_state` capture and restore those states as plain values
 (tensors, ints, floats, strings) so that a checkpoint holding them loads with
 ``weights_only=True``; resume restores them for an exact continuation.
+
+:func:`keep_freed_memory` stops glibc from handing large freed blocks back to the kernel: a CPU
+training step allocates and frees activations of 10–130 MB each, and by default every one is a
+fresh ``mmap`` whose pages fault in on first touch — a third of the step's CPU time on the 2-core
+dev box (docs/BENCHMARKS.md, training step).
 """
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import functools
 import logging
 import os
+import platform
 import random
 from collections.abc import Iterator
 from typing import Any
@@ -74,6 +81,25 @@ def resolve_precision(precision: str, device: torch.device) -> str:
     return "fp32"
 
 
+COMPILE_MODES = ("auto", "on", "off")
+
+
+def resolve_compile(mode: str, device: torch.device, precision: str) -> bool:
+    """Whether training compiles the network (``torch.compile``): ``auto`` where it pays.
+
+    That is bf16 on a CPU (inductor fuses the bf16 casts and BatchNorms around the AMX GEMMs:
+    5.2–5.9× vs 4.3–4.8× the naive step's CPU time). In fp32 on a CPU, compiled BatchNorm
+    reductions are slower than eager ones and the step got slower; on CUDA it has not been
+    measured (benchmarks/gpu_check.py does), so ``auto`` leaves it off there
+    (docs/BENCHMARKS.md, training step).
+    """
+    if mode not in COMPILE_MODES:
+        raise ValueError(f"unknown compile mode {mode!r}; expected one of {COMPILE_MODES}")
+    if mode != "auto":
+        return mode == "on"
+    return device.type == "cpu" and precision == "bf16"
+
+
 @contextlib.contextmanager
 def autocast(device: torch.device, precision: str) -> Iterator[None]:
     """bf16 autocast for ``precision == "bf16"``, a no-op for fp32."""
@@ -82,6 +108,34 @@ def autocast(device: torch.device, precision: str) -> Iterator[None]:
             yield
     else:
         yield
+
+
+_M_TRIM_THRESHOLD, _M_MMAP_MAX = -1, -4  # glibc's mallopt parameter numbers (malloc.h)
+ALLOCATOR_ENV = "PAINTNET_CPU_ALLOCATOR"
+"""Set to ``system`` to keep glibc's default malloc behaviour (:func:`keep_freed_memory`)."""
+
+
+@functools.lru_cache(maxsize=1)
+def keep_freed_memory() -> bool:
+    """Make glibc malloc serve every block from its heap and never trim it; True if applied.
+
+    Large blocks then come back from the free lists instead of new zero-filled ``mmap`` pages
+    (the page faults cost more CPU than the arithmetic of BatchNorm, ReLU or the max-pool on
+    the paper model's 130 MB activations), so the process keeps its peak heap until it exits —
+    what a training process does anyway. A no-op off glibc, with ``PAINTNET_CPU_ALLOCATOR=system``,
+    or where ``mallopt`` refuses; values and results are unchanged either way.
+    """
+    if os.environ.get(ALLOCATOR_ENV, "").lower() == "system":
+        return False
+    if platform.system() != "Linux" or platform.libc_ver()[0] != "glibc":
+        return False
+    try:
+        libc = ctypes.CDLL("libc.so.6")
+        ok = libc.mallopt(_M_MMAP_MAX, 0) == 1 and libc.mallopt(_M_TRIM_THRESHOLD, 2**31 - 1) == 1
+    except (OSError, AttributeError):
+        return False
+    log.debug("glibc malloc: no mmap for large blocks, no trimming (%s)", ok)
+    return bool(ok)
 
 
 def seed_everything(seed: int) -> None:

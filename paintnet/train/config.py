@@ -62,6 +62,9 @@ class TrainConfig(JsonConfig):
     seed: int = setting(42, "seed of the run (init, split, order, point sampling)", low=0)
     device: str = setting("auto", "auto, cpu, cuda or cuda:N")
     precision: str = setting("auto", "auto, fp32 or bf16 (autocast)")
+    compile: str = setting("auto", choices=("auto", "on", "off"))
+    """``torch.compile`` the network's training steps: ``auto`` only where it was measured to
+    pay (bf16 on a CPU; :func:`paintnet.runtime.resolve_compile`), ``on`` or ``off``."""
     dataset_scale_mm: float | None = setting(None, low=0, low_open=True)
     """Per-dataset scale; ``None`` computes it from the train split(s) when the run starts."""
     seconds_per_pose: float | None = setting(None, cli=False)
@@ -120,6 +123,8 @@ class TrainConfig(JsonConfig):
             raise InputError(f"head_init must be default or template, got {self.head_init!r}")
         if self.head_init == "template" and self.model.kind not in ("segments", "masks"):
             raise InputError("head_init=template needs a segment model (kind=segments or masks)")
+        if self.compile not in ("auto", "on", "off"):
+            raise InputError(f"compile must be auto, on or off, got {self.compile!r}")
         if self.select_on not in ("val_pcd", "val_loss"):
             raise InputError(f"select_on must be val_pcd or val_loss, got {self.select_on!r}")
         if (

@@ -37,12 +37,14 @@ from paintnet.errors import InputError
 from paintnet.io.atomic import atomic_write_text, ensure_outside
 from paintnet.losses import multipath_loss, paintnet_loss
 from paintnet.losses.masks import paintnet_mask_loss
-from paintnet.model.build import build_model, load_modelnet_encoder
+from paintnet.model.build import build_model, compile_model, load_modelnet_encoder
 from paintnet.model.masks import PathMaskOutput
 from paintnet.model.samples import SampleSet
 from paintnet.predict import INFER_BATCH, infer_batches
 from paintnet.runtime import (
     autocast,
+    keep_freed_memory,
+    resolve_compile,
     resolve_device,
     resolve_precision,
     seed_everything,
@@ -196,6 +198,8 @@ def _run(
         torch.set_num_threads(cfg.num_threads)
     device = resolve_device(cfg.device)
     precision = resolve_precision(cfg.precision, device)
+    if device.type == "cpu":
+        keep_freed_memory()
     info = init_distributed(device)
     budget = None
     if cfg.time_budget_min is not None:  # the clock starts before the data is loaded
@@ -211,6 +215,9 @@ def _run(
             info.world_size,
         )
         model = _build_model(cfg, train_set, state is None, device)
+        if resolve_compile(cfg.compile, device, precision):
+            log.info("torch.compile: the training steps run compiled (the first one compiles)")
+            compile_model(model)  # type: ignore[arg-type]
         opt = torch.optim.Adam(
             model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True
         )
@@ -455,6 +462,7 @@ def _summary(t: _Trainer, seconds: float) -> dict[str, Any]:
         "steps": t.step,
         "device": str(t.device),
         "precision": t.precision,
+        "compiled": resolve_compile(t.cfg.compile, t.device, t.precision),
         "world_size": t.info.world_size,
         "train_samples": len(t.train_set),
         "val_samples": len(t.val_set),
