@@ -12,8 +12,8 @@ stage that fails or runs out of time is recorded as such while the others still 
    PointNet++ SSG at the paper's sizes, cached neighbourhoods, fused Adam) on synthetic tensors
    for fp32, bf16 autocast and bf16 + ``torch.compile``, synchronised CUDA timings.
 2. ``train``: ``paintnet generate --category cuboids`` (``--parts`` parts) and
-   ``paintnet train --preset paper-cuboids`` for ``--epochs`` epochs (``--parts`` 64 and 150
-   epochs ≈ 300 steps at batch 32 after the validation carve-out); reads the run's
+   ``paintnet train --preset paper-cuboids`` for ``--epochs`` epochs (96 parts: 77 train, 69
+   after the validation carve-out, 2 steps of 32 per epoch, so 150 epochs = 300 steps); reads the run's
    summary.json (steps, seconds, best validation PCD, precision).
 3. ``ddp``: ``torchrun --nproc_per_node 1`` of this script's ``--ddp-worker``: joins an nccl
    process group (world size 1), wraps the paper model in DistributedDataParallel, runs a few
@@ -49,7 +49,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--k", type=int, default=666)
     ap.add_argument("--steps", type=int, default=20, help="timed steps per step config")
     ap.add_argument("--step-configs", default="fp32,bf16,bf16-compile")
-    ap.add_argument("--parts", type=int, default=64, help="generated cuboids for the train stage")
+    ap.add_argument("--parts", type=int, default=96, help="generated cuboids for the train stage")
     ap.add_argument("--epochs", type=int, default=150, help="epochs of the train stage")
     ap.add_argument("--train-preset", default="paper-cuboids")
     ap.add_argument("--train-extra", default="", help="extra flags for paintnet train")
