@@ -13,8 +13,8 @@ passes exactly there, so this module slices the region's own vertices instead of
    centred like the raster's planes (``offset`` shifts them by a share of the spacing);
 3. along each band, one deposit point per ``step_mm`` cell: the cell's vertex nearest the band's
    centre line, so every point lies on the part; the spray direction is the smoothed inward
-   vertex normal, or the patch's learned tilt (the hint's ``aim``) held within the refine
-   stage's cone of that normal; gaps longer than ``join_gap_mm`` split the pass;
+   vertex normal, or the hint's ``aim`` there (the learned strokes' tilt, within the refine
+   stage's cone); gaps longer than ``join_gap_mm`` split the pass;
 4. passes run on ``extend_mm`` past their ends (full film at the patch's borders); a pose whose
    nozzle segment (standoff) is blocked sprays along the inward normal, then the patch's normal,
    and is dropped if both are blocked, splitting the pass.
@@ -32,14 +32,13 @@ from scipy.ndimage import gaussian_filter1d
 from scipy.sparse.csgraph import connected_components
 
 from paintnet.geometry.poses import unit_rows
-from paintnet.plan.refine import limit_tilt, nozzle_clear, split_runs
+from paintnet.plan.refine import nozzle_clear, split_runs
 from paintnet.planners.slicing import plane_offsets
 
 TravelHint = Callable[[np.ndarray, np.ndarray], np.ndarray | None]
 """``hint(patch_points (n, 3), patch_normal (3,)) -> unit travel direction or None``. A hint may
-also have ``aim(patch_points (n, 3), inward (3,)) -> unit spray direction or None`` (the patch's
-learned tilt, :class:`paintnet.plan.pipeline.SketchHint`) and ``max_tilt`` (radians); without
-it passes spray along the inward normal."""
+also have ``aim(points (n, 3), inward (n, 3)) -> (n, 3)`` spray directions (the learned tilt;
+:class:`paintnet.plan.pipeline.SketchHint`); without it passes spray along the inward normal."""
 
 
 def facing_directions(axes: np.ndarray) -> np.ndarray:
@@ -119,9 +118,7 @@ def band_passes(
     nrm = surface.normals[patch]
     areas = surface.vertex_areas[patch]
     nbar, travel, cut = _patch_frame(pts, nrm, areas, hint)
-    max_tilt_rad = float(getattr(hint, "max_tilt", math.pi))
-    aim_of = getattr(hint, "aim", None)
-    aim: np.ndarray | None = aim_of(pts, -nbar) if aim_of is not None else None
+    aim: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = getattr(hint, "aim", None)
     w, u = pts @ cut, pts @ travel
     offsets = plane_offsets(w, spacing_mm) + offset * spacing_mm
     out: list[np.ndarray] = []
@@ -146,8 +143,8 @@ def band_passes(
             if extend_mm > 0:
                 q, d = _extend(q, d, extend_mm, step_mm)
             normal_d = d
-            if aim is not None:  # the patch's learned tilt, within the cone of each normal
-                d = limit_tilt(np.broadcast_to(aim, d.shape), d, max_tilt_rad)
+            if aim is not None:  # the learned tilt where the sketch sprays here
+                d = unit_rows(gaussian_filter1d(aim(q, d), 2.0, axis=0, mode="nearest"))
             ok = nozzle_clear(surface.occluder, q, d, standoff_mm)
             for fallback in (normal_d, np.broadcast_to(-nbar, d.shape)):
                 retry = ~ok

@@ -112,7 +112,6 @@ class SketchHint:
         radius_mm: float,
         max_tilt_deg: float,
         min_samples: int = 5,
-        min_tilt_deg: float = 10.0,
     ):
         from scipy.spatial import cKDTree
 
@@ -121,7 +120,6 @@ class SketchHint:
         self.radius_mm = radius_mm
         self.max_tilt = math.radians(max_tilt_deg)
         self.min_samples = min_samples
-        self.min_tilt_deg = min_tilt_deg
         self._cos45 = math.cos(math.radians(45.0))
 
     def __call__(self, points: np.ndarray, normal: np.ndarray) -> np.ndarray | None:
@@ -141,27 +139,22 @@ class SketchHint:
             return None
         return v[:, -1]
 
-    def aim(self, points: np.ndarray, inward: np.ndarray) -> np.ndarray | None:
-        """The learned spray direction over a patch: the mean direction of the nearby learned
-        poses spraying into it (within 45° of its unit ``inward`` normal), held within the
-        refine cone; None where fewer than ``min_samples`` are near or the mean tilt is below
-        ``min_tilt_deg`` (noise, not a style: passes then spray along the normal). One
-        direction per patch keeps the film level; experts tilt the gun on reveals and frame
-        sides, and PCD weighs directions (docs/PLANNING.md)."""
+    def aim(self, points: np.ndarray, inward: np.ndarray) -> np.ndarray:
+        """``(n, 3)`` spray directions for pass poses at ``points``: the mean direction of the
+        nearby learned poses spraying into the surface there, held within the refine cone of
+        ``inward``; ``inward`` itself where no learned pose is near. Experts tilt the gun on
+        reveals and edges (PCD weighs directions: docs/PLANNING.md)."""
         from paintnet.plan.refine import limit_tilt
 
-        near = self.tree.query_ball_point(points, self.radius_mm)
-        idx = np.unique(np.concatenate([np.asarray(x, dtype=np.int64) for x in near]))
-        if len(idx) < self.min_samples:
-            return None
-        d = self.D[idx]
-        d = d[d @ inward > self._cos45]
-        if len(d) < self.min_samples:
-            return None
-        mean = unit_rows(d.mean(axis=0))
-        if float(mean @ inward) > math.cos(math.radians(self.min_tilt_deg)):
-            return None
-        return limit_tilt(mean[None], inward[None], self.max_tilt)[0]
+        out = np.array(inward, dtype=np.float64, copy=True)
+        for i, nb in enumerate(self.tree.query_ball_point(points, self.radius_mm)):
+            if len(nb) < self.min_samples:
+                continue
+            d = self.D[nb]
+            d = d[d @ inward[i] > self._cos45]
+            if len(d) >= self.min_samples:
+                out[i] = d.mean(axis=0)
+        return limit_tilt(out, inward, self.max_tilt)
 
 
 def travel_hint(
