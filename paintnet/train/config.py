@@ -291,11 +291,19 @@ PRESETS: dict[str, TrainConfig] = {
         ("quick", _QUICK, {"epochs": 200, "lr_step_size": 60, "eval_every": 10}),
         # 30 minutes of wall clock on 2 CPU cores, on ~1000 generated parts (docs/TRAINING.md):
         # the quick model and data, trained against a time budget (cosine LR over the budget, as
-        # many epochs as fit), validating every 2 epochs on 5 % of train.
+        # many epochs as fit), validating every 2 epochs on 5 % of train. No dropout: on 1064
+        # cuboids the model underfits (train loss above validation loss all run), and dropout
+        # 0 instead of 0.3 took the best validation PCD from 81 to 60 in the same 30 minutes.
         (
             "cpu",
             _QUICK,
-            {"epochs": 10000, "time_budget_min": 30.0, "eval_every": 2, "val_fraction": 0.05},
+            {
+                "epochs": 10000,
+                "time_budget_min": 30.0,
+                "eval_every": 2,
+                "val_fraction": 0.05,
+                "dropout": 0.0,
+            },
         ),
         # For tests: a model of a few hundred thousand weights that trains in seconds.
         (
