@@ -85,19 +85,19 @@ COMPILE_MODES = ("auto", "on", "off")
 
 
 def resolve_compile(mode: str, device: torch.device, precision: str) -> bool:
-    """Whether training compiles the network (``torch.compile``): ``auto`` where it pays.
+    """Whether training compiles the network (``torch.compile``); ``auto`` is off for now.
 
-    That is bf16 on a CPU (inductor fuses the bf16 casts and BatchNorms around the AMX GEMMs:
-    5.2–5.9× vs 4.3–4.8× the naive step's CPU time). In fp32 on a CPU, compiled BatchNorm
-    reductions are slower than eager ones and the step got slower; on CUDA it has not been
-    measured (benchmarks/gpu_check.py does), so ``auto`` leaves it off there
-    (docs/BENCHMARKS.md, training step).
+    Compiling paid only for bf16 on an AMX CPU (5.2–5.9× vs 4.3–4.8× the naive step's CPU
+    time); in fp32 on a CPU inductor's BatchNorm is slower than eager; CUDA is unmeasured
+    (benchmarks/gpu_check.py). But a compiled tiny model's train-mode outputs were 2.5e-3 away
+    from eager's, which is not yet explained, so ``auto`` compiles nowhere until that is settled
+    (docs/BENCHMARKS.md, training step); ``on`` forces it. ``device`` and ``precision`` are what
+    ``auto`` will look at.
     """
     if mode not in COMPILE_MODES:
         raise ValueError(f"unknown compile mode {mode!r}; expected one of {COMPILE_MODES}")
-    if mode != "auto":
-        return mode == "on"
-    return device.type == "cpu" and precision == "bf16"
+    del device, precision
+    return mode == "on"
 
 
 @contextlib.contextmanager

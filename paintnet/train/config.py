@@ -63,8 +63,8 @@ class TrainConfig(JsonConfig):
     device: str = setting("auto", "auto, cpu, cuda or cuda:N")
     precision: str = setting("auto", "auto, fp32 or bf16 (autocast)")
     compile: str = setting("auto", choices=("auto", "on", "off"))
-    """``torch.compile`` the network's training steps: ``auto`` only where it was measured to
-    pay (bf16 on a CPU; :func:`paintnet.runtime.resolve_compile`), ``on`` or ``off``."""
+    """``torch.compile`` the network's training steps: ``on``, ``off`` or ``auto`` (off for now:
+    compiled and eager outputs are not yet shown equal; :func:`paintnet.runtime.resolve_compile`)."""
     dataset_scale_mm: float | None = setting(None, low=0, low_open=True)
     """Per-dataset scale; ``None`` computes it from the train split(s) when the run starts."""
     seconds_per_pose: float | None = setting(None, cli=False)

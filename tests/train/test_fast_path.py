@@ -62,10 +62,9 @@ def test_keep_freed_memory_is_idempotent():
     assert keep_freed_memory() == keep_freed_memory()
 
 
-def test_compile_auto_only_for_bf16_on_cpu():
+def test_compile_auto_stays_off_until_compiled_equals_eager():
     cpu, cuda = torch.device("cpu"), torch.device("cuda", 0)
-    assert resolve_compile("auto", cpu, "bf16") is True
-    assert resolve_compile("auto", cpu, "fp32") is False
+    assert resolve_compile("auto", cpu, "bf16") is False
     assert resolve_compile("auto", cuda, "bf16") is False
     assert resolve_compile("on", cpu, "fp32") is True
     assert resolve_compile("off", cpu, "bf16") is False
@@ -75,7 +74,7 @@ def test_compile_auto_only_for_bf16_on_cpu():
 
 def test_compile_is_a_config_value_with_a_flag():
     assert build_config("paper-cuboids").compile == "auto"
-    assert build_config("quick").compile == "auto"  # fp32 preset: auto resolves to off
+    assert build_config("quick").compile == "auto"
     assert build_config("paper-cuboids", compile="off").compile == "off"
     with pytest.raises(InputError):
         build_config("quick", compile="fast")
