@@ -387,6 +387,7 @@ def stage_plan(
                 "sketch_at_target": sk.get("paintable_above_target_percent"),
                 "plan_at_target": fi["paintable_above_target_percent"],
                 "plan_pc": fi.get("pc_percent"),
+                "plan_pc_threshold_um": fi.get("pc_threshold_um"),
                 "plan_cv": fi["film_cv"],
                 "plan_cycle_s": fi["cycle_time_s"],
                 "expert_spray_s": et.spray_time_s(expert),
@@ -441,8 +442,11 @@ def stage_report(
             *[
                 f"paintnet plan on {p['name']}: the sketch's "
                 f"{p['sketch_at_target'] or 0:.0f} % of the paintable area at target becomes "
-                f"{p['plan_at_target']:.1f} % (PC {p['plan_pc'] or 0:.0f} %, film CV "
-                f"{p['plan_cv']:.2f}), {p['kept_from_sketch']} strokes kept from the sketch, "
+                f"{p['plan_at_target']:.1f} % at {SprayParams().target_film_um:g} µm (film CV "
+                f"{p['plan_cv']:.2f}; PC {p['plan_pc'] or 0:.0f} % against the expert's "
+                f"{p.get('plan_pc_threshold_um') or float('nan'):.1f} µm threshold, which a level "
+                f"film at the target stays below: plan with --target-film-um at that threshold to "
+                f"match the expert's film), {p['kept_from_sketch']} strokes kept from the sketch, "
                 f"{p['added_passes']} passes added, cycle {p['plan_cycle_s']:.0f} s (expert spray "
                 f"{p['expert_spray_s']:.0f} s); report in {out / 'plan' / p['name']}"
                 for p in plans or []
