@@ -48,6 +48,11 @@ def pcd(program, expert, norm, n: int) -> float:
     return part_pcd(a, b)
 
 
+def _film_summary(final: dict) -> dict:
+    """The film figures of a variant's ``final`` metrics that the tables compare."""
+    return {k: final[k] for k in ("paintable_above_target_percent", "film_cv", "cycle_time_s")}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--data", required=True)
@@ -131,11 +136,8 @@ def main() -> None:
                     mesh, None, sp.name, PlanConfig(use_sketch=False, baseline=False),
                     SprayParams(), None, expert, et,
                 )  # fmt: skip
-                m3 = r3.metrics["final"]
                 row["no_sketch"] = {
-                    "paintable_above_target_percent": m3["paintable_above_target_percent"],
-                    "film_cv": m3["film_cv"],
-                    "cycle_time_s": m3["cycle_time_s"],
+                    **_film_summary(r3.metrics["final"]),
                     "pcd": pcd(r3.program, expert, norm, args.pcd_poses),
                 }
             if args.retime_only_runs and run is not None:
@@ -143,12 +145,7 @@ def main() -> None:
                     mesh, run, sp.name, PlanConfig(do_complete=False, baseline=False),
                     SprayParams(), None, expert, et,
                 )  # fmt: skip
-                m4 = r4.metrics["final"]
-                row["retime_only"] = {
-                    "paintable_above_target_percent": m4["paintable_above_target_percent"],
-                    "film_cv": m4["film_cv"],
-                    "cycle_time_s": m4["cycle_time_s"],
-                }
+                row["retime_only"] = _film_summary(r4.metrics["final"])
             rows.append(row)
             f, r = row["final"], row["raster"]
             print(

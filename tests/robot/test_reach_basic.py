@@ -32,15 +32,20 @@ def _fk_deposit(robot, report, program):
     return out
 
 
+def _assert_fk_gives_back_poses(robot, rep, program) -> None:
+    """Every reachable pose: the nozzle within 0.5 mm, the tool axis within 0.5 deg."""
+    for i, nozzle, axis in _fk_deposit(robot, rep, program):
+        want = program.poses[i, :3] - 120.0 * program.poses[i, 3:6]
+        assert np.linalg.norm(nozzle - want) <= 0.5
+        assert np.degrees(np.arccos(np.clip(axis @ program.poses[i, 3:6], -1, 1))) <= 0.5
+
+
 def test_fk_of_the_returned_joints_gives_back_each_pose() -> None:
     robot = load_robot("irb6640")
     program = _line(0.0)
     rep = check_program(program, robot=robot, base=BASE)
     assert rep.reachable_percent == 100.0
-    for i, nozzle, axis in _fk_deposit(robot, rep, program):
-        want = program.poses[i, :3] - 120.0 * program.poses[i, 3:6]
-        assert np.linalg.norm(nozzle - want) <= 0.5
-        assert np.degrees(np.arccos(np.clip(axis @ program.poses[i, 3:6], -1, 1))) <= 0.5
+    _assert_fk_gives_back_poses(robot, rep, program)
 
 
 def test_a_pose_10_m_away_is_unreachable() -> None:
@@ -191,7 +196,4 @@ def test_a_urdf_arm_loads_and_checks(tmp_path) -> None:
     program = _line(0.0)
     rep = check_program(program, robot=robot, base=BASE)
     assert rep.reachable_percent == 100.0
-    for i, nozzle, axis in _fk_deposit(robot, rep, program):
-        want = program.poses[i, :3] - 120.0 * program.poses[i, 3:6]
-        assert np.linalg.norm(nozzle - want) <= 0.5
-        assert np.degrees(np.arccos(np.clip(axis @ program.poses[i, 3:6], -1, 1))) <= 0.5
+    _assert_fk_gives_back_poses(robot, rep, program)
