@@ -57,6 +57,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--gun-length-mm", type=pos, default=300.0, help="flange to nozzle")
     p.add_argument("--gun-radius-mm", type=non_negative_float, default=40.0, help="gun body radius")
     p.add_argument(
+        "--gun-angle-deg",
+        type=non_negative_float,
+        default=0.0,
+        help="angle of the gun head: spray axis to gun body (0 = straight gun, default; 45 or "
+        "90 for angled heads, whose roll is then chosen for clearance)",
+    )
+    p.add_argument(
         "--joint-targets", help="also write joint-space programs: rapid, krl or rapid,krl"
     )
     p.add_argument("--no-picture", action="store_true", help="skip reach.png")
@@ -99,6 +106,7 @@ def run(args: argparse.Namespace) -> int:
         standoff_mm=args.standoff_mm,
         gun_length_mm=args.gun_length_mm,
         gun_radius_mm=args.gun_radius_mm,
+        gun_angle_deg=args.gun_angle_deg,
     )
     report = check_program(
         program,

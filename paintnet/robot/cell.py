@@ -35,6 +35,8 @@ class ReachConfig:
     standoff_mm: float = STANDOFF_MM
     gun_length_mm: float = 300.0
     gun_radius_mm: float = 40.0
+    gun_angle_deg: float = 0.0
+    roll_candidates: int = 24
     position_tol_mm: float = 0.05
     axis_tol_deg: float = 0.05
     flip_deg: float = 30.0
@@ -45,6 +47,12 @@ class ReachConfig:
     assign_poses: int = 1000
     corner_deg: float = 50.0
     positioner_speed_deg_s: float = 60.0
+
+    @property
+    def gun_axial_mm(self) -> float:
+        """How far the flange sits behind the nozzle along the spray axis (all of the body for
+        a straight gun; with an angled head the flange lies on a circle about that point)."""
+        return self.gun_length_mm * math.cos(math.radians(self.gun_angle_deg))
 
     def to_dict(self) -> dict[str, Any]:
         return config_to_dict(self)

@@ -23,7 +23,7 @@ A pose is *reachable* when its status is neither ``unreachable`` nor ``joint_lim
 from __future__ import annotations
 
 import logging
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -313,8 +313,12 @@ def check_program(
         raise InputError(f"unknown positioner {positioner!r}: use one of {', '.join(POSITIONERS)}")
     if isinstance(robot, RobotModel):
         model = robot
+        # The loaded model carries the gun it was built with: check that gun.
+        cfg = replace(
+            cfg, gun_length_mm=model.gun.length_mm, gun_angle_deg=model.gun.head_angle_deg
+        )
     else:
-        gun = Gun(cfg.gun_length_mm, cfg.gun_radius_mm)
+        gun = Gun(cfg.gun_length_mm, cfg.gun_radius_mm, cfg.gun_angle_deg)
         model = load_robot(robot, gun=gun, track_mm=track_mm)
     reach = robot_reach_mm(model)
     check_scale(program, mesh, reach)

@@ -56,11 +56,17 @@ def solve_ik(
     axis_tol_rad: float = 1e-3,
     damping: float = 1.0,
     limit_gain: float = 0.05,
+    roll_ref: np.ndarray | None = None,
+    roll_tol_rad: float = 0.05,
 ) -> IKResult:
-    """Joints putting the nozzle at ``nozzle_mm`` with the flange z axis along ``axis``.
+    """Joints putting the nozzle at ``nozzle_mm`` with the tool z axis (the spray axis) along
+    ``axis``.
 
     Both are in the robot's base frame. ``damping`` (mm) keeps steps bounded near
     singularities; ``limit_gain`` scales the null-space pull towards the joint-range middles.
+    ``roll_ref`` (a unit vector ⟂ ``axis``): where the tool x axis should point — the roll,
+    pursued in the null space of the 5-row task, so it never costs position or axis accuracy;
+    a roll a joint limit blocks is given up (the solve converges at the nearest roll it gets).
     """
     q = np.clip(np.array(q0, dtype=float), robot.lower, robot.upper)
     mid = 0.5 * (robot.lower + robot.upper)
@@ -74,24 +80,40 @@ def solve_ik(
     rhs = np.empty((6, 2))
     reg = damping**2 * _EYE6
     best, stale = np.inf, 0
+    roll_best, roll_stale = np.inf, 0
     for it in range(max_iter + 1):
-        p, z, jac = robot.tcp_and_jacobian(q)
+        p, rot, jac = robot.tcp_pose_and_jacobian(q)
+        z = rot[:, 2]
         e_p = nozzle_mm - p
         e_r = _cross(z, axis)
         pos_err = math.sqrt(float(e_p @ e_p))
         ax_err = math.atan2(math.sqrt(float(e_r @ e_r)), float(z @ axis))
-        if pos_err <= position_tol_mm and ax_err <= axis_tol_rad:
-            return IKResult(q, True, pos_err, ax_err, it)
+        placed = pos_err <= position_tol_mm and ax_err <= axis_tol_rad
+        e_roll = 0.0
+        if roll_ref is not None:
+            x = rot[:, 0]
+            e_roll = math.atan2(float(_cross(x, roll_ref) @ z), float(x @ roll_ref))
+        if placed:
+            if roll_ref is None or abs(e_roll) <= roll_tol_rad:
+                return IKResult(q, True, pos_err, ax_err, it)
+            # Turning the roll: stop where it no longer gets closer (a limit blocks it).
+            if abs(e_roll) < 0.9 * roll_best:
+                roll_best, roll_stale = abs(e_roll), 0
+            else:
+                roll_stale += 1
+            if roll_stale >= 3 or it == max_iter:
+                return IKResult(q, True, pos_err, ax_err, it)
         if it == max_iter:
             break
         # Stagnation (typically a joint pinned at its limit): give up early.
         err = pos_err + AXIS_WEIGHT_MM * ax_err
-        if err < 0.98 * best:
-            best, stale = err, 0
-        else:
-            stale += 1
-            if stale >= 6:
-                break
+        if not placed:
+            if err < 0.98 * best:
+                best, stale = err, 0
+            else:
+                stale += 1
+                if stale >= 6:
+                    break
         if z @ axis < 0:  # pointing away: rotate about any axis perpendicular to z
             e_r = _cross(z, axis + 0.5 * _cross(z, np.array([1.0, 0.0, 0.0])) + 1e-3)
         # Unknowns u = q · metric (track in metres), so a metre of track costs like a radian;
@@ -105,8 +127,18 @@ def solve_ik(
         rhs[:3, 0] = e_p
         rhs[3:, 0] = AXIS_WEIGHT_MM * e_r
         rhs[:, 1] = a @ pull
-        sol = np.linalg.solve(a @ a.T + reg, rhs)
-        du = a.T @ (sol[:, 0] - sol[:, 1]) + pull
+        if roll_ref is None:
+            sol = np.linalg.solve(a @ a.T + reg, rhs)
+            du = a.T @ (sol[:, 0] - sol[:, 1]) + pull
+        else:
+            # The roll as a second-priority task: the joint direction turning the tool about
+            # z, projected into the null space of the position and axis rows, scaled to
+            # turn by e_roll (to first order), so the nozzle and the axis stay put.
+            jz = (z @ jw) * inv_metric
+            sol = np.linalg.solve(a @ a.T + reg, np.column_stack([rhs, a @ jz]))
+            n_roll = jz - a.T @ sol[:, 2]
+            gain = e_roll / max(float(jz @ n_roll), 1e-9)
+            du = a.T @ (sol[:, 0] - sol[:, 1]) + pull + gain * n_roll
         biggest = float(np.abs(du).max())
         if biggest > 0.3:  # large steps leave the linear model
             du *= 0.3 / biggest

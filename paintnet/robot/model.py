@@ -16,9 +16,11 @@ DH table file (JSON; ``paintnet/robot/data/*.json`` are examples)::
         ...]}
 
 The flange is the last DH frame; its z axis points out of the flange. The spray gun is mounted
-straight on it (see :class:`Gun`): the nozzle (TCP) ``length_mm`` along flange z, spraying along
-flange z. An optional linear track (``track_mm``) adds a prismatic first joint moving the base
-along its own y axis over ``[0, track_mm]``.
+on it (see :class:`Gun`): its body runs ``length_mm`` along flange z to the nozzle (the TCP);
+a straight gun sprays along flange z, an angled head sprays at ``head_angle_deg`` from it (tool
+frame ``flange · Tz(length) · Ry(angle)``: tool z is the spray axis, tool x the side the body
+leaves the nozzle on). An optional linear track (``track_mm``) adds a prismatic first joint
+moving the base along its own y axis over ``[0, track_mm]``.
 """
 
 from __future__ import annotations
@@ -64,10 +66,26 @@ def _pin():
 
 @dataclass(frozen=True)
 class Gun:
-    """The spray gun as a tool: a cylinder from the flange to the nozzle (the TCP)."""
+    """The spray gun as a tool: a cylinder from the flange to the nozzle (the TCP).
+
+    ``head_angle_deg`` is the angle between the body (flange z) and the spray axis: 0 for a
+    straight gun (the roll about the spray axis moves only the wrist), 45 or 90 for the angled
+    heads of paint cells, where the roll chooses on which side of the spray axis the body and
+    the wrist go (:mod:`paintnet.robot.roll` spends it on clearance).
+    """
 
     length_mm: float = 300.0
     radius_mm: float = 40.0
+    head_angle_deg: float = 0.0
+
+    def tcp_in_flange(self) -> tuple[np.ndarray, np.ndarray]:
+        """The tool frame in the flange frame: position (mm) and rotation ``Ry(angle)``; its z
+        axis is the spray axis, its x axis points from the body's line towards the side the
+        body leaves the nozzle on."""
+        a = math.radians(self.head_angle_deg)
+        c, s = math.cos(a), math.sin(a)
+        rot = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+        return np.array([0.0, 0.0, self.length_mm]), rot
 
 
 class RobotModel:
@@ -98,13 +116,20 @@ class RobotModel:
         self.joint_names = tuple(str(n) for n in model.names[1:])
         last_joint = model.njoints - 1
         flange = pin.SE3.Identity() if flange is None else flange
-        gun_offset = pin.SE3(np.eye(3), np.array([0.0, 0.0, gun.length_mm / 1000.0]))
+        if not (math.isfinite(gun.head_angle_deg) and 0.0 <= gun.head_angle_deg <= 120.0):
+            raise InputError(f"the gun head angle must be 0-120 deg, got {gun.head_angle_deg}")
+        tcp_t, tcp_r = gun.tcp_in_flange()
+        gun_offset = pin.SE3(tcp_r, tcp_t / 1000.0)
         op = pin.FrameType.OP_FRAME
         self.flange_frame = model.addFrame(pin.Frame("paintnet_flange", last_joint, flange, op))
         self.tcp_frame = model.addFrame(
             pin.Frame("paintnet_tcp", last_joint, flange * gun_offset, op)
         )
         self.data = model.createData()
+        # The last joint's origin (the wrist end of the last link) in the flange frame: rigid.
+        self.wrist_in_flange_mm = -np.asarray(flange.rotation).T @ (
+            np.asarray(flange.translation) * 1000.0
+        )
         self.link_radius_mm = np.asarray(link_radius_mm, dtype=float)
         scale = np.ones(self.nq)
         if track_mm is not None:
@@ -120,14 +145,26 @@ class RobotModel:
         return np.asarray(q, dtype=float) / self._scale
 
     def tcp(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Nozzle position (mm, robot base frame) and spray axis (flange z) at joints ``q``."""
+        """Nozzle position (mm, robot base frame) and spray axis (tool z) at joints ``q``."""
         pin = self._pin_mod
         pin.framesForwardKinematics(self.model, self.data, self._q(q))
         m = self.data.oMf[self.tcp_frame]
         return np.array(m.translation) * 1000.0, np.array(m.rotation[:, 2])
 
+    def tool_pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Nozzle position (mm) and the tool frame's rotation (columns x, y, z = spray axis)."""
+        pin = self._pin_mod
+        pin.framesForwardKinematics(self.model, self.data, self._q(q))
+        m = self.data.oMf[self.tcp_frame]
+        return np.array(m.translation) * 1000.0, np.array(m.rotation)
+
     def tcp_and_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Nozzle (mm), axis, and the 6×nq world-aligned Jacobian ([v in mm/unit; ω])."""
+        p, r, jac = self.tcp_pose_and_jacobian(q)
+        return p, r[:, 2], jac
+
+    def tcp_pose_and_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Nozzle (mm), the tool rotation (columns x, y, z = spray axis) and the Jacobian."""
         pin = self._pin_mod
         qq = self._q(q)
         j = pin.computeFrameJacobian(
@@ -138,7 +175,7 @@ class RobotModel:
         jac = np.array(j)
         jac[:3] *= 1000.0
         jac /= self._scale[None, :]
-        return np.array(m.translation) * 1000.0, np.array(m.rotation[:, 2]), jac
+        return np.array(m.translation) * 1000.0, np.array(m.rotation), jac
 
     def origins_mm(self, q: np.ndarray) -> np.ndarray:
         """Joint origins, the flange and the nozzle ``(nq + 2, 3)`` in mm (base frame)."""

@@ -232,7 +232,7 @@ def auto_stations(
     ] or list(range(len(cands)))
     cands = [cands[i] for i in keep]
     _owner = [owners[i] for i in keep]
-    flanges = thin.poses[:, :3] - (cfg.standoff_mm + cfg.gun_length_mm) * thin.poses[:, 3:6]
+    flanges = thin.poses[:, :3] - (cfg.standoff_mm + cfg.gun_axial_mm) * thin.poses[:, 3:6]
     axes = thin.poses[:, 3:6]
     proxies = np.array([_proxy(robot, c, flanges, axes, shell) for c in cands])  # (C, M)
     bases: list[Any] = []
@@ -391,7 +391,7 @@ def auto_hanger(
     degs = [360.0 * k / angles for k in range(angles)]
     thin = thin_program(program, cfg.placement_poses)
     shell = _shell(robot)
-    flanges = thin.poses[:, :3] - (cfg.standoff_mm + cfg.gun_length_mm) * thin.poses[:, 3:6]
+    flanges = thin.poses[:, :3] - (cfg.standoff_mm + cfg.gun_axial_mm) * thin.poses[:, 3:6]
     cands = hanger_bases(robot, lo, hi, swept, hanger)
     proxy = []
     for c in cands:
@@ -437,7 +437,7 @@ def auto_hanger(
         # Only the states the reach-shell test finds promising for a run are solved for it.
         fine = thin_program(program, cfg.assign_poses)
         bases = [hanger.station_base(cands[ci], a, h) for a, h in states]
-        fl = fine.poses[:, :3] - (cfg.standoff_mm + cfg.gun_length_mm) * fine.poses[:, 3:6]
+        fl = fine.poses[:, :3] - (cfg.standoff_mm + cfg.gun_axial_mm) * fine.poses[:, 3:6]
         prox = np.array(
             [
                 np.bincount(

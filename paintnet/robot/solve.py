@@ -19,6 +19,13 @@ from paintnet.robot.cell import BasePose, ReachConfig
 from paintnet.robot.collide import capsule_spheres
 from paintnet.robot.ik import seeds, solve_ik
 from paintnet.robot.model import RobotModel
+from paintnet.robot.roll import (
+    candidate_rolls,
+    choose_rolls,
+    roll_angles,
+    roll_basis,
+    tool_line_hits,
+)
 
 
 @dataclass
@@ -42,6 +49,7 @@ def _start_candidates(
     axis: np.ndarray,
     starts: list[np.ndarray],
     cfg: ReachConfig,
+    roll_ref: np.ndarray | None = None,
 ) -> list[np.ndarray]:
     """Distinct solutions of a stroke's first pose from every start, best limit margin first.
 
@@ -51,7 +59,7 @@ def _start_candidates(
     for q0 in starts:
         r = solve_ik(
             robot, nozzle, axis, q0, max_iter=100, position_tol_mm=cfg.position_tol_mm,
-            axis_tol_rad=math.radians(cfg.axis_tol_deg),
+            axis_tol_rad=math.radians(cfg.axis_tol_deg), roll_ref=roll_ref,
         )  # fmt: skip
         if not r.converged:
             continue
@@ -71,9 +79,11 @@ def _solve_stroke(
     starts: list[np.ndarray],
     far: np.ndarray,
     cfg: ReachConfig,
+    roll_ref: np.ndarray | None = None,
 ) -> _Solution:
     """IK along one stroke, continuing each pose from its neighbour, from the best start
-    configurations of its first reachable pose; the run with the fewest failed poses wins."""
+    configurations of its first reachable pose; the run with the fewest failed poses wins.
+    ``roll_ref`` ``(n, 3)``: the tool x axis to pursue at each pose (base frame; None: free)."""
     n = len(nozzle)
     tol_ax = math.radians(cfg.axis_tol_deg)
     flip = math.radians(cfg.flip_deg)
@@ -88,7 +98,8 @@ def _solve_stroke(
     if not len(todo):
         return empty
     first = int(todo[0])
-    cands = _start_candidates(robot, nozzle[first], axis[first], starts, cfg)
+    ref = [None] * n if roll_ref is None else list(roll_ref)
+    cands = _start_candidates(robot, nozzle[first], axis[first], starts, cfg, ref[first])
     if not cands:  # the first pose has no solution: continue from the starts themselves
         cands = starts[:1]
     best, best_bad = empty, n + 1
@@ -101,7 +112,7 @@ def _solve_stroke(
         for i in todo:
             r = solve_ik(
                 robot, nozzle[i], axis[i], seed, max_iter=25,
-                position_tol_mm=cfg.position_tol_mm, axis_tol_rad=tol_ax,
+                position_tol_mm=cfg.position_tol_mm, axis_tol_rad=tol_ax, roll_ref=ref[i],
             )  # fmt: skip
             ok = r.converged
             limited[i] = not r.converged and r.at_limit(robot)
@@ -165,11 +176,63 @@ def _collisions(
     return hit
 
 
+def _bad_poses(robot: RobotModel, sol: _Solution, hit: np.ndarray, cfg: ReachConfig) -> int:
+    """Poses of one stroke that fail: unsolved, colliding or jumping from their neighbour."""
+    dq = np.abs(np.diff(sol.q, axis=0))
+    if robot.track_mm is not None and len(dq):
+        dq[:, 0] = 0.0
+    jump = np.nan_to_num(dq, nan=0.0).max(axis=1, initial=0.0) > math.radians(cfg.flip_deg)
+    return int(np.sum(~sol.converged | hit) + np.sum(jump))
+
+
+def _clear_roll(
+    robot: RobotModel,
+    base: BasePose,
+    poses: np.ndarray,
+    nozzle: np.ndarray,
+    axis: np.ndarray,
+    starts: list[np.ndarray],
+    far: np.ndarray,
+    sol: _Solution,
+    collider: Any,
+    cfg: ReachConfig,
+) -> _Solution:
+    """A stroke whose free-roll solution collides, solved again following the roll chosen for
+    clearance (:mod:`paintnet.robot.roll`); the solution with fewer failing poses is kept."""
+    hit = _collisions(robot, sol.q, base, collider, cfg)
+    if not hit.any():
+        return sol
+    d = poses[:, 3:6]
+    nozzle_w = poses[:, :3] - cfg.standoff_mm * d
+    e1, e2 = roll_basis(d)
+    rolls = candidate_rolls(e1, e2, cfg.roll_candidates)
+    hits = tool_line_hits(
+        collider, nozzle_w, d, rolls, cfg.gun_length_mm, cfg.gun_angle_deg, cfg.gun_radius_mm,
+        robot.wrist_in_flange_mm, float(robot.link_radius_mm[-1]),
+    )  # fmt: skip
+    free_x = np.full((len(d), 3), np.nan)
+    for i in np.flatnonzero(sol.converged):
+        free_x[i] = robot.tool_pose(sol.q[i])[1][:, 0] @ base.rotation().T
+    pick = choose_rolls(hits, roll_angles(free_x, e1, e2))
+    ref = rolls[np.arange(len(d)), pick] @ base.rotation()
+    alt = _solve_stroke(robot, nozzle, axis, starts, far, cfg, roll_ref=ref)
+    alt_hit = _collisions(robot, alt.q, base, collider, cfg)
+    if _bad_poses(robot, alt, alt_hit, cfg) < _bad_poses(robot, sol, hit, cfg):
+        return alt
+    return sol
+
+
 def solve_program(
-    robot: RobotModel, program: Program, base: BasePose, cfg: ReachConfig
+    robot: RobotModel,
+    program: Program,
+    base: BasePose,
+    cfg: ReachConfig,
+    collider: Any = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Joint solutions ``(N, nq)``, converged ``(N,)``, IK residuals (mm, rad) and
-    stopped-at-a-limit ``(N,)`` for one base."""
+    stopped-at-a-limit ``(N,)`` for one base. With a ``collider`` and an angled gun head, a
+    stroke that collides at the roll the solver chose is solved again at the roll chosen for
+    clearance (:func:`_clear_roll`)."""
     d = program.poses[:, 3:6]
     nozzle_w = program.poses[:, :3] - cfg.standoff_mm * d
     nozzle = base.to_base(nozzle_w)
@@ -187,6 +250,11 @@ def solve_program(
         target = nozzle[sl][ok_first[0]] if len(ok_first) else nozzle[sl][0]
         starts = ([prev] if prev is not None else []) + seeds(robot, target)
         sol = _solve_stroke(robot, nozzle[sl], axis[sl], starts, far[sl], cfg)
+        if collider is not None and cfg.gun_angle_deg > 0 and cfg.roll_candidates > 1:
+            sol = _clear_roll(
+                robot, base, program.poses[sl], nozzle[sl], axis[sl], starts, far[sl], sol,
+                collider, cfg,
+            )  # fmt: skip
         q[sl], conv[sl], pe[sl], ae[sl] = sol.q, sol.converged, sol.pos_err, sol.ax_err
         limited[sl] = sol.limited
         good = np.flatnonzero(sol.converged)
@@ -228,7 +296,7 @@ def evaluate(
 ) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     """Statuses ``(N,)``, joints ``(N, nq)`` and extras (residuals, margins, times)."""
     n = program.num_poses
-    q, conv, pe, ae, limited = solve_program(robot, program, base, cfg)
+    q, conv, pe, ae, limited = solve_program(robot, program, base, cfg, collider)
     status = np.full(n, "ok", dtype=object)
     coll = _collisions(robot, q, base, collider, cfg)
     same = program.stroke_index[1:] == program.stroke_index[:-1]

@@ -53,6 +53,7 @@ def test_reach_writes_report_picture_and_joint_targets(cell, monkeypatch) -> Non
         (["--robot", "irb9999"], "unknown robot"),
         (["--base", "1,2,3"], "--base must be"),
         (["--timing-from", "trajectory.txt"], "timing"),
+        (["--gun-angle-deg", "150"], "head angle"),
     ],
 )
 def test_reach_bad_input_is_one_line(cell, monkeypatch, capsys, extra, needle) -> None:
@@ -60,6 +61,18 @@ def test_reach_bad_input_is_one_line(cell, monkeypatch, capsys, extra, needle) -
     rc = main(["reach", "--trajectory", "trajectory.txt", "--out", "r", *extra])
     err = capsys.readouterr().err.strip()
     assert rc == 2 and needle in err and "\n" not in err
+
+
+def test_reach_with_an_angled_gun_head_records_it(cell, monkeypatch) -> None:
+    monkeypatch.chdir(cell)
+    rc = main(
+        ["reach", "--trajectory", "trajectory.txt", "--mesh", "part.obj",
+         "--base=-2000,0,-700,0", "--gun-angle-deg", "90", "--no-picture", "--out", "reach90"]
+    )  # fmt: skip
+    assert rc == 0
+    rep = json.loads((cell / "reach90" / "reach.json").read_text())
+    assert rep["config"]["gun_angle_deg"] == 90.0
+    assert rep["reachable_without_collision_percent"] == 100.0
 
 
 def test_missing_robot_extra_names_it(cell, monkeypatch, capsys) -> None:
