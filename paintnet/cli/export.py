@@ -57,6 +57,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--tool-axis", choices=("x", "z"), help="RAPID tool axis along the spray (default z)"
     )
     g.add_argument("--tool", help="RAPID tooldata name (default tPaintGun)")
+    g.add_argument(
+        "--gun-length-mm",
+        type=positive_float,
+        help="RAPID/KRL: declare the tool in the program (TCP this far along flange z); "
+        "default: the controller's tooldata / TOOL_DATA",
+    )
+    g.add_argument(
+        "--gun-angle-deg",
+        type=non_negative_float,
+        help="with --gun-length-mm: the gun head's angle, spray axis to body (default 0)",
+    )
     g.add_argument("--wobj", help="RAPID wobjdata name (default wobjPart)")
     g.add_argument("--zone", help="RAPID zone within strokes (default z5)")
     add_modifier_arguments(p)
@@ -89,6 +100,8 @@ def run(args: argparse.Namespace) -> int:
         read_timing(args.timing_from) if args.timing_from else None,
     )
     timing = carry_timing(source, program, timing)  # resampled strokes keep their speed
+    if args.gun_angle_deg is not None and args.gun_length_mm is None:
+        raise InputError("--gun-angle-deg describes the tool --gun-length-mm declares: give both")
     options = {
         "timing": timing,
         "travel_speed_mm_s": args.travel_speed_mm_s,
@@ -96,6 +109,8 @@ def run(args: argparse.Namespace) -> int:
         "clearance_mm": args.clearance_mm,
         "tool_axis": args.tool_axis,
         "tool": args.tool,
+        "gun_length_mm": args.gun_length_mm,
+        "gun_angle_deg": args.gun_angle_deg,
         "wobj": args.wobj,
         "zone": args.zone,
     }

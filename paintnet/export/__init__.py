@@ -57,10 +57,11 @@ _OPTIONS: dict[str, set[str]] = {
     "rapid": {
         "gun_speed_mm_s", "travel_speed_mm_s", "standoff_mm", "clearance_mm", "zone",
         "travel_zone", "tool", "wobj", "gun_signal", "tool_axis", "module_name", "timing",
+        "gun_length_mm", "gun_angle_deg",
     },
     "krl": {
         "gun_speed_mm_s", "travel_speed_mm_s", "standoff_mm", "clearance_mm", "approx_mm",
-        "tool_no", "base_no", "gun_output", "timing",
+        "tool_no", "base_no", "gun_output", "timing", "gun_length_mm", "gun_angle_deg",
     },
 }  # fmt: skip
 

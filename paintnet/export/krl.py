@@ -9,6 +9,9 @@ Conventions ([KRL] in docs/REFERENCES.md; repeated in the header the writer emit
   inside a pass; approach/retract frames keep the stroke's first/last orientation).
 * Motions run in ``BASE_DATA[BASE_NO]`` (the part's mesh frame) with ``TOOL_DATA[TOOL_NO]`` (TCP at
   the nozzle); the gun is ``$OUT[GUN_OUT]``. These numbers and the speeds live in the ``.dat``.
+  With ``gun_length_mm`` the ``.dat`` declares the tool itself, ``TOOL_GUN`` (the TCP
+  ``gun_length_mm`` along flange z, turned by the head angle ``gun_angle_deg``, X along the
+  spray; :mod:`paintnet.export.tool`), and the ``.src`` sets ``$TOOL = TOOL_GUN``.
 * ``$VEL.CP`` is in m/s, set before every painting ``LIN`` from the program's
   :class:`~paintnet.program.Timing` (``timing=``; default constant ``gun_speed_mm_s``): the
   nozzle's travel over the move's duration, so each move takes the time the timing gives it. A
@@ -38,6 +41,7 @@ from paintnet.export.robot import (
     tcp_positions_mm,
 )
 from paintnet.export.timing import robot_motion
+from paintnet.export.tool import krl_tool_frame
 from paintnet.io.atomic import atomic_write_text
 from paintnet.program import Program, Timing
 
@@ -61,6 +65,8 @@ def format_krl(
     base_no: int = 1,
     gun_output: int = 1,
     timing: Timing | None = None,
+    gun_length_mm: float | None = None,
+    gun_angle_deg: float = 0.0,
 ) -> tuple[str, str]:
     """Texts of the ``.src`` and ``.dat`` files (see the module docstring)."""
     m = robot_motion(program, timing, gun_speed_mm_s, travel_speed_mm_s, standoff_mm, clearance_mm)
@@ -82,7 +88,7 @@ def format_krl(
         f"cycle {fmt(t.cycle_time_s(program, standoff_mm), 2)} s with straight air moves.",
         "  ; $VEL.CP is set before each painting LIN from the timing.",
         "  BAS(#INITMOV, 0)",
-        "  $TOOL = TOOL_DATA[TOOL_NO]",
+        "  $TOOL = TOOL_DATA[TOOL_NO]" if gun_length_mm is None else "  $TOOL = TOOL_GUN",
         "  $BASE = BASE_DATA[BASE_NO]",
         "  $APO.CDIS = APO_DIS",
     ]
@@ -129,8 +135,14 @@ def format_krl(
         f"  DECL INT TOOL_NO={int(tool_no)}",
         f"  DECL INT BASE_NO={int(base_no)}",
         f"  DECL INT GUN_OUT={int(gun_output)}",
-        "ENDDAT",
     ]
+    if gun_length_mm is not None:
+        dat.append(
+            f"  ; the gun: {fmt(gun_length_mm, 1)} mm, head {fmt(gun_angle_deg, 1)} deg "
+            "(TCP at the nozzle, X along the spray)"
+        )
+        dat.append(f"  DECL FRAME TOOL_GUN={krl_tool_frame(gun_length_mm, gun_angle_deg)}")
+    dat.append("ENDDAT")
     return "\n".join(src) + "\n", "\n".join(dat) + "\n"
 
 

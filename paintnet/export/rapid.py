@@ -11,7 +11,10 @@ Conventions ([RAPID] in docs/REFERENCES.md; documented in the module header the 
   Configuration ``[0,0,0,0]`` with ``ConfL \\Off``: the controller picks the arm configuration.
 * Motions are relative to the work object (default ``wobjPart``: the part's mesh frame) with the
   tool (default ``tPaintGun``: TCP at the nozzle); both, and the gun output (default
-  ``doSprayGun``), must exist in the controller — the module only references them.
+  ``doSprayGun``), must exist in the controller — the module only references them, unless
+  ``gun_length_mm`` is given: then the module declares the tool itself (``PERS tooldata``: the
+  TCP ``gun_length_mm`` along flange z, turned by the head angle ``gun_angle_deg``;
+  :mod:`paintnet.export.tool`; its load data are placeholders).
 * Each stroke: ``MoveL`` to an approach target ``clearance_mm`` back along the spray axis at the
   travel speed, ``MoveL`` to the first pose (``fine``, travel speed), ``SetDO`` gun on, ``MoveL``
   through the stroke with zone ``zone`` (last pose ``fine``), ``SetDO`` gun off, ``MoveL`` to
@@ -39,6 +42,7 @@ from paintnet.export.robot import (
     tcp_positions_mm,
 )
 from paintnet.export.timing import robot_motion
+from paintnet.export.tool import rapid_tooldata
 from paintnet.io.atomic import atomic_write_text
 from paintnet.program import Program, Timing
 
@@ -80,6 +84,8 @@ def format_rapid(
     gun_signal: str = "doSprayGun",
     tool_axis: str = "z",
     timing: Timing | None = None,
+    gun_length_mm: float | None = None,
+    gun_angle_deg: float = 0.0,
 ) -> str:
     """The text of a RAPID module running ``program`` (see the module docstring)."""
     m = robot_motion(program, timing, gun_speed_mm_s, travel_speed_mm_s, standoff_mm, clearance_mm)
@@ -95,13 +101,19 @@ def format_rapid(
         f"  ! robtargets: the nozzle (TCP) at deposit point - {fmt(standoff_mm, 1)} mm * spray "
         f"direction; tool {tool_axis} axis = spray direction (roll: transported along each stroke).",
         f"  ! Needs in the controller: tooldata {tool} (TCP at the nozzle), wobjdata {wobj} "
-        f"(the part's mesh frame), digital output {gun_signal}.",
+        f"(the part's mesh frame), digital output {gun_signal}."
+        if gun_length_mm is None
+        else f"  ! Needs in the controller: wobjdata {wobj} (the part's mesh frame), digital "
+        f"output {gun_signal}; tooldata {tool} below (gun {fmt(gun_length_mm, 1)} mm, head "
+        f"{fmt(gun_angle_deg, 1)} deg; set its load data).",
         f"  ! {program.num_strokes} strokes, {program.num_poses} poses, paint path "
         f"{fmt(total_mm, 1)} mm; timing {t.label()}: spray {fmt(t.spray_time_s(program), 2)} s, "
         f"cycle {fmt(t.cycle_time_s(program, standoff_mm), 2)} s with straight air moves.",
         "  ! Each painting MoveL has its own speeddata (TCP mm/s) from the timing.",
         f"  CONST speeddata vTravel := {_speed(t.air_speed_mm_s)};",
     ]
+    if gun_length_mm is not None:
+        decl.append("  " + rapid_tooldata(tool, gun_length_mm, gun_angle_deg, tool_axis))
     body = ["", "  PROC main()", "    ConfL \\Off;"]
     for k, (stroke, st) in enumerate(zip(program.strokes(), stats)):
         body.append(

@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from paintnet.errors import InputError
+from paintnet.export.tool import tool_in_flange
 
 DEFAULT_ROBOT = "irb6640"
 ROBOT_EXTRA_HINT = "the robot model needs Pinocchio: pip install 'paintnet[robot]'"
@@ -81,11 +82,10 @@ class Gun:
     def tcp_in_flange(self) -> tuple[np.ndarray, np.ndarray]:
         """The tool frame in the flange frame: position (mm) and rotation ``Ry(angle)``; its z
         axis is the spray axis, its x axis points from the body's line towards the side the
-        body leaves the nozzle on."""
-        a = math.radians(self.head_angle_deg)
-        c, s = math.cos(a), math.sin(a)
-        rot = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-        return np.array([0.0, 0.0, self.length_mm]), rot
+        body leaves the nozzle on. The exported tool definitions use the same transform
+        (:func:`paintnet.export.tool.tool_in_flange`)."""
+        xyz, rot = tool_in_flange(self.length_mm, self.head_angle_deg, "z")
+        return xyz, rot.as_matrix()
 
 
 class RobotModel:
