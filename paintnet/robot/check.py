@@ -34,7 +34,7 @@ from paintnet.program import Program, Timing
 from paintnet.robot.cell import POSITIONERS, STATUSES, BasePose, Hanger, ReachConfig, Station
 from paintnet.robot.collide import PartCollider
 from paintnet.robot.model import DEFAULT_ROBOT, Gun, RobotModel, load_robot
-from paintnet.robot.placement import assign_runs, auto_hanger, auto_stations
+from paintnet.robot.placement import assign_runs, auto_hanger, auto_stations, repair_states
 from paintnet.robot.runs import face_runs, pieces, run_program, run_stroke
 from paintnet.robot.solve import evaluate, joint_seconds, robot_reach_mm, sub_timing
 
@@ -363,11 +363,20 @@ def check_program(
         cell = (Station(given),)
         run_station = np.zeros(runs.num_strokes, dtype=np.int64)
     run_station = np.asarray(run_station, dtype=np.int64)
-    ev = _Evaluation(model, program, timing, collider, cfg, cell, run, r_stroke)
+    ev = _Evaluation(
+        model, program, timing, collider, cfg, cell, run, r_stroke, hanger,
+        robot_base if hanger is not None else None,
+    )  # fmt: skip
     res = ev.run(run_station, set())
-    if auto and len(cell) > 1:
+    if auto and (len(cell) > 1 or hanger is not None):
         run_station, cut = ev.repair(run_station, res)
         res = ev.run(run_station, cut)
+        if len(ev.cell) > len(cell):
+            notes.append(
+                f"the repair added {len(ev.cell) - len(cell)} hanger state(s) for runs the "
+                "first states did not run"
+            )
+        cell = ev.cell
     status, q, pe, ae, margin, piece = res
     executed = Program(program.poses, piece, np.arange(int(piece[-1]) + 1))
     pose_station = run_station[run]
@@ -416,23 +425,29 @@ GOOD_FINAL = ("ok", "speed_limit", "wrist_flip", "singular")
 
 class _Evaluation:
     """The final check of a program on a cell: every station solves its pieces (runs of one
-    stroke joined while they stay on that station), in program order."""
+    stroke joined while they stay on that station), in program order. With a hanger
+    (``hanger``, the robot at ``robot_base`` in the cell frame) the repair may add states."""
 
-    def __init__(self, model, program, timing, collider, cfg, cell, run, r_stroke) -> None:
+    def __init__(
+        self, model, program, timing, collider, cfg, cell, run, r_stroke, hanger=None,
+        robot_base=None,
+    ) -> None:  # fmt: skip
         self.model, self.program, self.timing = model, program, timing
-        self.collider, self.cfg, self.cell = collider, cfg, cell
+        self.collider, self.cfg, self.cell = collider, cfg, tuple(cell)
         self.run_of, self.r_stroke = run, r_stroke
+        self.hanger, self.robot_base = hanger, robot_base
 
-    def solve(self, k: int, mask: np.ndarray, piece: np.ndarray):
-        """Statuses, joints and extras of the poses ``mask`` from station ``k`` (strokes:
-        their pieces)."""
+    def solve(self, k: int | Station, mask: np.ndarray, piece: np.ndarray):
+        """Statuses, joints and extras of the poses ``mask`` from station ``k`` (an index into
+        the cell, or a station not in it yet; strokes: their pieces)."""
+        station = self.cell[k] if isinstance(k, (int, np.integer)) else k
         sub_piece = piece[mask]
         _, local = np.unique(sub_piece, return_inverse=True)
         sub = Program(self.program.poses[mask], local, np.arange(int(local.max()) + 1))
         strokes = np.zeros(sub.num_strokes, dtype=np.int64)
         strokes[local] = self.program.stroke_index[mask]
         st_timing = sub_timing(self.timing, strokes)
-        return evaluate(self.model, sub, self.cell[k].base, st_timing, self.collider, self.cfg)
+        return evaluate(self.model, sub, station.base, st_timing, self.collider, self.cfg)
 
     def run(self, run_station: np.ndarray, cut: set[int]):
         n = self.program.num_poses
@@ -451,24 +466,46 @@ class _Evaluation:
             margin[mask] = ex["margin"]
         return status.astype(str), q, pe, ae, margin, piece
 
+    def _candidates(self, k0: int) -> list[int | Station]:
+        """Where a run failing from station ``k0`` is retried, the likeliest first: with a
+        hanger the states :func:`~paintnet.robot.placement.repair_states` proposes (a moved
+        hoist, a small turn; existing stations where they match), then every other station."""
+        out: list[int | Station] = []
+        st0 = self.cell[k0]
+        if self.hanger is not None and st0.positioner_deg is not None:
+            index = {(st.positioner_deg, st.lift_mm): k for k, st in enumerate(self.cell)}
+            for a, h in repair_states(st0.positioner_deg, st0.lift_mm or 0.0):
+                k = index.get((a, h))
+                base = self.hanger.station_base(self.robot_base, a, h)
+                out.append(Station(base, 0, self.robot_base, a, h) if k is None else k)
+        seen = {k for k in out if isinstance(k, int)} | {k0}
+        return out + [k for k in range(len(self.cell)) if k not in seen]
+
     def repair(self, run_station: np.ndarray, res) -> tuple[np.ndarray, set[int]]:
-        """Every run with poses out of reach or colliding tried alone from every other
-        station (it moves where it runs more); a run whose first pose flips the wrist at a
-        corner inside a piece starts a new piece (an air move at the corner)."""
+        """Every run with poses out of reach or colliding tried alone from other stations
+        (and, with a hanger, from new states: :meth:`_candidates`) until one runs all of it
+        (it moves where it runs most; a new state joins the cell); a run whose first pose
+        flips the wrist at a corner inside a piece starts a new piece (an air move at the
+        corner)."""
         status, piece = res[0], res[-1]
         good = np.isin(status, GOOD_FINAL)
         out = run_station.copy()
         one = np.zeros(self.program.num_poses, dtype=np.int64)
         for r in np.unique(self.run_of[~good]):
             mask = self.run_of == r
-            here = int(good[mask].sum())
-            for k in range(len(self.cell)):
-                if k == run_station[r]:
-                    continue
+            here, n, pick = int(good[mask].sum()), int(mask.sum()), None
+            for k in self._candidates(int(run_station[r])):
                 st, _, _ = self.solve(k, mask, one)
                 there = int(np.isin(st, GOOD_FINAL).sum())
                 if there > here:
-                    out[r], here = k, there
+                    pick, here = k, there
+                if here == n:
+                    break
+            if isinstance(pick, Station):
+                self.cell = (*self.cell, pick)
+                pick = len(self.cell) - 1
+            if pick is not None:
+                out[r] = pick
         first = np.flatnonzero(np.r_[True, self.run_of[1:] != self.run_of[:-1]])
         inner = first[(first > 0) & (piece[first] == piece[np.maximum(first - 1, 0)])]
         cut = {int(self.run_of[i]) for i in inner if status[i] == "wrist_flip"}

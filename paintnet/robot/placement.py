@@ -341,6 +341,28 @@ def assign_runs(share: np.ndarray, lengths: np.ndarray, stroke: np.ndarray) -> n
     return out
 
 
+REPAIR_LIFTS_MM = (300.0, -300.0, 600.0, -600.0, 900.0, -900.0)
+"""Hoist moves the repair tries for a failing run, nearest first."""
+REPAIR_TURNS_DEG = (30.0, -30.0)
+"""Hanger turns the repair tries for a failing run (at its own and each moved lift)."""
+LIFT_STEP_MM = 100.0
+"""Lifts the repair adds are rounded to this, so nearby runs share one hanger state."""
+
+
+def repair_states(angle_deg: float, lift_mm: float) -> list[tuple[float, float]]:
+    """Hanger states ``(angle_deg, lift_mm)`` to retry a run that fails from ``(angle_deg,
+    lift_mm)``, the likeliest first: the hoist moved (a tall face's pass whose low or high end
+    sits where the arm folds or stretches to a limit: measured on a 1 447 mm box, the passes
+    failing at the hanger's three fixed heights ran whole 600 mm higher), then the part turned
+    a little at each of those heights (a pass near a face's edge, or a face between two of the
+    fixed angles)."""
+    moved = [float(round((lift_mm + d) / LIFT_STEP_MM) * LIFT_STEP_MM) for d in REPAIR_LIFTS_MM]
+    lifts = [float(lift_mm), *moved]
+    out = [(float(angle_deg % 360.0), v) for v in moved]
+    out += [(float((angle_deg + t) % 360.0), v) for v in lifts for t in REPAIR_TURNS_DEG]
+    return list(dict.fromkeys(out))
+
+
 def hanger_bases(
     robot: RobotModel, part_lo: np.ndarray, part_hi: np.ndarray, swept_mm: float, axis: Any
 ) -> list[BasePose]:
