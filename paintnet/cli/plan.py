@@ -42,6 +42,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--max-speed-mm-s", type=pos, default=c.max_speed_mm_s, help="fastest stroke speed"
     )
     p.add_argument(
+        "--level-time-slack",
+        type=float_in(0, 1),
+        default=c.level_time_slack,
+        help="levelling after the speed LP: at most this share more spray time for a more even "
+        "film (0: off; docs/PLANNING.md)",
+    )
+    p.add_argument(
         "--max-tilt-deg",
         type=float_in(0, 90, low_open=True),
         default=r.max_tilt_deg,
@@ -99,6 +106,7 @@ def run(args: argparse.Namespace) -> int:
             max_added_passes=args.max_added_passes,
             min_speed_mm_s=args.min_speed_mm_s,
             max_speed_mm_s=args.max_speed_mm_s,
+            level_time_slack=args.level_time_slack,
         ),
         use_sketch=not args.no_sketch,
         baseline=not args.no_baseline,

@@ -37,6 +37,7 @@ from paintnet.config_keys import JsonConfig
 from paintnet.conventions import FOOTPRINT_RADIUS_MM, GUN_SPEED_MM_S
 from paintnet.errors import InputError
 from paintnet.plan.film import FilmOperator
+from paintnet.plan.level import LevelStats, level_speeds
 from paintnet.plan.passes import TravelHint, region_passes
 
 log = logging.getLogger(__name__)
@@ -81,6 +82,12 @@ class CompleteConfig(JsonConfig):
     the 200-epoch quick model, docs/PLANNING.md)."""
     lp_max_rows: int = 12000
     lp_polish: int = 2
+    level_time_slack: float = 0.05
+    """Levelling after the LP (:mod:`paintnet.plan.level`): up to this share more spray time
+    for a more even film on the same strokes (0: off). 5 % took the held-out cuboid 0005's film
+    CV from 0.109 to 0.084 and window 0007's from 0.418 to 0.379 (raster 0.097 / 0.393,
+    docs/PLANNING.md)."""
+    level_iterations: int = 400
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.target_film_um) and self.target_film_um > 0):
@@ -92,6 +99,8 @@ class CompleteConfig(JsonConfig):
         for name in ("spacing_mm", "step_mm", "ref_speed_mm_s", "added_pass_weight"):
             if not getattr(self, name) > 0:
                 raise InputError(f"complete config: {name} must be positive")
+        if not (math.isfinite(self.level_time_slack) and self.level_time_slack >= 0):
+            raise InputError(f"level time slack must be >= 0, got {self.level_time_slack!r}")
 
 
 @dataclass
@@ -106,6 +115,8 @@ class Completion:
     film_um: np.ndarray
     """Film predicted by the linear operator for the kept strokes and speeds."""
     rounds: list[dict] = field(default_factory=list)
+    level: LevelStats | None = None
+    """What levelling did (None: not run)."""
 
 
 def _area_share(mask: np.ndarray, areas: np.ndarray, of: np.ndarray) -> float:
@@ -296,6 +307,21 @@ def complete_coverage(
             new, operator, cfg, strokes, added, ids, A, lengths
         )
     keep = u > 0
+    level = None
+    if keep.any():
+        u_kept, level = level_speeds(
+            A[:, keep], lengths[keep], u[keep], areas, targets, cfg.target_film_um,
+            (cfg.ref_speed_mm_s / cfg.max_speed_mm_s, cfg.ref_speed_mm_s / cfg.min_speed_mm_s),
+            cfg.ref_speed_mm_s, cfg.level_time_slack, cfg.level_iterations,
+            keepout if keepout is not None and keepout.any() else None, LP_MARGIN,
+        )  # fmt: skip
+        u = u.copy()
+        u[keep] = u_kept
+        if progress and level.applied:
+            progress(
+                f"level: film CV {level.film_cv_before:.3f} -> {level.film_cv_after:.3f} for "
+                f"{100.0 * (level.spray_time_ratio - 1.0):.1f} % more spray time"
+            )
     film = np.asarray(A @ u).ravel()
     speeds = cfg.ref_speed_mm_s / u[keep]
     return Completion(
@@ -305,6 +331,7 @@ def complete_coverage(
         ids[keep],
         film,
         rounds,
+        level,
     )
 
 

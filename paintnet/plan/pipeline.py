@@ -288,7 +288,11 @@ def plan_part(
     )
     if not comp.strokes:
         raise InputError("the planner found no stroke that paints this part")
-    info["complete"] = {"rounds": comp.rounds, "added_passes": int(comp.added.sum())}
+    info["complete"] = {
+        "rounds": comp.rounds,
+        "added_passes": int(comp.added.sum()),
+        "level": comp.level.to_dict() if comp.level is not None else None,
+    }
     lap("complete")
 
     # 4. order and link
