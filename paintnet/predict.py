@@ -13,8 +13,9 @@ outputs and per-part PCD) that validation, ``paintnet evaluate`` and the experim
 
 Outputs (:func:`write_prediction`): ``trajectory.txt`` (PaintNet format, each predicted segment
 its own stroke id), ``segments.npy`` (raw normalised model output), ``prediction.json``
-(normalisation, run, K*, λ, ..., and ``timing``: how the programs run — per-pose at the run's
-train-split seconds per pose, :meth:`~paintnet.train.config.TrainConfig.program_timing` — with
+(normalisation, run, K*, λ, ..., and ``timing``: how the programs run — per-pose, each pose
+the run's train-split spray seconds per mm² × the part's area / the output's pose intervals,
+:func:`prediction_timing`, with ``timing_basis`` saying which rule and numbers set it — with
 the final program's ``spray_time_s`` and ``cycle_time_s``), plus optionally the joined strokes
 and exported programs (which carry the same timing).
 """
@@ -32,6 +33,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from paintnet.data.spray_time import PartTiming, fallback_message, part_area_mm2
 from paintnet.errors import InputError
 from paintnet.geometry.normalize import Normalization, make_normalization, max_vertex_distance_mm
 from paintnet.io.atomic import atomic_save_npy, atomic_write_text
@@ -96,6 +98,9 @@ class Prediction:
     """``(K, Q)`` path-mask logits of a ``kind="masks"`` run (:mod:`paintnet.model.masks`)."""
     conf_logits: np.ndarray | None = None
     """``(Q,)`` path-confidence logits of a ``kind="masks"`` run."""
+    area_mm2: float | None = None
+    """The part's surface area (from its mesh; None for a point cloud), which sets how long
+    the predicted program sprays (:func:`prediction_timing`)."""
 
     def segments_mm(self) -> np.ndarray:
         """``(K, L, 6)`` poses in mm, unit spray directions, in the part's own frame."""
@@ -250,7 +255,9 @@ def predict_mesh(
 def predict_loaded_mesh(run: LoadedRun, mesh: Any, name: str) -> Prediction:
     """Predict for a mesh already in memory (mm); ``name`` seeds its point sampling."""
     pts, norm = mesh_input(run.config, mesh, name)
-    return _prediction(run, pts, norm, "mesh", "mesh-vertex-mean", name)
+    pred = _prediction(run, pts, norm, "mesh", "mesh-vertex-mean", name)
+    pred.area_mm2 = part_area_mm2(mesh)
+    return pred
 
 
 def predict_cloud(run: LoadedRun, cloud_path: str | Path, units: str = "mm") -> Prediction:
@@ -313,6 +320,19 @@ def joined_program(pred: Prediction, run: LoadedRun, tau: float, method: str = "
     return Program.from_strokes([pred.normalization.poses_from_model(s) for s in strokes])
 
 
+def prediction_timing(pred: Prediction, run: LoadedRun) -> PartTiming:
+    """How ``pred``'s programs (segments or joined) are executed: the run's spray seconds per
+    mm² times the part's area, spread over the output's pose intervals
+    (:meth:`~paintnet.train.config.TrainConfig.part_timing`); a fallback is logged."""
+    pt = run.config.part_timing(pred.area_mm2)
+    msg = fallback_message(pt)
+    if msg is not None and pt.spray_s_per_mm2 is None:
+        log.info(msg)  # an older run: its rule, said once per prediction
+    elif msg is not None:
+        log.warning(msg)  # a run that could scale the time, but the part's area is unknown
+    return pt
+
+
 def prediction_info(pred: Prediction, run: LoadedRun) -> dict[str, Any]:
     """The ``prediction.json`` payload."""
     cfg = run.config
@@ -361,7 +381,8 @@ def write_prediction(
     write_trajectory(written[0], program)
     atomic_save_npy(written[1], pred.segments.astype(np.float32))
     info = prediction_info(pred, run)
-    timing = run.config.program_timing()
+    part_time = prediction_timing(pred, run)
+    timing = part_time.timing
     if pred.mask_logits is not None and pred.conf_logits is not None:
         atomic_save_npy(out / "mask_logits.npy", pred.mask_logits.astype(np.float32))
         written.append(out / "mask_logits.npy")
@@ -394,6 +415,7 @@ def write_prediction(
         }
     # the sidecar contract: the timing every program here runs with, and the final one's times
     info["timing"] = timing.to_dict()
+    info["timing_basis"] = part_time.to_dict()  # which rule set it, from which numbers
     info["timing_program"] = "joined" if join else "segments"
     info["spray_time_s"] = timing.spray_time_s(final)
     info["cycle_time_s"] = timing.cycle_time_s(final)

@@ -35,6 +35,12 @@ from paintnet.data.preprocess import (
     seconds_per_resampled_pose,
 )
 from paintnet.data.segments import make_segments
+from paintnet.data.spray_time import (
+    SprayRateFit,
+    fit_spray_rate,
+    item_spray_time_s,
+    part_area_mm2,
+)
 from paintnet.errors import InputError
 from paintnet.geometry.normalize import (
     NORMALIZATION_MODES,
@@ -43,7 +49,7 @@ from paintnet.geometry.normalize import (
     max_vertex_distance_mm,
 )
 from paintnet.io.atomic import atomic_open
-from paintnet.io.layout import SamplePaths, list_samples
+from paintnet.io.layout import SamplePaths, list_samples, sample_paths
 from paintnet.io.mesh import load_mesh
 from paintnet.io.trajectory import read_trajectory
 from paintnet.program import Program
@@ -129,6 +135,9 @@ def preprocess_sample(
         "normalization": norm.to_dict(),
         # spray seconds each resampled pose stands for (NaN: no stroke of two poses)
         "seconds_per_pose": np.float64(np.nan if spp is None else spp),
+        # the part's surface (mm²), for the run's spray seconds per mm² (paintnet.data.spray_time);
+        # items cached before it existed lack it and the area is read from the mesh instead
+        "area_mm2": np.float64(part_area_mm2(mesh)),
     }
 
 
@@ -138,6 +147,28 @@ def mean_seconds_per_pose(items: list[dict[str, Any]]) -> float | None:
     vals = [float(it["seconds_per_pose"]) for it in items if "seconds_per_pose" in it]
     vals = [v for v in vals if np.isfinite(v)]
     return float(np.mean(vals)) if vals else None
+
+
+def spray_rate_of_items(root: str | Path, items: list[dict[str, Any]]) -> SprayRateFit | None:
+    """The expert's spray seconds per mm² of part surface over preprocessed items of ``root``
+    (a run's train split; :func:`paintnet.data.spray_time.fit_spray_rate`). An item's area
+    comes from the item, or from its mesh when it was cached before items carried it. None
+    when no item has a spray time."""
+    times, areas = [], []
+    for it in items:
+        t = item_spray_time_s(it)
+        if t is None:
+            continue
+        area = it.get("area_mm2")
+        if area is None:
+            mesh = sample_paths(root, str(it["category"]), str(it["name"])).mesh
+            area = part_area_mm2(load_mesh(mesh, check_scale=False))
+        times.append(t)
+        areas.append(float(area))
+    try:
+        return fit_spray_rate(times, areas)
+    except ValueError:
+        return None
 
 
 def dataset_scale_mm(

@@ -161,7 +161,13 @@ def stage_plan_and_score(
     from paintnet.io.mesh import load_mesh
     from paintnet.io.trajectory import read_trajectory, write_trajectory
     from paintnet.planners.raster import plan_raster
-    from paintnet.predict import joined_program, load_run, predict_loaded_mesh, write_prediction
+    from paintnet.predict import (
+        joined_program,
+        load_run,
+        predict_loaded_mesh,
+        prediction_timing,
+        write_prediction,
+    )
     from paintnet.program import Timing
     from paintnet.sim import (
         SprayParams,
@@ -199,15 +205,16 @@ def stage_plan_and_score(
         raster = plan_raster(mesh)
         write_trajectory(part_dir / "raster" / "trajectory.txt", raster)
         surface = prepare_surface(mesh, params)
-        # PC under both timing rules (docs/TRAINING.md). Per-pose: the predictions keep the
-        # run's seconds per pose, the expert its recording interval, the raster its own constant
-        # speed. Constant speed: every program at the gun speed (the films drawn are per-pose).
+        # PC under both timing rules (docs/TRAINING.md). Per-pose: the predictions spray the
+        # run's seconds per mm² × the part's area (spread over their poses), the expert at its
+        # recording interval, the raster at its own constant speed. Constant speed: every
+        # program at the gun speed (the films drawn are per-pose).
         programs = {
             "segments": segments_program(pred.segments_mm()),
             "joined": joined,
             "raster": raster,
         }
-        timing = run.config.program_timing()
+        timing = prediction_timing(pred, run).timing
         const = Timing.constant_speed(params.gun_speed_mm_s)
         own = {"segments": timing, "joined": timing, "raster": const}
         expert_timing = (
@@ -418,7 +425,9 @@ def stage_report(
     mean_pc = float(np.mean([r.pc_joined for r in parts]))
     mean_pc_c = float(np.mean([r.pc_joined_constant_speed for r in parts]))
     trained = _run_config(run_dir)
-    timing = trained.program_timing()
+    timing = trained.program_timing()  # the part-independent rule (runs before part scaling)
+    rate = trained.spray_s_per_mm2
+    timing_label = "per-pose (part-scaled)" if rate is not None else timing.label()
     rep = Report(
         title=f"paintnet demo — {cfg.category}",
         summary=[
@@ -432,7 +441,7 @@ def stage_report(
             f"held-out parts: {len(parts)}; the joined predicted strokes paint "
             f"{np.mean([r.painted_joined for r in parts]):.0f} % of each part's area on average "
             f"({np.mean([r.target_joined for r in parts]):.0f} % at or above the {SprayParams().target_film_um:g} µm "
-            f"target film); mean PC of the joined strokes {mean_pc:.1f} % under {timing.label()} "
+            f"target film); mean PC of the joined strokes {mean_pc:.1f} % under {timing_label} "
             f"timing, {mean_pc_c:.1f} % at constant speed; PCD ×10⁴ at L = "
             f"{trained.data.traj_points} resampled expert poses",
             "PC (paper §V): share of the surface the expert paints at or above the 10th percentile of "
@@ -468,9 +477,16 @@ def stage_report(
             "PC segments: each predicted segment sprayed as its own short stroke in random order, as in "
             "the paper; PC joined: after intra-stroke concatenation; PC raster: the classical "
             "plane-slicer baseline (paintnet plan-raster) on the same simulator.",
-            f"Timing rules (docs/TRAINING.md). per-pose: every predicted pose keeps "
-            f"{timing.seconds_per_pose or float('nan'):.4g} s, the training data's mean spray time "
-            "per resampled pose, so a short predicted segment moves slowly instead of starving, "
+            "Timing rules (docs/TRAINING.md). per-pose: "
+            + (
+                f"a predicted program sprays {rate * 1e6:.3g} s per m² of the part's surface (the "
+                "training data's experts' spray time per area), shared equally by its "
+                f"{trained.output_intervals} pose intervals, so larger parts are sprayed longer"
+                if rate is not None
+                else f"every predicted pose keeps {timing.seconds_per_pose or float('nan'):.4g} "
+                "s, the training data's mean spray time per resampled pose"
+            )
+            + ", so a short predicted segment moves slowly instead of starving, "
             f"and the expert runs at its {trained.data.sample_dt_s * 1000:g} ms recording "
             "interval; const.: every program, expert included, at the constant "
             f"{SprayParams().gun_speed_mm_s:g} mm/s. The raster program runs at its own constant "

@@ -10,15 +10,18 @@ change the result. The simulator is an approximation of the authors' proprietary
 values are not comparable with the paper's.
 
 PC is reported under two timing rules (docs/TRAINING.md): ``pc_percent`` under the run's
-per-pose timing (each predicted pose keeps the train split's spray seconds per resampled pose,
-the data's own semantics, and the expert runs at its recording interval), and
-``pc_constant_speed_percent`` with prediction and expert both at the constant gun speed. A run
-that predates per-pose timing has only constant speed (``pc_timing`` says which rule
-``pc_percent`` used). PCD depends on the number of resampled GT poses L (``pcd_traj_points``).
+per-pose timing (the predicted program sprays the train split's seconds per mm² times the
+part's area, :meth:`~paintnet.train.config.TrainConfig.part_timing`; runs without that rate keep
+the train split's mean seconds per pose on every part; the expert runs at its recording
+interval), and ``pc_constant_speed_percent`` with prediction and expert both at the constant gun
+speed. A run that predates per-pose timing has only constant speed (``pc_timing`` says which
+rule ``pc_percent`` used). PCD depends on the number of resampled GT poses L
+(``pcd_traj_points``).
 
-Outputs: ``DIR/metrics.json`` — ``{"mean": {"pcd", "pc_percent", "pc_constant_speed_percent"},
-"parts": [{"name", "category", "pcd", "pc_percent", "pc_constant_speed_percent"}], "pc_timing",
-"pcd_traj_points", ...}`` — and ``DIR/metrics.md`` (a Markdown table).
+Outputs: ``DIR/metrics.json`` — ``{"mean": {"pcd", "pc_percent", "pc_constant_speed_percent",
+"spray_time_ratio"}, "parts": [{"name", "category", "pcd", "pc_percent",
+"pc_constant_speed_percent", "seconds_per_pose", "spray_time_s": {"prediction", "expert"}}],
+"pc_timing", "pcd_traj_points", ...}`` — and ``DIR/metrics.md`` (a Markdown table).
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from paintnet.data.dataset import PaintNetDataset
+from paintnet.data.spray_time import fallback_message, item_spray_time_s, part_area_mm2
 from paintnet.geometry.normalize import Normalization
 from paintnet.io.atomic import atomic_write_text
 from paintnet.io.layout import SamplePaths
@@ -80,17 +84,21 @@ def simulated_coverage(params: Any = None) -> Coverage:
     return coverage
 
 
-def pc_timings(cfg: Any, params: Any = None) -> dict[str, tuple[Timing, Timing]]:
-    """The (prediction, expert) timing behind each PC column of a run (``cfg``: TrainConfig).
+def pc_timings(
+    cfg: Any, params: Any = None, area_mm2: float | None = None
+) -> dict[str, tuple[Timing, Timing]]:
+    """The (prediction, expert) timing behind each PC column of a run (``cfg``: TrainConfig) on
+    a part of ``area_mm2`` (None: unknown, the run's part-independent rule).
 
-    ``pc_percent``: the run's timing (per-pose; the expert at the data's recording interval);
-    ``pc_constant_speed_percent``: both at the constant gun speed.
+    ``pc_percent``: the run's timing (per-pose, :meth:`TrainConfig.part_timing`; the expert at
+    the data's recording interval); ``pc_constant_speed_percent``: both at the constant gun
+    speed.
     """
     from paintnet.sim import SprayParams
 
     v = (params if params is not None else SprayParams()).gun_speed_mm_s
     const = Timing.constant_speed(v)
-    timing = cfg.program_timing()
+    timing = cfg.part_timing(area_mm2).timing
     if timing.rule == "per-pose":
         per_pose = (timing, Timing.per_pose(cfg.data.sample_dt_s))
     else:
@@ -122,7 +130,10 @@ def evaluate_run(
 
     run = run or load_run(checkpoint, device, precision)
     cfg = run.config
-    timings = pc_timings(cfg)
+    timings = pc_timings(cfg)  # part-independent: the report's description of each column
+    rate = cfg.spray_s_per_mm2  # None: a run from before part-scaled timing (logged)
+    if rate is None and (msg := fallback_message(cfg.part_timing(None))) is not None:
+        log.info(msg)
     cats = list(categories) if categories else list(cfg.categories)
     ds = PaintNetDataset(data_root, cats, split, cfg.data, cfg.dataset_scale_mm)
     n = len(ds) if max_parts is None else min(len(ds), max_parts)
@@ -143,8 +154,15 @@ def evaluate_run(
             if coverage is not None:
                 norm = Normalization.from_dict(item["normalization"])
                 program = segments_program(norm.poses_from_model(pred_np[j]))
-                for col, (t_pred, t_ref) in timings.items():
+                part = pc_timings(cfg, area_mm2=_item_area_mm2(item, ds.samples[i]))
+                for col, (t_pred, t_ref) in part.items():
                     row[col] = coverage(ds.samples[i], program, t_pred, t_ref)
+                t_pred = part["pc_percent"][0]
+                row["seconds_per_pose"] = t_pred.seconds_per_pose
+                row["spray_time_s"] = {
+                    "prediction": t_pred.spray_time_s(program),
+                    "expert": item_spray_time_s(item),
+                }
             parts.append(row)
     pcds = [p["pcd"] for p in parts]
     items, per_item = cfg.model.output_shape
@@ -166,16 +184,43 @@ def evaluate_run(
         "pcd_traj_sampling": cfg.data.traj_sampling,
         "pc_source": "paintnet.sim (open approximation)" if coverage is not None else None,
         "pc_timing": {
-            col: {"prediction": tp.describe(), "expert": tr.describe()}
+            col: {
+                "prediction": _describe(tp, rate if col == "pc_percent" else None),
+                "expert": tr.describe(),
+            }
             for col, (tp, tr) in timings.items()
         },
         "seconds": time.perf_counter() - t0,
         "mean": {
             "pcd": float(np.mean(pcds)) if pcds else None,
             **{col: _mean([p[col] for p in parts]) for col in PC_COLUMNS},
+            # the predicted program's spray time over the expert's, per-pose rule, per part
+            "spray_time_ratio": _mean([_spray_ratio(p) for p in parts]),
         },
         "parts": parts,
     }
+
+
+def _item_area_mm2(item: dict[str, Any], sample: SamplePaths) -> float:
+    """The part's area: the item's, or its mesh's for items cached before they carried it."""
+    if "area_mm2" in item:
+        return float(item["area_mm2"])
+    from paintnet.io.mesh import load_mesh
+
+    return part_area_mm2(load_mesh(sample.mesh, check_scale=False))
+
+
+def _spray_ratio(part: dict[str, Any]) -> float | None:
+    t = part.get("spray_time_s") or {}
+    pred, ref = t.get("prediction"), t.get("expert")
+    return pred / ref if pred is not None and ref else None
+
+
+def _describe(timing: Timing, spray_s_per_mm2: float | None) -> dict[str, Any]:
+    """A column's prediction timing; the part-area rule has no one s/pose, so it states its rate."""
+    if spray_s_per_mm2 is not None:
+        return {"timing": "per-pose", "rule": "part-area", "spray_s_per_mm2": spray_s_per_mm2}
+    return timing.describe()
 
 
 def _mean(values: list[float | None]) -> float | None:
@@ -196,6 +241,8 @@ def _fmt(v: Any, digits: int = 2) -> str:
 def _rule(metrics: dict[str, Any], col: str) -> str:
     """``per-pose 0.0123 s/pose`` / ``constant speed 400 mm/s``: how a PC column was timed."""
     t = (metrics.get("pc_timing") or {}).get(col, {}).get("prediction") or {}
+    if t.get("rule") == "part-area":
+        return f"per-pose, {t['spray_s_per_mm2'] * 1e6:.3g} s/m² × part area"
     if t.get("timing") == "per-pose":
         return f"per-pose {t['seconds_per_pose']:.4g} s/pose"
     if t.get("timing") == "constant-speed":
@@ -214,8 +261,9 @@ def metrics_markdown(metrics: dict[str, Any]) -> str:
         f"{metrics['kind']} K*={metrics['k_star']} λ={metrics['lambda_points']}. "
         f"{pcd}: ×10⁴ in the normalised space against all L resampled GT poses; "
         "PC from the open simulator (not comparable with the paper's), under per-pose timing "
-        "(each predicted pose keeps the train split's seconds per pose) and at constant speed "
-        "(docs/TRAINING.md).",
+        "(the predicted program sprays the train split's seconds per m² × the part's area, or, "
+        "for older runs, every pose keeps the train split's mean seconds per pose) and at "
+        "constant speed (docs/TRAINING.md).",
         "",
         f"| part | category | {pcd} | {pc1} | {pc2} |",
         "|---|---|---:|---:|---:|",

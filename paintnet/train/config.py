@@ -17,6 +17,7 @@ from paintnet.config_keys import JsonConfig, setting
 from paintnet.conventions import GUN_SPEED_MM_S
 from paintnet.data.dataset import PreprocessConfig
 from paintnet.data.segments import k_star
+from paintnet.data.spray_time import PartTiming, part_timing
 from paintnet.errors import InputError
 from paintnet.model.config import EncoderConfig, ModelConfig
 from paintnet.program import Timing
@@ -71,6 +72,11 @@ class TrainConfig(JsonConfig):
     """Mean spray seconds per resampled pose of the train split(s), filled when the run starts:
     predictions are executed per-pose at this value (:meth:`program_timing`). Runs saved
     before it existed have None and fall back to constant speed."""
+    spray_s_per_mm2: float | None = setting(None, cli=False)
+    """The train split's expert spray seconds per mm² of part surface (Σ time / Σ area), filled
+    when the run starts: a predicted program on a part of area A sprays ``spray_s_per_mm2 · A``
+    (:meth:`part_timing`, :mod:`paintnet.data.spray_time`). Runs saved before it existed have
+    None and keep :meth:`program_timing`'s fixed time per pose."""
     init_from: str | None = None
     """Run directory (or checkpoint) whose weights initialise this run (fine-tuning)."""
     encoder_init: str | None = None
@@ -115,6 +121,8 @@ class TrainConfig(JsonConfig):
             raise InputError(f"lr must be > 0, got {self.lr}")
         if self.seconds_per_pose is not None and not self.seconds_per_pose > 0:
             raise InputError(f"seconds_per_pose must be > 0, got {self.seconds_per_pose}")
+        if self.spray_s_per_mm2 is not None and not self.spray_s_per_mm2 > 0:
+            raise InputError(f"spray_s_per_mm2 must be > 0, got {self.spray_s_per_mm2}")
         if not 0.0 < self.val_fraction < 1.0:
             raise InputError(f"val_fraction must be in (0, 1), got {self.val_fraction}")
         if not 0.0 < self.train_fraction <= 1.0:
@@ -140,10 +148,32 @@ class TrainConfig(JsonConfig):
                 f"({self.model.encoder.min_points})"
             )
 
+    @property
+    def output_intervals(self) -> int:
+        """Gun-on pose intervals of one model output (K*·(λ−1) for segments; poses − 1 when
+        λ = 1, the joined chain): the intervals that share a part's spray time."""
+        items, per_item = self.model.output_shape
+        return items * (per_item - 1) if per_item > 1 else items - 1
+
+    def part_timing(self, area_mm2: float | None) -> PartTiming:
+        """How this run's predicted program on a part of ``area_mm2`` (mm²; None: unknown, e.g.
+        a point cloud) is executed: per-pose at ``spray_s_per_mm2 · area / output_intervals``
+        seconds, so it sprays as long as the train split's experts spray per area; else the
+        fixed rule of :meth:`program_timing` (its ``fallback`` says why). The one timing path of
+        predict, evaluate and the demo."""
+        return part_timing(
+            self.spray_s_per_mm2,
+            self.seconds_per_pose,
+            area_mm2,
+            self.output_intervals,
+            GUN_SPEED_MM_S,
+        )
+
     def program_timing(self) -> Timing:
-        """How this run's predicted programs are executed: per-pose at the train split's mean
-        seconds per resampled pose (each pose stands for the same share of the expert's time),
-        or, for runs that predate it, constant speed (logged)."""
+        """The part-independent rule (runs without ``spray_s_per_mm2``, parts of unknown area):
+        per-pose at the train split's mean seconds per resampled pose (each pose stands for the
+        same share of the expert's time), or, for runs that predate it, constant speed (logged).
+        Programs on a known part take :meth:`part_timing`."""
         if self.seconds_per_pose is not None:
             return Timing.per_pose(self.seconds_per_pose)
         log.info(

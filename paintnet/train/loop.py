@@ -32,7 +32,7 @@ from typing import Any
 import torch
 from torch import nn
 
-from paintnet.data.dataset import mean_seconds_per_pose
+from paintnet.data.dataset import mean_seconds_per_pose, spray_rate_of_items
 from paintnet.errors import InputError
 from paintnet.io.atomic import atomic_write_text, ensure_outside
 from paintnet.losses import multipath_loss, paintnet_loss
@@ -249,6 +249,11 @@ def _load_data(
     train_set, val_set = build_sample_sets(root, cfg, splits)
     if cfg.seconds_per_pose is None:  # the train split's time per pose (train + val carve-out)
         cfg = replace(cfg, seconds_per_pose=mean_seconds_per_pose(train_set.items + val_set.items))
+    if cfg.spray_s_per_mm2 is None:  # ... and its spray seconds per mm² of part surface
+        fit = spray_rate_of_items(root, train_set.items + val_set.items)
+        if fit is not None:
+            log.info("predicted programs spray %s", fit.describe())
+            cfg = replace(cfg, spray_s_per_mm2=fit.spray_s_per_mm2)
     return cfg, splits, train_set, val_set
 
 
