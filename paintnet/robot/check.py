@@ -298,8 +298,10 @@ def check_program(
     ``stations``: with ``base="auto"``, up to this many stations — with ``positioner="none"``
     robots on several sides of the part, with ``positioner="hanger"`` one robot and this many
     equally spaced angles of a rotary hanger turning the part about the vertical axis through
-    its centre (the part hangs, so its bottom is sprayed from below); programs painting a part
-    all round need more than one. ``split_corners`` (default: when ``stations > 1``): cut
+    its centre (the part hangs, so its bottom is sprayed from below), each also hoisted or
+    lowered where the program sprays up or down, plus the states the repair adds for runs
+    those do not run (another lift or a small turn); programs painting a part all round need
+    more than one. ``split_corners`` (default: when ``stations > 1``): cut
     strokes into face-runs where they turn a corner (:mod:`paintnet.robot.runs`), so each face
     of a wrapping stroke runs from the station facing it, with an air move between.
     """
