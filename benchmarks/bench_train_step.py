@@ -18,6 +18,9 @@ Configurations:
 * ``fp32-sysmalloc`` / ``bf16-sysmalloc``: as ``fp32`` / ``bf16`` but with glibc's default malloc
   (``PAINTNET_CPU_ALLOCATOR=system``); every other paintnet config runs with
   :func:`paintnet.runtime.keep_freed_memory`, as training on a CPU does.
+* ``fp32-nnbn``: as ``fp32`` but with ``nn.BatchNorm1d`` + ReLU in the shared MLPs
+  (``PAINTNET_BATCHNORM=nn``) instead of the fused float32 kernels of
+  :mod:`paintnet.model.batchnorm`.
 
 Usage::
 
@@ -45,6 +48,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from paintnet.losses import paintnet_loss
+from paintnet.model.batchnorm import BATCHNORM_ENV
 from paintnet.model.build import ModelConfig, build_model, compile_model, compute_groups
 from paintnet.model.ops_reference import ball_query_reference, fps_reference
 from paintnet.runtime import ALLOCATOR_ENV, keep_freed_memory
@@ -58,6 +62,7 @@ ALL_CONFIGS = (
     "bf16-compile",
     "fp32-sysmalloc",
     "bf16-sysmalloc",
+    "fp32-nnbn",
 )
 
 
@@ -300,6 +305,8 @@ def main() -> int:
         env = dict(os.environ)
         if name.endswith("sysmalloc"):
             env[ALLOCATOR_ENV] = "system"
+        if name.endswith("nnbn"):
+            env[BATCHNORM_ENV] = "nn"
         proc = subprocess.run(cmd, capture_output=True, text=True, check=False, env=env)
         lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT ")]
         if proc.returncode or not lines:

@@ -16,6 +16,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from paintnet.model.batchnorm import batch_norm_act
 from paintnet.model.config import EncoderConfig
 from paintnet.model.groups import SAGroups, compute_groups
 
@@ -23,7 +24,9 @@ from paintnet.model.groups import SAGroups, compute_groups
 class LinearBNReLU(nn.Module):
     """``Linear → BatchNorm1d → ReLU`` on 2-D ``(rows, C)`` input.
 
-    In eval mode the BatchNorm is an affine map and is folded into the Linear on the fly
+    In train mode the BatchNorm (+ ReLU) is the fused float32 one of
+    :mod:`paintnet.model.batchnorm` (same ``nn.BatchNorm1d`` parameters and buffers). In eval mode
+    the BatchNorm is an affine map and is folded into the Linear on the fly
     (``W' = W·γ/σ``, ``b' = (b − μ)·γ/σ + β``), saving a pass over the activations at inference.
     """
 
@@ -32,22 +35,31 @@ class LinearBNReLU(nn.Module):
         self.linear = nn.Linear(c_in, c_out)
         self.bn = nn.BatchNorm1d(c_out)
 
-    def pre_activation(self, x: torch.Tensor) -> torch.Tensor:
-        """``BN(Linear(x))`` without the ReLU."""
+    def _folds(self) -> bool:
         bn = self.bn
-        if self.training or bn.running_mean is None or bn.running_var is None:
-            return bn(self.linear(x))
+        return not self.training and bn.running_mean is not None and bn.running_var is not None
+
+    def normalize(self, z: torch.Tensor, relu: bool) -> torch.Tensor:
+        """``BN(z)`` of an already applied Linear, then ReLU if ``relu``."""
+        return batch_norm_act(z, self.bn, relu)
+
+    def pre_activation(self, x: torch.Tensor, relu: bool = False) -> torch.Tensor:
+        """``BN(Linear(x))``, with the ReLU if ``relu``."""
+        bn = self.bn
+        if not self._folds():
+            return batch_norm_act(self.linear(x), bn, relu)
+        assert bn.running_mean is not None and bn.running_var is not None
         scale = bn.running_var.add(bn.eps).rsqrt()
         if bn.weight is not None:
             scale = scale * bn.weight
         bias = (self.linear.bias - bn.running_mean) * scale
         if bn.bias is not None:
             bias = bias + bn.bias
-        return F.linear(x, self.linear.weight * scale[:, None], bias)
+        z = F.linear(x, self.linear.weight * scale[:, None], bias)
+        return torch.relu_(z) if relu else z
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        # in place: BatchNorm's backward needs its input, not its output
-        return torch.relu_(self.pre_activation(x))
+        return self.pre_activation(x, relu=True)
 
 
 class SharedMLP(nn.Module):
@@ -73,10 +85,14 @@ class SharedMLP(nn.Module):
         last = len(self.layers) - 1
         layer: LinearBNReLU
         for i, layer in enumerate(self.layers):  # type: ignore[assignment]
-            z = layer.bn(y) if (i == 0 and first_applied) else layer.pre_activation(y)
-            if i == last and pool_dim is not None:
-                return torch.relu_(_max_pool(z.reshape(*lead, z.shape[-1]), pool_dim))
-            y = torch.relu_(z)
+            pool = pool_dim if i == last else None
+            if i == 0 and first_applied:
+                z = layer.normalize(y, relu=pool is None)
+            else:
+                z = layer.pre_activation(y, relu=pool is None)
+            if pool is not None:
+                return torch.relu_(_max_pool(z.reshape(*lead, z.shape[-1]), pool))
+            y = z
         return y.reshape(*lead, y.shape[-1])
 
 

@@ -1,0 +1,243 @@
+"""Train-mode BatchNorm (+ ReLU) of the shared MLPs: float32 kernels with a fused backward.
+
+The shared MLPs normalise ``(rows, C)`` activations of 10–260 MB. PyTorch's CPU BatchNorm
+accumulates in float64 and makes several passes over them; forward + backward of BatchNorm and
+ReLU took about a third of a paper-configuration training step on the Skylake dev host
+(docs/BENCHMARKS.md, training step). Here it is four passes over the rows, each a numba loop:
+
+* forward: per-chunk mean and centred sum of squares (a chunk of rows stays in cache for its
+  second pass), merged in float64 with Chan's formula, so no ``E[x²] − E[x]²`` cancellation
+  (the float32 partial sums are over at most 32768 values, of deviations from a chunk centre);
+  then ``y = max(a·x + b, 0)`` with ``a = γ/σ``, ``b = β − μ·a``;
+* backward (the standard BatchNorm backward): ``Σ g`` and ``Σ g·(x − μ)`` over the rows where
+  the output is positive (the ReLU mask is recomputed from ``x``, so nothing beyond the input is
+  saved), then ``dx = a·g − a·Σg/n − a·σ⁻²·Σg(x − μ)·(x − μ)/n``.
+
+Chunks are independent and merged in a fixed order, so the result does not depend on the thread
+count. Parameters, buffers and running-stat updates are those of the ``nn.BatchNorm1d`` passed
+in (momentum or cumulative average, unbiased variance for ``running_var``), so checkpoints and
+eval mode are untouched. Anything else — eval mode with running stats, another dtype or device,
+no affine parameters, a single row, tracing by ``torch.compile`` — goes through ``nn`` as before,
+and so does everything when ``PAINTNET_BATCHNORM=nn`` is set (for A/B measurements).
+"""
+
+from __future__ import annotations
+
+import os
+
+import numba
+import numpy as np
+import torch
+from torch import nn
+
+from paintnet.model.ops import _run_parallel
+
+BATCHNORM_ENV = "PAINTNET_BATCHNORM"
+"""Set to ``nn`` to use ``nn.BatchNorm1d`` + ReLU everywhere (read at import)."""
+FUSED = os.environ.get(BATCHNORM_ENV, "fused") != "nn"
+"""Whether train-mode BatchNorm takes the fused path (tests toggle it)."""
+
+_CHUNK_VALUES = 32768
+"""Values per chunk of rows (128 KB of float32): the chunk is re-read from cache."""
+
+
+def _chunk_rows(channels: int) -> int:
+    return max(8, _CHUNK_VALUES // max(channels, 1))
+
+
+@numba.njit(parallel=True, cache=True)
+def _stats_kernel(x, rows, out):  # pragma: no cover - compiled
+    """``out[k] = (c, Σ(x − c), Σ(x − c)²)`` of chunk ``k`` of ``rows`` rows, per column, about a
+    centre ``c`` that is the chunk's float32 mean (taken relative to its first row, so that the
+    float32 sums are of small numbers even for data far from zero)."""
+    n, c = x.shape
+    for k in numba.prange(out.shape[0]):
+        lo = k * rows
+        hi = min(n, lo + rows)
+        s = np.zeros(c, np.float32)
+        q = np.zeros(c, np.float32)
+        centre = np.empty(c, np.float32)
+        for i in range(lo, hi):
+            for j in range(c):
+                s[j] += x[i, j] - x[lo, j]
+        inv = np.float32(1.0 / (hi - lo))
+        for j in range(c):
+            centre[j] = x[lo, j] + s[j] * inv
+            s[j] = 0.0
+        for i in range(lo, hi):
+            for j in range(c):
+                d = x[i, j] - centre[j]
+                s[j] += d
+                q[j] += d * d
+        for j in range(c):
+            out[k, 0, j] = centre[j]
+            out[k, 1, j] = s[j]
+            out[k, 2, j] = q[j]
+
+
+@numba.njit(parallel=True, cache=True)
+def _affine_kernel(x, a, b, relu, rows, y):  # pragma: no cover - compiled
+    n, c = x.shape
+    for k in numba.prange((n + rows - 1) // rows):
+        for i in range(k * rows, min(n, (k + 1) * rows)):
+            for j in range(c):
+                v = x[i, j] * a[j] + b[j]
+                if relu and v < 0:
+                    v = np.float32(0.0)
+                y[i, j] = v
+
+
+@numba.njit(parallel=True, cache=True)
+def _grad_stats_kernel(g, x, a, b, mu, relu, rows, out):  # pragma: no cover - compiled
+    """``out[k] = (Σ g, Σ g·(x − μ))`` of chunk ``k``, with ``g`` zero where the ReLU was off."""
+    n, c = x.shape
+    for k in numba.prange(out.shape[0]):
+        s = np.zeros(c, np.float32)
+        q = np.zeros(c, np.float32)
+        for i in range(k * rows, min(n, (k + 1) * rows)):
+            for j in range(c):
+                xv = x[i, j]
+                gv = g[i, j]
+                if relu and xv * a[j] + b[j] <= 0:
+                    gv = np.float32(0.0)
+                s[j] += gv
+                q[j] += gv * (xv - mu[j])
+        for j in range(c):
+            out[k, 0, j] = s[j]
+            out[k, 1, j] = q[j]
+
+
+@numba.njit(parallel=True, cache=True)
+def _grad_input_kernel(g, x, a, b, mu, ka, kb, kc, relu, rows, dx):  # pragma: no cover
+    """``dx = ka·g + kb·(x − μ) + kc``, with ``g`` zero where the ReLU was off."""
+    n, c = x.shape
+    for k in numba.prange((n + rows - 1) // rows):
+        for i in range(k * rows, min(n, (k + 1) * rows)):
+            for j in range(c):
+                xv = x[i, j]
+                gv = g[i, j]
+                if relu and xv * a[j] + b[j] <= 0:
+                    gv = np.float32(0.0)
+                dx[i, j] = ka[j] * gv + kb[j] * (xv - mu[j]) + kc[j]
+
+
+def _chunk_counts(n: int, rows: int, chunks: int) -> np.ndarray:
+    counts = np.full(chunks, float(rows))
+    counts[-1] = n - rows * (chunks - 1)
+    return counts
+
+
+def batch_moments(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-column mean and biased variance of a float32 ``(n, C)`` array, in float64.
+
+    Chunk ``k``: mean ``m_k = c_k + Σd/n_k`` and ``M2_k = Σd² − (Σd)²/n_k`` with ``d = x − c_k``
+    (exact for any centre; ``Σd`` is tiny), merged with Chan's ``M2 = Σ M2_k + Σ n_k (m_k − μ)²``.
+    """
+    n, c = x.shape
+    rows = _chunk_rows(c)
+    chunks = (n + rows - 1) // rows
+    part = np.empty((chunks, 3, c), np.float64)
+    _run_parallel(_stats_kernel, x, rows, part)
+    counts = _chunk_counts(n, rows, chunks)[:, None]
+    means = part[:, 0] + part[:, 1] / counts
+    mean = (means * counts).sum(0) / n
+    m2 = (part[:, 2] - part[:, 1] ** 2 / counts).sum(0) + (counts * (means - mean) ** 2).sum(0)
+    return mean, np.maximum(m2, 0.0) / n
+
+
+class _BatchNormAct(torch.autograd.Function):
+    """``(x, γ, β) → (act(BN(x)), batch mean, batch biased variance)``; the last two carry no
+    gradient and feed the running-stat update."""
+
+    @staticmethod
+    def forward(ctx, x, weight, bias, eps: float, relu: bool):
+        xn = x.detach().numpy()
+        mean, var = batch_moments(xn)
+        rstd = 1.0 / np.sqrt(var + eps)
+        w64 = weight.detach().double().numpy()
+        a64 = w64 * rstd
+        a = a64.astype(np.float32)
+        b = (bias.detach().double().numpy() - mean * a64).astype(np.float32)
+        y = torch.empty_like(x)
+        _run_parallel(_affine_kernel, xn, a, b, relu, _chunk_rows(x.shape[1]), y.numpy())
+        ctx.save_for_backward(x)
+        ctx.relu = relu
+        ctx.consts = (a, b, mean, rstd, w64)
+        mean_t, var_t = torch.from_numpy(mean), torch.from_numpy(var)
+        ctx.mark_non_differentiable(mean_t, var_t)
+        return y, mean_t, var_t
+
+    @staticmethod
+    @torch.autograd.function.once_differentiable
+    def backward(ctx, gy, _gmean, _gvar):
+        (x,) = ctx.saved_tensors
+        a, b, mean, rstd, w64 = ctx.consts
+        n, c = x.shape
+        rows = _chunk_rows(c)
+        xn = x.detach().numpy()
+        g = gy.contiguous().numpy()
+        mu = mean.astype(np.float32)
+        chunks = (n + rows - 1) // rows
+        part = np.empty((chunks, 2, c), np.float64)
+        _run_parallel(_grad_stats_kernel, g, xn, a, b, mu, ctx.relu, rows, part)
+        sum_g, sum_gx = part[:, 0].sum(0), part[:, 1].sum(0)
+        dx = None
+        if ctx.needs_input_grad[0]:
+            a64 = w64 * rstd
+            ka = a.astype(np.float32)
+            kb = (-a64 * rstd * rstd * sum_gx / n).astype(np.float32)
+            kc = (-a64 * sum_g / n).astype(np.float32)
+            dx = torch.empty_like(x)
+            _run_parallel(
+                _grad_input_kernel, g, xn, a, b, mu, ka, kb, kc, ctx.relu, rows, dx.numpy()
+            )
+        dw = torch.from_numpy((sum_gx * rstd).astype(np.float32))
+        db = torch.from_numpy(sum_g.astype(np.float32))
+        return dx, dw, db, None, None
+
+
+def _fused_applies(x: torch.Tensor, bn: nn.BatchNorm1d) -> bool:
+    if not FUSED or not (bn.training or bn.running_mean is None):
+        return False  # eval with running stats: an affine map, nothing to fuse
+    if torch.compiler.is_compiling() or not bn.affine:
+        return False
+    return (
+        x.device.type == "cpu"
+        and x.dtype == torch.float32
+        and x.ndim == 2
+        and x.shape[0] > 1
+        and x.is_contiguous()
+        and bn.weight is not None
+        and bn.weight.dtype == torch.float32
+    )
+
+
+@torch.no_grad()
+def _update_running_stats(bn: nn.BatchNorm1d, mean: torch.Tensor, var: torch.Tensor, n: int):
+    """What ``nn.BatchNorm1d`` does in train mode: momentum (or the cumulative average when it
+    is None) and the unbiased variance for ``running_var``."""
+    if bn.num_batches_tracked is not None:
+        bn.num_batches_tracked.add_(1)
+    if bn.momentum is None:
+        factor = 1.0 / float(bn.num_batches_tracked)  # type: ignore[arg-type]
+    else:
+        factor = bn.momentum
+    rm, rv = bn.running_mean, bn.running_var
+    assert rm is not None and rv is not None
+    rm.mul_(1.0 - factor).add_(mean.to(rm.dtype), alpha=factor)
+    rv.mul_(1.0 - factor).add_((var * (n / (n - 1))).to(rv.dtype), alpha=factor)
+
+
+def batch_norm_act(x: torch.Tensor, bn: nn.BatchNorm1d, relu: bool) -> torch.Tensor:
+    """``relu(bn(x))`` (or ``bn(x)``) for 2-D ``x``, with ``bn``'s parameters and buffers.
+
+    In train mode on float32 CPU rows this is the fused path above; otherwise exactly ``bn(x)``
+    followed by an in-place ReLU.
+    """
+    if not _fused_applies(x, bn):
+        y = bn(x)
+        return torch.relu_(y) if relu else y
+    y, mean, var = _BatchNormAct.apply(x, bn.weight, bn.bias, bn.eps, relu)
+    if bn.training and bn.track_running_stats and bn.running_mean is not None:
+        _update_running_stats(bn, mean, var, x.shape[0])
+    return y
