@@ -11,12 +11,18 @@ HELP = (
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from paintnet.cli.options import add_units_argument, float_in, non_negative_int
+    from paintnet.cli.options import (
+        add_units_argument,
+        float_in,
+        non_negative_float,
+        non_negative_int,
+    )
     from paintnet.cli.options import positive_float as pos
+    from paintnet.plan.clearance import ClearanceConfig
     from paintnet.plan.complete import CompleteConfig
     from paintnet.plan.refine import RefineConfig
 
-    c, r = CompleteConfig(), RefineConfig()
+    c, r, k = CompleteConfig(), RefineConfig(), ClearanceConfig()
     p.add_argument("--checkpoint", help="trained run folder or checkpoint file (the sketch)")
     p.add_argument("--mesh", required=True, help="part mesh (OBJ, PLY, STL; mm unless --units)")
     add_units_argument(p)
@@ -54,6 +60,20 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         default=r.max_tilt_deg,
         help="gun tilt limit",
     )
+    p.add_argument(
+        "--nozzle-clearance-mm",
+        type=non_negative_float,
+        default=k.nozzle_clearance_mm,
+        help="least distance from the nozzle to any surface of the part (0: only the standoff "
+        "segment is checked)",
+    )
+    p.add_argument(
+        "--gun-length-mm",
+        type=non_negative_float,
+        default=k.gun_length_mm,
+        help="also keep a straight gun body this long behind the nozzle clear (0: off)",
+    )
+    p.add_argument("--gun-radius-mm", type=pos, default=k.gun_radius_mm, help="its radius")
     p.add_argument("--tau", type=pos, default=0.15, help="segment joining threshold τ")
     p.add_argument(
         "--no-sketch", action="store_true", help="ignore the model: completion plans everything"
@@ -82,6 +102,7 @@ def run(args: argparse.Namespace) -> int:
     from paintnet.io.atomic import ensure_outside
     from paintnet.io.mesh import load_mesh
     from paintnet.io.trajectory import read_trajectory
+    from paintnet.plan.clearance import ClearanceConfig
     from paintnet.plan.complete import CompleteConfig
     from paintnet.plan.keepout import load_keepout
     from paintnet.plan.pipeline import PlanConfig, plan_part
@@ -107,6 +128,11 @@ def run(args: argparse.Namespace) -> int:
             min_speed_mm_s=args.min_speed_mm_s,
             max_speed_mm_s=args.max_speed_mm_s,
             level_time_slack=args.level_time_slack,
+        ),
+        clearance=ClearanceConfig(
+            nozzle_clearance_mm=args.nozzle_clearance_mm,
+            gun_length_mm=args.gun_length_mm,
+            gun_radius_mm=args.gun_radius_mm,
         ),
         use_sketch=not args.no_sketch,
         baseline=not args.no_baseline,

@@ -36,6 +36,7 @@ from scipy import sparse
 from paintnet.config_keys import JsonConfig
 from paintnet.conventions import FOOTPRINT_RADIUS_MM, GUN_SPEED_MM_S
 from paintnet.errors import InputError
+from paintnet.plan.clearance import PoseCheck
 from paintnet.plan.film import FilmOperator
 from paintnet.plan.level import LevelStats, level_speeds
 from paintnet.plan.passes import TravelHint, region_passes
@@ -230,12 +231,14 @@ def complete_coverage(
     keepout: np.ndarray | None = None,
     forbidden: Callable[[np.ndarray], np.ndarray] | None = None,
     progress: Callable[[str], None] | None = None,
+    check: PoseCheck | None = None,
 ) -> Completion:
     """Speeds for ``base_strokes`` plus added passes (module docstring).
 
     ``targets``: ``(V,)`` bool evaluation vertices that must reach the target film (paintable,
     outside keep-out zones). ``keepout``: vertices that should get no paint; ``forbidden``: deposit
-    points no added pass may aim at.
+    points no added pass may aim at; ``check``: added passes keep the nozzle clear of the part
+    (:mod:`paintnet.plan.clearance`; None: only the standoff segment is checked).
     """
     surface = operator.surface
     areas = surface.vertex_areas
@@ -251,7 +254,7 @@ def complete_coverage(
     if cfg.seed_passes and cfg.rounds > 0:
         seed = region_passes(
             surface, targets, axes, cfg.spacing_mm, cfg.step_mm, operator.params.standoff_mm,
-            hint, 0.0, cfg.extend_mm,
+            hint, 0.0, cfg.extend_mm, check=check,
         )  # fmt: skip
         if forbidden is not None:
             seed = _drop_forbidden(seed, forbidden)
@@ -298,6 +301,7 @@ def complete_coverage(
             hint,
             offsets[r % len(offsets)],
             cfg.extend_mm,
+            check=check,
         )
         if forbidden is not None:
             new = _drop_forbidden(new, forbidden)

@@ -16,8 +16,11 @@ passes exactly there, so this module slices the region's own vertices instead of
    vertex normal, or the hint's ``aim`` there (the learned strokes' tilt, within the refine
    stage's cone); gaps longer than ``join_gap_mm`` split the pass;
 4. passes run on ``extend_mm`` past their ends (full film at the patch's borders); a pose whose
-   nozzle segment (standoff) is blocked sprays along the inward normal, then the patch's normal,
-   and is dropped if both are blocked, splitting the pass.
+   nozzle segment (standoff) is blocked — or, with a :class:`~paintnet.plan.clearance.PoseCheck`,
+   whose nozzle comes too near any surface (a pass run on past the end of a shelf cell grazes
+   the next panel) — sprays along the inward normal, then the patch's normal, then (clearance)
+   the normal tilted away from the near surface, and is dropped if none is clear, splitting the
+   pass.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ from scipy.ndimage import gaussian_filter1d
 from scipy.sparse.csgraph import connected_components
 
 from paintnet.geometry.poses import unit_rows
+from paintnet.plan.clearance import PoseCheck
 from paintnet.plan.refine import nozzle_clear, split_runs
 from paintnet.planners.slicing import plane_offsets
 
@@ -112,8 +116,13 @@ def band_passes(
     offset: float = 0.0,
     join_gap_mm: float = 40.0,
     extend_mm: float = 0.0,
+    check: PoseCheck | None = None,
 ) -> list[np.ndarray]:
-    """The passes (``(n, 6)`` poses) of one patch (module docstring)."""
+    """The passes (``(n, 6)`` poses) of one patch (module docstring).
+
+    ``check``: poses keep the nozzle clear of the part too (:mod:`paintnet.plan.clearance`);
+    None: only the standoff segment is checked.
+    """
     pts = surface.vertices[patch]
     nrm = surface.normals[patch]
     areas = surface.vertex_areas[patch]
@@ -145,14 +154,18 @@ def band_passes(
             normal_d = d
             if aim is not None:  # the learned tilt where the sketch sprays here
                 d = unit_rows(gaussian_filter1d(aim(q, d), 2.0, axis=0, mode="nearest"))
-            ok = nozzle_clear(surface.occluder, q, d, standoff_mm)
-            for fallback in (normal_d, np.broadcast_to(-nbar, d.shape)):
-                retry = ~ok
-                if not retry.any():
-                    break
-                d = d.copy()  # blocked: the inward normal there, then the patch normal
-                d[retry] = fallback[retry]
-                ok[retry] = nozzle_clear(surface.occluder, q[retry], d[retry], standoff_mm)
+            if check is not None:  # blocked: the inward normal, the patch normal, tilted away
+                fallbacks = (normal_d, np.broadcast_to(-nbar, d.shape))
+                d, ok = check.first_clear(q, d, fallbacks, normal_d)
+            else:
+                ok = nozzle_clear(surface.occluder, q, d, standoff_mm)
+                for fallback in (normal_d, np.broadcast_to(-nbar, d.shape)):
+                    retry = ~ok
+                    if not retry.any():
+                        break
+                    d = d.copy()  # blocked: the inward normal there, then the patch normal
+                    d[retry] = fallback[retry]
+                    ok[retry] = nozzle_clear(surface.occluder, q[retry], d[retry], standoff_mm)
             for r in split_runs(ok, np.zeros(len(q), dtype=bool)):
                 if r.stop - r.start >= 2:
                     out.append(np.concatenate([q[r], d[r]], axis=1))
@@ -170,6 +183,7 @@ def region_passes(
     offset: float = 0.0,
     extend_mm: float = 0.0,
     min_vertices: int = 3,
+    check: PoseCheck | None = None,
 ) -> list[np.ndarray]:
     """Passes over every patch of ``mask`` (a ``(V,)`` bool over evaluation vertices)."""
     out: list[np.ndarray] = []
@@ -177,6 +191,6 @@ def region_passes(
         if len(patch) >= min_vertices:
             out += band_passes(
                 surface, patch, spacing_mm, step_mm, standoff_mm, hint, offset,
-                extend_mm=extend_mm,
+                extend_mm=extend_mm, check=check,
             )  # fmt: skip
     return out

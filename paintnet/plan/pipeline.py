@@ -33,6 +33,7 @@ from paintnet.config_keys import JsonConfig
 from paintnet.conventions import AIR_SPEED_MM_S
 from paintnet.errors import InputError
 from paintnet.geometry.poses import unit_rows
+from paintnet.plan.clearance import ClearanceConfig, PoseCheck
 from paintnet.plan.complete import CompleteConfig, Completion, complete_coverage
 from paintnet.plan.film import FilmOperator
 from paintnet.plan.keepout import KeepOut
@@ -56,6 +57,9 @@ class PlanConfig(JsonConfig):
     tau: float = 0.15
     refine: RefineConfig = field(default_factory=RefineConfig)
     complete: CompleteConfig = field(default_factory=CompleteConfig)
+    clearance: ClearanceConfig = field(default_factory=ClearanceConfig)
+    """How far every refined pose and added pass keeps the nozzle from the part
+    (:mod:`paintnet.plan.clearance`)."""
     air_speed_mm_s: float = AIR_SPEED_MM_S
     use_sketch: bool = True
     do_refine: bool = True
@@ -249,12 +253,13 @@ def plan_part(
     targets = paintable & ~ko
     if not targets.any():
         raise InputError("the keep-out zones cover all of the paintable surface")
+    check = PoseCheck(surface, mesh, params.standoff_mm, cfg.clearance, cfg.refine.max_tilt_deg)
     lap("predict")
 
     # 2. surface-true strokes
     if cfg.do_refine and sketch.num_strokes:
         refined, rstats = refine_program(
-            sketch, mesh, surface, paintable, params.standoff_mm, cfg.refine, forbidden
+            sketch, mesh, surface, paintable, params.standoff_mm, cfg.refine, forbidden, check
         )
         info["refine"] = rstats
         say(
@@ -285,6 +290,7 @@ def plan_part(
         ko if ko.any() else None,
         forbidden,
         say,
+        check=check,
     )
     if not comp.strokes:
         raise InputError("the planner found no stroke that paints this part")

@@ -10,8 +10,9 @@ back on the part:
 * direction: pulled towards the local inward normal until it is within ``max_tilt_deg`` of it
   (the learned tilt is kept when it is within that cone);
 * nozzle: the segment from the deposit point back to the nozzle (``standoff_mm``) must be clear
-  of the part; if not, the direction becomes the inward normal; if that is blocked too, the pose
-  is dropped.
+  of the part, and (with a :class:`~paintnet.plan.clearance.PoseCheck`) the nozzle itself clear
+  of every surface; if not, the direction becomes the inward normal, then (clearance) the
+  normal tilted away from the near surface; if none is clear, the pose is dropped.
 
 Strokes are then split where poses were dropped, where consecutive deposit points jump, at
 corners (surface normal turning by more than ``corner_deg`` between poses) and at reversals
@@ -30,6 +31,7 @@ import numpy as np
 from paintnet.config_keys import JsonConfig
 from paintnet.errors import InputError
 from paintnet.geometry.poses import unit_rows
+from paintnet.plan.clearance import PoseCheck
 from paintnet.postprocess.modifiers import resample_stroke
 from paintnet.program import Program
 
@@ -191,10 +193,13 @@ def refine_program(
     standoff_mm: float,
     cfg: RefineConfig | None = None,
     forbidden: Callable[[np.ndarray], np.ndarray] | None = None,
+    check: PoseCheck | None = None,
 ) -> tuple[Program, dict]:
     """Surface-true strokes from a joined sketch (module docstring); returns program + counts.
 
     ``forbidden(points) -> bool`` marks deposit points no pass may aim at (keep-out zones).
+    ``check``: the nozzle's clearance from the part as well (:mod:`paintnet.plan.clearance`);
+    None: only the standoff segment is checked.
     Stroke ids record which sketch stroke each piece came from.
     """
     from scipy.spatial import cKDTree
@@ -219,11 +224,18 @@ def refine_program(
                 snap.ok & (np.einsum("ij,ij->i", unit_rows(s[:, 3:]), inward) < math.cos(max_tilt))
             ).sum()
         )
-        clear = snap.ok & nozzle_clear(surface.occluder, snap.points, d, standoff_mm)
-        retry = snap.ok & ~clear
-        if retry.any():
-            d[retry] = inward[retry]
-            clear[retry] = nozzle_clear(surface.occluder, snap.points[retry], d[retry], standoff_mm)
+        if check is None:
+            clear = snap.ok & nozzle_clear(surface.occluder, snap.points, d, standoff_mm)
+            retry = snap.ok & ~clear
+            if retry.any():
+                d[retry] = inward[retry]
+                clear[retry] = nozzle_clear(
+                    surface.occluder, snap.points[retry], d[retry], standoff_mm
+                )
+        else:  # the nozzle clear of the part too: the inward normal, then tilted away
+            on = np.flatnonzero(snap.ok)
+            clear = np.zeros(len(s), dtype=bool)
+            d[on], clear[on] = check.first_clear(snap.points[on], d[on], [inward[on]], inward[on])
         keep = clear
         if forbidden is not None and keep.any():
             keep = keep & ~forbidden(snap.points)

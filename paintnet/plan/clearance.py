@@ -1,0 +1,160 @@
+"""Which poses a gun can take: the standoff free, the nozzle clear of every surface of the part.
+
+The simulator's transfer is a point source that conserves paint (``(h/s)²`` at distance ``s``
+from the nozzle, :mod:`paintnet.sim.deposition`): a surface that passes close to the nozzle
+inside the cone takes the paint of the whole solid angle it intercepts, so a pass whose nozzle
+grazes another panel lays a hot stripe (held-out shelf 0016: up to 1 327 µm on 0.05 % of the
+area, film CV 0.953, docs/PLANNING.md) — physically too (a gun that close floods the panel, or
+hits it). Checking only the standoff segment (deposit point → nozzle) misses it: the pass ran
+along the inner side of a cell and on past its end, its nozzle a few millimetres from the
+top panel's face. So every pose must also keep its nozzle ``nozzle_clearance_mm`` from every
+surface (and, optionally, a straight gun body — a cylinder behind the nozzle along the spray
+axis — its radius clear). With the nozzle at least ``c`` from every surface, no surface point
+gets more than ``(h/c)²`` times the standoff plane's rate; the default ``c = h/2`` (60 mm)
+caps that gain at 4 and leaves every pose on a convex part as it was (there the nozzle is at
+least ``h·cos(max tilt)`` ≥ 104 mm from the part).
+
+A pose that fails is given other directions within the tilt cone, in order (the first that
+passes is kept; none: the pose is dropped): the callers' own fallbacks (the inward normal, the
+patch normal), then the direction tilted by half and then all of the maximum tilt *towards* the
+near surface, which swings the nozzle away from it (into an inside corner: the gun leans out).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from paintnet.config_keys import JsonConfig, setting
+from paintnet.geometry.distance import SurfaceDistance
+from paintnet.geometry.poses import unit_rows
+
+
+@dataclass(frozen=True)
+class ClearanceConfig(JsonConfig):
+    """How far the gun keeps from the part (mm)."""
+
+    CONFIG_NAME = "clearance config"
+
+    nozzle_clearance_mm: float = setting(
+        60.0, "least distance from the nozzle to any surface of the part (0: off)", low=0
+    )
+    gun_length_mm: float = setting(
+        0.0, "straight gun body behind the nozzle checked against the part (0: off)", low=0
+    )
+    gun_radius_mm: float = setting(40.0, "radius of that gun body", low=0, low_open=True)
+    """Default as the robot check's gun (``ReachConfig`` in :mod:`paintnet.robot.cell`). The
+    body is off by default: angled gun heads leave it elsewhere, and ``paintnet reach`` checks
+    the whole gun and arm."""
+
+
+class PoseCheck:
+    """Clearance of poses (deposit points + unit spray directions) on one part.
+
+    ``surface``: the simulator's evaluation surface (its occluder answers the standoff segment,
+    its triangles the clearance); ``mesh``: the part (a nozzle inside a closed part is refused);
+    ``max_tilt_deg``: the cone around the inward normal the away tilts stay in (the refine
+    stage's).
+    """
+
+    def __init__(
+        self,
+        surface,
+        mesh,
+        standoff_mm: float,
+        cfg: ClearanceConfig | None = None,
+        max_tilt_deg: float = 30.0,
+    ):
+        self.cfg = cfg or ClearanceConfig()
+        self.max_tilt_rad = math.radians(max_tilt_deg)
+        self.surface = surface
+        self.mesh = mesh
+        self.standoff_mm = float(standoff_mm)
+        self.dist = SurfaceDistance(surface.vertices, surface.faces)
+        self.watertight = bool(getattr(mesh, "is_watertight", False))
+
+    def segment_clear(self, points: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+        """``(n,)`` bool: the segment from 1 mm off each deposit point back to its nozzle is clear."""
+        if len(points) == 0:
+            return np.zeros(0, dtype=bool)
+        back = -unit_rows(dirs)
+        lengths = np.full(len(points), self.standoff_mm - 1.0)
+        return ~np.asarray(self.surface.occluder.blocked(points + back, back, lengths), bool)
+
+    def clear(self, points: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+        """``(n,)`` bool: standoff segment free, nozzle (and gun body) clear of the part."""
+        points = np.asarray(points, dtype=np.float64)
+        dirs = unit_rows(np.asarray(dirs, dtype=np.float64))
+        ok = self.segment_clear(points, dirs)
+        c = self.cfg.nozzle_clearance_mm
+        nozzles = points - self.standoff_mm * dirs
+        if c > 0 and ok.any():
+            i = np.flatnonzero(ok)
+            ok[i] = ~self.dist.near(nozzles[i], c)
+        if self.cfg.gun_length_mm > 0 and ok.any():
+            i = np.flatnonzero(ok)
+            ok[i] = self._body_clear(nozzles[i], dirs[i])
+        if self.watertight and ok.any():
+            i = np.flatnonzero(ok)
+            ok[i] = ~np.asarray(self.mesh.contains(nozzles[i]), dtype=bool)
+        return ok
+
+    def _body_clear(self, nozzles: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+        r, length = self.cfg.gun_radius_mm, self.cfg.gun_length_mm
+        t = np.linspace(0.0, length, int(math.ceil(length / (0.5 * r))) + 1)
+        centres = nozzles[:, None, :] - t[None, :, None] * dirs[:, None, :]
+        hit = self.dist.near(centres.reshape(-1, 3), r).reshape(len(nozzles), len(t))
+        return np.asarray(~hit.any(axis=1), dtype=bool)
+
+    def away_tilts(self, points: np.ndarray, inward: np.ndarray) -> list[np.ndarray]:
+        """Directions tilted from ``inward`` by half and all of the maximum tilt towards the
+        surface nearest each nozzle (the nozzle swings away from it)."""
+        inward = unit_rows(inward)
+        nozzles = points - self.standoff_mm * inward
+        _, j = self.dist.nearest_vertex(nozzles)
+        away = nozzles - self.dist.vertices[j]
+        away = away - np.einsum("ij,ij->i", away, inward)[:, None] * inward
+        ok = np.linalg.norm(away, axis=1) > 1e-6
+        away = unit_rows(np.where(ok[:, None], away, 0.0))
+        out = []
+        for a in (0.5 * self.max_tilt_rad, self.max_tilt_rad):
+            d = math.cos(a) * inward - math.sin(a) * away
+            out.append(unit_rows(np.where(ok[:, None], d, inward)))
+        return out
+
+    def first_clear(
+        self,
+        points: np.ndarray,
+        dirs: np.ndarray,
+        fallbacks: Sequence[np.ndarray],
+        inward: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(dirs, ok)``: each pose's first clear direction of ``dirs``, then ``fallbacks``
+        (each ``(n, 3)``), then :meth:`away_tilts` of ``inward``; ``ok`` False: none is."""
+        d = unit_rows(np.array(dirs, dtype=np.float64, copy=True))
+        ok = self.clear(points, d)
+        tries: list[np.ndarray | None] = list(fallbacks)
+        if self.cfg.nozzle_clearance_mm > 0 or self.cfg.gun_length_mm > 0:
+            tries.append(None)  # placeholder: the away tilts, computed only if still needed
+        for alt in tries:
+            retry = np.flatnonzero(~ok)
+            if len(retry) == 0:
+                break
+            if alt is None:
+                for tilt in self.away_tilts(points[retry], inward[retry]):
+                    rr = retry[~ok[retry]]
+                    if len(rr) == 0:
+                        break
+                    sub = np.searchsorted(retry, rr)
+                    good = self.clear(points[rr], tilt[sub])
+                    d[rr[good]] = tilt[sub[good]]
+                    ok[rr[good]] = True
+                continue
+            alt = np.broadcast_to(alt, d.shape)
+            good = self.clear(points[retry], alt[retry])
+            d[retry[good]] = alt[retry[good]]
+            ok[retry[good]] = True
+        return d, ok
