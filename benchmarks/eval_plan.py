@@ -106,7 +106,8 @@ def main() -> None:
                     for k in (
                         "paintable_above_target_percent", "paintable_area_percent",
                         "area_above_target_percent", "pc_percent", "pc_threshold_um",
-                        "film_cv", "mean_film_um", "spray_time_s", "cycle_time_s", "strokes",
+                        "film_cv", "mean_film_um", "max_film_um", "spray_time_s", "cycle_time_s",
+                        "strokes",
                     )
                 }  # fmt: skip
             row["stages"] = res.metrics["stages"]
