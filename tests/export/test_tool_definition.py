@@ -76,3 +76,20 @@ def test_the_robot_models_tcp_is_the_exported_tool() -> None:
     assert np.allclose(np.asarray(rel.rotation), rot.as_matrix(), atol=1e-12)
     written, wrot = _rapid_tool(format_rapid(_program(), gun_length_mm=300.0, gun_angle_deg=60.0))
     assert np.allclose(written, xyz) and np.allclose(wrot.as_matrix(), rot.as_matrix(), atol=1e-5)
+
+
+def test_export_cli_writes_the_tool_and_refuses_an_angle_without_a_length(tmp_path, capsys) -> None:
+    from paintnet.cli import main
+    from paintnet.io.trajectory import write_trajectory
+
+    write_trajectory(tmp_path / "trajectory.txt", _program())
+    base = ["export", "--trajectory", str(tmp_path / "trajectory.txt"), "--format", "rapid"]
+    out = tmp_path / "p.mod"
+    assert main([*base, "--gun-length-mm", "250", "--gun-angle-deg", "90", "--out", str(out)]) == 0
+    xyz, rot = _rapid_tool(out.read_text())
+    assert np.allclose(xyz, [0, 0, 250]) and np.allclose(rot.apply([0, 0, 1]), [1, 0, 0], atol=1e-5)
+    capsys.readouterr()
+    assert main([*base, "--gun-angle-deg", "90", "--out", str(tmp_path / "q.mod")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--gun-length-mm" in err and "\n" not in err
+    assert not (tmp_path / "q.mod").exists()
