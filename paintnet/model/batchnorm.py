@@ -121,6 +121,48 @@ def _grad_input_kernel(g, x, a, b, mu, ka, kb, kc, relu, rows, dx):  # pragma: n
                 dx[i, j] = ka[j] * gv + kb[j] * (xv - mu[j]) + kc[j]
 
 
+@numba.njit(parallel=True, cache=True)
+def _select_kernel(x, a, b, idx, sel, y):  # pragma: no cover - compiled
+    """Per group ``g`` and column: the row of ``x[g]`` (``(G, K, C)``) where ``a·x + b`` is
+    largest — the largest ``x`` where ``a ≥ 0``, the smallest where ``a < 0`` (first such row on
+    ties) — its index, its ``x`` and ``a·x + b``."""
+    groups, k_rows, c = x.shape
+    for g in numba.prange(groups):
+        hi = x[g, 0].copy()
+        lo = x[g, 0].copy()
+        hi_i = np.zeros(c, np.int64)
+        lo_i = np.zeros(c, np.int64)
+        for k in range(1, k_rows):
+            for j in range(c):
+                v = x[g, k, j]
+                if v > hi[j]:
+                    hi[j] = v
+                    hi_i[j] = k
+                if v < lo[j]:
+                    lo[j] = v
+                    lo_i[j] = k
+        for j in range(c):
+            if a[j] >= 0:
+                idx[g, j] = hi_i[j]
+                sel[g, j] = hi[j]
+            else:
+                idx[g, j] = lo_i[j]
+                sel[g, j] = lo[j]
+            y[g, j] = sel[g, j] * a[j] + b[j]
+
+
+@numba.njit(parallel=True, cache=True)
+def _pooled_grad_kernel(gy, x, idx, mu, ka, kb, kc, dx):  # pragma: no cover - compiled
+    """``dx = kb·(x − μ) + kc`` everywhere, plus ``ka·gy`` at each group's selected row."""
+    groups, k_rows, c = x.shape
+    for g in numba.prange(groups):
+        for k in range(k_rows):
+            for j in range(c):
+                dx[g, k, j] = kb[j] * (x[g, k, j] - mu[j]) + kc[j]
+        for j in range(c):
+            dx[g, idx[g, j], j] += ka[j] * gy[g, j]
+
+
 def _chunk_counts(n: int, rows: int, chunks: int) -> np.ndarray:
     counts = np.full(chunks, float(rows))
     counts[-1] = n - rows * (chunks - 1)
@@ -145,6 +187,17 @@ def batch_moments(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return mean, np.maximum(m2, 0.0) / n
 
 
+def _normalisation(x: np.ndarray, weight: torch.Tensor, bias: torch.Tensor, eps: float):
+    """Batch mean and variance (float64), ``1/σ``, ``γ`` (float64) and the float32 affine map
+    ``a = γ/σ``, ``b = β − μ·a`` that BatchNorm applies to ``x`` ``(rows, C)``."""
+    mean, var = batch_moments(x)
+    rstd = 1.0 / np.sqrt(var + eps)
+    w64 = weight.detach().double().numpy()
+    a64 = w64 * rstd
+    b = (bias.detach().double().numpy() - mean * a64).astype(np.float32)
+    return mean, var, rstd, w64, a64.astype(np.float32), b
+
+
 class _BatchNormAct(torch.autograd.Function):
     """``(x, γ, β) → (act(BN(x)), batch mean, batch biased variance)``; the last two carry no
     gradient and feed the running-stat update."""
@@ -152,12 +205,7 @@ class _BatchNormAct(torch.autograd.Function):
     @staticmethod
     def forward(ctx, x, weight, bias, eps: float, relu: bool):
         xn = x.detach().numpy()
-        mean, var = batch_moments(xn)
-        rstd = 1.0 / np.sqrt(var + eps)
-        w64 = weight.detach().double().numpy()
-        a64 = w64 * rstd
-        a = a64.astype(np.float32)
-        b = (bias.detach().double().numpy() - mean * a64).astype(np.float32)
+        mean, var, rstd, w64, a, b = _normalisation(xn, weight, bias, eps)
         y = torch.empty_like(x)
         _run_parallel(_affine_kernel, xn, a, b, relu, _chunk_rows(x.shape[1]), y.numpy())
         ctx.save_for_backward(x)
@@ -194,6 +242,57 @@ class _BatchNormAct(torch.autograd.Function):
         dw = torch.from_numpy((sum_gx * rstd).astype(np.float32))
         db = torch.from_numpy(sum_g.astype(np.float32))
         return dx, dw, db, None, None
+
+
+class _BatchNormMax(torch.autograd.Function):
+    """``(x (G, K, C), γ, β) → (max over K of BN(x), batch mean, batch biased variance)``.
+
+    BatchNorm is a per-column affine map, monotonic (also after float32 rounding), so its
+    maximum is the map of the largest input where ``a = γ/σ ≥ 0`` and of the smallest where
+    ``a < 0``: the normalised ``(G·K, C)`` tensor is never written. Backward: the gradient
+    reaches one row per group and column, so ``Σ g`` and ``Σ g·(x − μ)`` are ``(G, C)``
+    sums, and ``dx`` is one pass (the BatchNorm backward's dense terms plus the routed gradient).
+    """
+
+    @staticmethod
+    def forward(ctx, x, weight, bias, eps: float):
+        groups, _, c = x.shape
+        xn = x.detach().numpy()
+        mean, var, rstd, w64, a, b = _normalisation(xn.reshape(-1, c), weight, bias, eps)
+        idx = np.empty((groups, c), np.int64)
+        sel = np.empty((groups, c), np.float32)
+        y = torch.empty((groups, c), dtype=x.dtype)
+        _run_parallel(_select_kernel, xn, a, b, idx, sel, y.numpy())
+        ctx.save_for_backward(x)
+        ctx.consts = (idx, sel, mean, rstd, w64)
+        mean_t, var_t = torch.from_numpy(mean), torch.from_numpy(var)
+        ctx.mark_non_differentiable(mean_t, var_t)
+        return y, mean_t, var_t
+
+    @staticmethod
+    @torch.autograd.function.once_differentiable
+    def backward(ctx, gy, _gmean, _gvar):
+        (x,) = ctx.saved_tensors
+        idx, sel, mean, rstd, w64 = ctx.consts
+        n = x.shape[0] * x.shape[1]
+        g = gy.detach().contiguous().numpy()
+        g64 = g.astype(np.float64)
+        sum_g = g64.sum(0)
+        sum_gx = (g64 * (sel - mean)).sum(0)
+        dx = None
+        if ctx.needs_input_grad[0]:
+            a64 = w64 * rstd
+            ka = a64.astype(np.float32)
+            kb = (-a64 * rstd * rstd * sum_gx / n).astype(np.float32)
+            kc = (-a64 * sum_g / n).astype(np.float32)
+            dx = torch.empty_like(x)
+            mu = mean.astype(np.float32)
+            _run_parallel(
+                _pooled_grad_kernel, g, x.detach().numpy(), idx, mu, ka, kb, kc, dx.numpy()
+            )
+        dw = torch.from_numpy((sum_gx * rstd).astype(np.float32))
+        db = torch.from_numpy(sum_g.astype(np.float32))
+        return dx, dw, db, None
 
 
 def _fused_applies(x: torch.Tensor, bn: nn.BatchNorm1d) -> bool:
@@ -240,4 +339,16 @@ def batch_norm_act(x: torch.Tensor, bn: nn.BatchNorm1d, relu: bool) -> torch.Ten
     y, mean, var = _BatchNormAct.apply(x, bn.weight, bn.bias, bn.eps, relu)
     if bn.training and bn.track_running_stats and bn.running_mean is not None:
         _update_running_stats(bn, mean, var, x.shape[0])
+    return y
+
+
+def batch_norm_max(z: torch.Tensor, bn: nn.BatchNorm1d) -> torch.Tensor | None:
+    """``max`` over the middle axis of ``bn`` applied to ``z`` ``(G, K, C)`` (as rows
+    ``(G·K, C)``), i.e. a shared MLP's last BatchNorm followed by its max-pool, or None where
+    the fused path does not apply (the caller then runs ``bn`` and the pool itself)."""
+    if z.ndim != 3 or not z.is_contiguous() or not _fused_applies(z.view(-1, z.shape[-1]), bn):
+        return None
+    y, mean, var = _BatchNormMax.apply(z, bn.weight, bn.bias, bn.eps)
+    if bn.training and bn.track_running_stats and bn.running_mean is not None:
+        _update_running_stats(bn, mean, var, z.shape[0] * z.shape[1])
     return y

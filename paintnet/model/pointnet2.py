@@ -16,7 +16,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from paintnet.model.batchnorm import batch_norm_act
+from paintnet.model.batchnorm import batch_norm_act, batch_norm_max
 from paintnet.model.config import EncoderConfig
 from paintnet.model.groups import SAGroups, compute_groups
 
@@ -61,6 +61,27 @@ class LinearBNReLU(nn.Module):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.pre_activation(x, relu=True)
 
+    def max_pool(
+        self, x: torch.Tensor, lead: torch.Size, dim: int, linear_applied: bool = False
+    ) -> torch.Tensor:
+        """Max over axis ``dim`` of ``lead`` of ``BN(Linear(x))`` (no ReLU), ``x`` being
+        ``(prod(lead), C_in)`` rows, or already ``Linear(x)`` with ``linear_applied``.
+
+        In train mode, pooling over the last axis of ``lead`` (every SA level) goes through
+        :func:`paintnet.model.batchnorm.batch_norm_max`, which never writes the normalised rows.
+        """
+        if dim == len(lead) - 1 and not self._folds():
+            z = x if linear_applied else self.linear(x)
+            pooled = batch_norm_max(z.view(-1, lead[-1], z.shape[-1]), self.bn)
+            if pooled is not None:
+                return pooled.view(*lead[:-1], z.shape[-1])
+            z = self.normalize(z, relu=False)
+        elif linear_applied:
+            z = self.normalize(x, relu=False)
+        else:
+            z = self.pre_activation(x)
+        return _max_pool(z.reshape(*lead, z.shape[-1]), dim)
+
 
 class SharedMLP(nn.Module):
     """Point-wise MLP over the last axis of a tensor of any shape, optionally max-pooled."""
@@ -85,14 +106,13 @@ class SharedMLP(nn.Module):
         last = len(self.layers) - 1
         layer: LinearBNReLU
         for i, layer in enumerate(self.layers):  # type: ignore[assignment]
-            pool = pool_dim if i == last else None
-            if i == 0 and first_applied:
-                z = layer.normalize(y, relu=pool is None)
+            linear_applied = i == 0 and first_applied
+            if i == last and pool_dim is not None:
+                return torch.relu_(layer.max_pool(y, lead, pool_dim, linear_applied))
+            if linear_applied:
+                y = layer.normalize(y, relu=True)
             else:
-                z = layer.pre_activation(y, relu=pool is None)
-            if pool is not None:
-                return torch.relu_(_max_pool(z.reshape(*lead, z.shape[-1]), pool))
-            y = z
+                y = layer.pre_activation(y, relu=True)
         return y.reshape(*lead, y.shape[-1])
 
 

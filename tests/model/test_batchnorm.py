@@ -7,7 +7,7 @@ import pytest
 import torch
 from torch import nn
 
-from paintnet.model.batchnorm import batch_moments, batch_norm_act
+from paintnet.model.batchnorm import batch_moments, batch_norm_act, batch_norm_max
 from paintnet.model.build import ModelConfig, build_model, compute_groups
 from paintnet.model.heads import normalize_directions
 from paintnet.model.pointnet2 import LinearBNReLU
@@ -66,6 +66,38 @@ def test_fused_equals_nn_batchnorm_in_float64(relu, momentum, rows, channels, of
         want = ref(x.double())
         want = torch.relu(want) if relu else want
         assert _rel(batch_norm_act(x, fused, relu), want) < 2e-6
+
+
+@pytest.mark.parametrize("momentum", [0.1, None])
+def test_fused_max_pool_equals_nn_batchnorm_then_max(momentum):
+    """``max_k BN(x)[g, k]`` without writing ``BN(x)``: value, the three gradients, running stats;
+    some γ negative, so the smallest input is the one selected there."""
+    groups, k_rows, c = 97, 16, 24
+    ref = _bn(c, momentum, seed=7).double()
+    with torch.no_grad():
+        ref.weight[::3] *= -1
+    fused = copy.deepcopy(ref).float()
+    gen = torch.Generator().manual_seed(8)
+    for _ in range(3):
+        x = torch.randn(groups, k_rows, c, generator=gen) * 2 + 1
+        g = torch.randn(groups, c, generator=gen)
+        outs = []
+        for bn, fuse in ((ref, False), (fused, True)):
+            xi = x.to(bn.weight.dtype).requires_grad_()
+            if fuse:
+                y = batch_norm_max(xi, bn)
+                assert y is not None
+            else:
+                y = bn(xi.view(-1, c)).view(groups, k_rows, c).max(dim=1).values
+            y.backward(g.to(y.dtype))
+            outs.append((y.detach(), xi.grad, bn.weight.grad.clone(), bn.bias.grad.clone()))
+            bn.weight.grad = bn.bias.grad = None
+        for a, b in zip(*outs[::-1]):
+            assert _rel(b, a) < 2e-6
+        assert _rel(fused.running_mean, ref.running_mean) < 2e-6
+        assert _rel(fused.running_var, ref.running_var) < 2e-6
+    fused.eval()
+    assert batch_norm_max(x, fused) is None  # eval: the caller folds BN into the Linear
 
 
 def test_moments_are_centred_and_match_float64():
