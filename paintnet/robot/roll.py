@@ -84,7 +84,8 @@ def tool_line_hits(
     starts = np.stack([np.broadcast_to(nozzle[:, None, :], rolls.shape), flange], axis=2)
     ends = np.stack([flange, wrist], axis=2)
     radii = np.array([gun_radius_mm, wrist_radius_mm])
-    keep = np.linalg.norm(ends - starts, axis=3).reshape(-1, 2).max(axis=0) > 1e-6
+    # A zero-radius capsule touches nothing (and would need infinitely many spheres).
+    keep = (np.linalg.norm(ends - starts, axis=3).reshape(-1, 2).max(axis=0) > 1e-6) & (radii > 0)
     if not keep.any():
         return np.zeros((n, k), dtype=bool)
     centres, rad, _ = capsule_spheres(

@@ -161,7 +161,7 @@ def _collisions(
     # Segments: joint i → joint i+1 (the link after joint i), last joint → flange, then the gun.
     radii = np.append(robot.link_radius_mm[: starts.shape[1] - 1], cfg.gun_radius_mm)
     length = np.linalg.norm(ends - starts, axis=2).max(axis=0)
-    keep = length > 1e-6
+    keep = (length > 1e-6) & (radii > 0)  # a zero-radius capsule touches nothing
     centres, rad, _ = capsule_spheres(starts[:, keep], ends[:, keep], radii[keep])
     dist = collider.surface_distance(centres.reshape(-1, 3)).reshape(len(idx), -1)
     touch = np.any(dist < rad[None, :], axis=1)

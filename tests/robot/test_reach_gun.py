@@ -170,3 +170,16 @@ def test_roll_basis_is_transported_along_the_stroke() -> None:
     turn = np.degrees(np.arccos(np.clip(np.sum(rolls[1:] * rolls[:-1], axis=2), -1, 1)))
     step = np.degrees(np.arccos(np.clip(np.sum(d[1:] * d[:-1], axis=1), -1, 1)))
     assert np.all(turn <= step[:, None] + 1e-6)  # a candidate turns as little as the axis
+
+
+def test_a_zero_radius_capsule_touches_nothing() -> None:
+    from paintnet.robot.collide import PartCollider
+    from paintnet.robot.roll import tool_line_hits
+
+    col = PartCollider(_slot())
+    d = np.array([[0.0, 1.0, 0.0]])
+    rolls = candidate_rolls(*roll_basis(d), 4)
+    nozzle = np.array([[0.0, 30.0, 0.0]])
+    args = (col, nozzle, d, rolls, 300.0, 0.0)
+    assert tool_line_hits(*args, 40.0, np.array([0, 0, -200.0]), 0.0).all()  # the gun hits
+    assert not tool_line_hits(*args, 0.0, np.array([0, 0, -200.0]), 0.0).any()
