@@ -94,18 +94,33 @@ def paintnet_loss(
     alpha: float = 0.5,
     legacy_start_velocity: bool = False,
     scale: float = 1.0,
+    *,
+    pose_weight: float = 0.0,
+    gt_poses: torch.Tensor | None = None,
+    gt_num_poses: torch.Tensor | None = None,
 ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
-    """Total ``L = scale · (L_y2s + α · L_b2e)``, batch-mean; and the detached terms for logging.
+    """Total ``L = scale · (L_y2s + α · L_b2e + β · L_pose)``, batch-mean; and the detached terms.
 
     For λ = 1 (point-wise baseline) there is no attraction term: ``b2e`` is 0 and ``alpha`` unused.
+    ``pose_weight`` β > 0 adds the pose-wise Chamfer that PCD measures (:func:`pose_chamfer` of
+    the flattened predicted poses against every GT pose ``gt_poses`` ``(B, M, 6)``, lengths
+    ``gt_num_poses``). The paper trains without it (β = 0, the default); it is a departure that
+    only the ``cpu`` preset takes (docs/TRAINING.md).
     """
     y2s = segment_chamfer(pred, gt, gt_lengths)
     if pred.shape[2] >= 2 and alpha != 0:
         b2e = attraction_loss(pred, legacy_start_velocity)
     else:
         b2e = y2s.new_zeros(())
-    total = scale * (y2s + alpha * b2e)
-    return total, {"y2s": (scale * y2s).detach(), "b2e": (scale * b2e).detach()}
+    terms = {"y2s": (scale * y2s).detach(), "b2e": (scale * b2e).detach()}
+    total = y2s + alpha * b2e
+    if pose_weight > 0:
+        if gt_poses is None:
+            raise ValueError("pose_weight > 0 needs gt_poses")
+        pose = pose_chamfer(pred.flatten(1, 2), gt_poses, gt_num_poses)
+        total = total + pose_weight * pose
+        terms["pose"] = (scale * pose).detach()
+    return scale * total, terms
 
 
 def pose_chamfer(

@@ -56,7 +56,7 @@ def save_checkpoint(
         "model": _to_cpu(model),
         "optimizer": _to_cpu(optimizer) if optimizer is not None else None,
         "scheduler": scheduler,
-        "extra": extra or {},
+        "extra": _to_cpu(extra or {}),
     }
     if with_rng:
         payload["rng"] = rng_state()

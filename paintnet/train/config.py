@@ -52,6 +52,12 @@ class TrainConfig(JsonConfig):
     """``kind="masks"``: weight of the path-confidence BCE."""
     grad_clip: float = setting(0.0, low=0)
     """Clip the gradient norm to this (0: off; the paper does not clip)."""
+    pose_weight: float = setting(0.0, low=0)
+    """Weight β of the pose-wise Chamfer (what PCD measures) added to the segment losses
+    (``kind="segments"`` only; 0: the paper's loss, :func:`paintnet.losses.paintnet_loss`)."""
+    ema_decay: float = setting(0.0, low=0, high=1, high_open=True)
+    """Validate, select and save ``best.pt`` with an exponential moving average of the weights
+    at this decay per step (0: off, the live weights; :mod:`paintnet.train.ema`)."""
     val_fraction: float = setting(0.1, low=0, high=1, low_open=True, high_open=True)
     """Share of the *train* split held out for validation (at least one sample)."""
     train_fraction: float = setting(1.0, low=0, high=1, low_open=True)
@@ -127,6 +133,13 @@ class TrainConfig(JsonConfig):
             raise InputError(f"val_fraction must be in (0, 1), got {self.val_fraction}")
         if not 0.0 < self.train_fraction <= 1.0:
             raise InputError(f"train_fraction must be in (0, 1], got {self.train_fraction}")
+        if not 0.0 <= self.ema_decay < 1.0 or self.pose_weight < 0:
+            raise InputError(
+                f"ema_decay must be in [0, 1) and pose_weight >= 0, got {self.ema_decay}, "
+                f"{self.pose_weight}"
+            )
+        if self.pose_weight > 0 and self.model.kind != "segments":
+            raise InputError("pose_weight > 0 needs a segment model (kind=segments)")
         if self.head_init not in ("default", "template"):
             raise InputError(f"head_init must be default or template, got {self.head_init!r}")
         if self.head_init == "template" and self.model.kind not in ("segments", "masks"):

@@ -62,6 +62,7 @@ from paintnet.train.distributed import (
     init_distributed,
     shutdown,
 )
+from paintnet.train.ema import WeightEMA
 from paintnet.train.logs import MetricsLog
 
 log = logging.getLogger(__name__)
@@ -96,6 +97,9 @@ def compute_loss(
         batch["num_segments"],
         alpha=cfg.alpha,
         legacy_start_velocity=cfg.legacy_start_velocity,
+        pose_weight=cfg.pose_weight,
+        gt_poses=batch.get("poses"),
+        gt_num_poses=batch.get("num_poses"),
     )
 
 
@@ -178,6 +182,8 @@ class _Trainer:
     budget: Budget | None = None
     """Set with ``time_budget_min`` (:mod:`paintnet.train.budget`)."""
     stopped_by_budget: bool = False
+    ema: WeightEMA | None = None
+    """Set with ``ema_decay``: the averaged weights that validate and become ``best.pt``."""
 
     def __post_init__(self) -> None:
         self.net = self.model
@@ -226,6 +232,8 @@ def _run(
             cfg, root, run_dir, device, precision, info, train_set, val_set, model, opt, sched
         )
         t.budget = budget
+        if cfg.ema_decay > 0:
+            t.ema = WeightEMA(model, cfg.ema_decay)
         if state is not None:
             _restore(t, state)
         if info.is_main:
@@ -311,6 +319,8 @@ def _restore(t: _Trainer, state: dict[str, Any]) -> None:
     t.epoch, t.step = int(state["epoch"]), int(state["step"])
     best = dict(state["extra"].get("best", t.best))
     t.best = {**best, "metric": float(best["metric"])}
+    if t.ema is not None and "ema" in state["extra"]:
+        t.ema.load_state_dict(state["extra"]["ema"])
     set_rng_state(state["rng"])
 
 
@@ -409,6 +419,8 @@ def _train_epoch(t: _Trainer, order: list[int]) -> dict[str, Any]:
         if cfg.grad_clip > 0:
             nn.utils.clip_grad_norm_(t.model.parameters(), cfg.grad_clip)
         t.opt.step()
+        if t.ema is not None:
+            t.ema.update(t.model)
         t.step += 1
         for k, v in {"loss": loss.detach(), **terms}.items():
             sums[k] = sums.get(k, 0.0) + float(v)
@@ -424,21 +436,22 @@ def _train_epoch(t: _Trainer, order: list[int]) -> dict[str, Any]:
 
 
 def _validate_and_save(t: _Trainer) -> dict[str, float]:
-    """Validate; save ``best.pt`` when the selection metric improved and ``last.pt`` always."""
-    val = validate(t.model, t.val_set, t.cfg, t.device, t.precision)
+    """Validate; save ``best.pt`` when the selection metric improved and ``last.pt`` always.
+
+    With an EMA the averaged weights are validated and saved as best; ``last.pt`` keeps the
+    live weights and the EMA state; the live weights' PCD is logged as ``val_pcd_live``."""
+    scored = t.ema.model if t.ema is not None else t.model
+    val = validate(scored, t.val_set, t.cfg, t.device, t.precision)
     metric = val["pcd"] if t.cfg.select_on == "val_pcd" else val["loss"]
     improved = metric < t.best["metric"]
     if improved:
         t.best = {"epoch": t.epoch, "metric": float(metric)}
     if t.info.is_main:
-        common: dict[str, Any] = {
-            "model": t.model.state_dict(),
-            "config": t.cfg.to_dict(),
-            "epoch": t.epoch,
-        }
+        common: dict[str, Any] = {"config": t.cfg.to_dict(), "epoch": t.epoch}
         if improved:
             ckpt.save_checkpoint(
                 t.run_dir / ckpt.BEST,
+                model=scored.state_dict(),
                 **common,
                 step=t.step,
                 extra={"best": t.best, "val": {"loss": val["loss"], "pcd": val["pcd"]}},
@@ -446,6 +459,7 @@ def _validate_and_save(t: _Trainer) -> dict[str, float]:
             )
         ckpt.save_checkpoint(
             t.run_dir / ckpt.LAST,
+            model=t.model.state_dict(),
             **common,
             optimizer=t.opt.state_dict(),
             scheduler=t.sched.state_dict(),
@@ -454,9 +468,13 @@ def _validate_and_save(t: _Trainer) -> dict[str, float]:
                 "best": t.best,
                 "data_root": str(t.root),
                 "budget_used_s": t.budget.used() if t.budget is not None else 0.0,
+                **({"ema": t.ema.state_dict()} if t.ema is not None else {}),
             },
         )
-    return {"val_loss": val["loss"], "val_pcd": val["pcd"]}
+    row = {"val_loss": val["loss"], "val_pcd": val["pcd"]}
+    if t.ema is not None:  # the live weights too, for the record (what the EMA buys)
+        row["val_pcd_live"] = validate(t.model, t.val_set, t.cfg, t.device, t.precision)["pcd"]
+    return row
 
 
 def _summary(t: _Trainer, seconds: float) -> dict[str, Any]:
