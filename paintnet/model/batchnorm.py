@@ -198,17 +198,23 @@ def _normalisation(x: np.ndarray, weight: torch.Tensor, bias: torch.Tensor, eps:
     return mean, var, rstd, w64, a64.astype(np.float32), b
 
 
+def _zero_grad(shift: tuple | None) -> torch.Tensor | None:
+    """The gradient of a constant that train-mode BatchNorm cancels: exactly zero."""
+    return None if shift is None else torch.zeros(shift[0], dtype=shift[1])
+
+
 class _BatchNormAct(torch.autograd.Function):
     """``(x, γ, β) → (act(BN(x)), batch mean, batch biased variance)``; the last two carry no
     gradient and feed the running-stat update."""
 
     @staticmethod
-    def forward(ctx, x, weight, bias, eps: float, relu: bool):
+    def forward(ctx, x, weight, bias, shift, eps: float, relu: bool):
         xn = x.detach().numpy()
         mean, var, rstd, w64, a, b = _normalisation(xn, weight, bias, eps)
         y = torch.empty_like(x)
         _run_parallel(_affine_kernel, xn, a, b, relu, _chunk_rows(x.shape[1]), y.numpy())
         ctx.save_for_backward(x)
+        ctx.shift_shape = None if shift is None else (shift.shape, shift.dtype)
         ctx.relu = relu
         ctx.consts = (a, b, mean, rstd, w64)
         mean_t, var_t = torch.from_numpy(mean), torch.from_numpy(var)
@@ -241,7 +247,7 @@ class _BatchNormAct(torch.autograd.Function):
             )
         dw = torch.from_numpy((sum_gx * rstd).astype(np.float32))
         db = torch.from_numpy(sum_g.astype(np.float32))
-        return dx, dw, db, None, None
+        return dx, dw, db, _zero_grad(ctx.shift_shape), None, None
 
 
 class _BatchNormMax(torch.autograd.Function):
@@ -255,7 +261,7 @@ class _BatchNormMax(torch.autograd.Function):
     """
 
     @staticmethod
-    def forward(ctx, x, weight, bias, eps: float):
+    def forward(ctx, x, weight, bias, shift, eps: float):
         groups, _, c = x.shape
         xn = x.detach().numpy()
         mean, var, rstd, w64, a, b = _normalisation(xn.reshape(-1, c), weight, bias, eps)
@@ -264,6 +270,7 @@ class _BatchNormMax(torch.autograd.Function):
         y = torch.empty((groups, c), dtype=x.dtype)
         _run_parallel(_select_kernel, xn, a, b, idx, sel, y.numpy())
         ctx.save_for_backward(x)
+        ctx.shift_shape = None if shift is None else (shift.shape, shift.dtype)
         ctx.consts = (idx, sel, mean, rstd, w64)
         mean_t, var_t = torch.from_numpy(mean), torch.from_numpy(var)
         ctx.mark_non_differentiable(mean_t, var_t)
@@ -292,7 +299,7 @@ class _BatchNormMax(torch.autograd.Function):
             )
         dw = torch.from_numpy((sum_gx * rstd).astype(np.float32))
         db = torch.from_numpy(sum_g.astype(np.float32))
-        return dx, dw, db, None
+        return dx, dw, db, _zero_grad(ctx.shift_shape), None
 
 
 def _fused_applies(x: torch.Tensor, bn: nn.BatchNorm1d) -> bool:
@@ -311,44 +318,61 @@ def _fused_applies(x: torch.Tensor, bn: nn.BatchNorm1d) -> bool:
     )
 
 
+def fuses(x: torch.Tensor, bn: nn.BatchNorm1d) -> bool:
+    """Whether ``Linear(x)`` followed by ``bn`` takes the fused path (``x`` the Linear's input),
+    so the Linear can leave out its bias and pass it as ``shift``."""
+    return _fused_applies(x, bn) and not torch.is_autocast_enabled(x.device.type)
+
+
 @torch.no_grad()
-def _update_running_stats(bn: nn.BatchNorm1d, mean: torch.Tensor, var: torch.Tensor, n: int):
+def _update_running_stats(
+    bn: nn.BatchNorm1d, mean: torch.Tensor, var: torch.Tensor, n: int, shift: torch.Tensor | None
+):
     """What ``nn.BatchNorm1d`` does in train mode: momentum (or the cumulative average when it
-    is None) and the unbiased variance for ``running_var``."""
+    is None) and the unbiased variance for ``running_var``; ``shift`` is added to the mean."""
+    if not (bn.training and bn.track_running_stats and bn.running_mean is not None):
+        return
     if bn.num_batches_tracked is not None:
         bn.num_batches_tracked.add_(1)
     if bn.momentum is None:
         factor = 1.0 / float(bn.num_batches_tracked)  # type: ignore[arg-type]
     else:
         factor = bn.momentum
+    if shift is not None:
+        mean = mean + shift.detach().double()
     rm, rv = bn.running_mean, bn.running_var
     assert rm is not None and rv is not None
     rm.mul_(1.0 - factor).add_(mean.to(rm.dtype), alpha=factor)
     rv.mul_(1.0 - factor).add_((var * (n / (n - 1))).to(rv.dtype), alpha=factor)
 
 
-def batch_norm_act(x: torch.Tensor, bn: nn.BatchNorm1d, relu: bool) -> torch.Tensor:
-    """``relu(bn(x))`` (or ``bn(x)``) for 2-D ``x``, with ``bn``'s parameters and buffers.
+def batch_norm_act(
+    x: torch.Tensor, bn: nn.BatchNorm1d, relu: bool, shift: torch.Tensor | None = None
+) -> torch.Tensor:
+    """``relu(bn(x + shift))`` (or without the ReLU) for 2-D ``x``, with ``bn``'s parameters
+    and buffers.
 
-    In train mode on float32 CPU rows this is the fused path above; otherwise exactly ``bn(x)``
-    followed by an in-place ReLU.
+    In train mode on float32 CPU rows this is the fused path above; otherwise exactly ``bn``
+    followed by an in-place ReLU. ``shift``: a per-column constant left out of ``x`` (a Linear's
+    bias; train-mode BatchNorm cancels it), used for the running mean; its gradient is zero.
     """
     if not _fused_applies(x, bn):
-        y = bn(x)
+        y = bn(x if shift is None else x + shift)
         return torch.relu_(y) if relu else y
-    y, mean, var = _BatchNormAct.apply(x, bn.weight, bn.bias, bn.eps, relu)
-    if bn.training and bn.track_running_stats and bn.running_mean is not None:
-        _update_running_stats(bn, mean, var, x.shape[0])
+    y, mean, var = _BatchNormAct.apply(x, bn.weight, bn.bias, shift, bn.eps, relu)
+    _update_running_stats(bn, mean, var, x.shape[0], shift)
     return y
 
 
-def batch_norm_max(z: torch.Tensor, bn: nn.BatchNorm1d) -> torch.Tensor | None:
-    """``max`` over the middle axis of ``bn`` applied to ``z`` ``(G, K, C)`` (as rows
+def batch_norm_max(
+    z: torch.Tensor, bn: nn.BatchNorm1d, shift: torch.Tensor | None = None
+) -> torch.Tensor | None:
+    """``max`` over the middle axis of ``bn`` applied to ``z + shift`` ``(G, K, C)`` (as rows
     ``(G·K, C)``), i.e. a shared MLP's last BatchNorm followed by its max-pool, or None where
-    the fused path does not apply (the caller then runs ``bn`` and the pool itself)."""
+    the fused path does not apply (the caller then runs ``bn`` and the pool itself, on
+    ``z + shift``). ``shift`` as in :func:`batch_norm_act`."""
     if z.ndim != 3 or not z.is_contiguous() or not _fused_applies(z.view(-1, z.shape[-1]), bn):
         return None
-    y, mean, var = _BatchNormMax.apply(z, bn.weight, bn.bias, bn.eps)
-    if bn.training and bn.track_running_stats and bn.running_mean is not None:
-        _update_running_stats(bn, mean, var, z.shape[0] * z.shape[1])
+    y, mean, var = _BatchNormMax.apply(z, bn.weight, bn.bias, shift, bn.eps)
+    _update_running_stats(bn, mean, var, z.shape[0] * z.shape[1], shift)
     return y

@@ -16,7 +16,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from paintnet.model.batchnorm import batch_norm_act, batch_norm_max
+from paintnet.model.batchnorm import batch_norm_act, batch_norm_max, fuses
 from paintnet.model.config import EncoderConfig
 from paintnet.model.groups import SAGroups, compute_groups
 
@@ -25,7 +25,9 @@ class LinearBNReLU(nn.Module):
     """``Linear → BatchNorm1d → ReLU`` on 2-D ``(rows, C)`` input.
 
     In train mode the BatchNorm (+ ReLU) is the fused float32 one of
-    :mod:`paintnet.model.batchnorm` (same ``nn.BatchNorm1d`` parameters and buffers). In eval mode
+    :mod:`paintnet.model.batchnorm` (same ``nn.BatchNorm1d`` parameters and buffers), and the
+    Linear's bias, which train-mode BatchNorm cancels, only enters the running mean (its
+    gradient is exactly zero, as in the unfused layer up to rounding). In eval mode
     the BatchNorm is an affine map and is folded into the Linear on the fly
     (``W' = W·γ/σ``, ``b' = (b − μ)·γ/σ + β``), saving a pass over the activations at inference.
     """
@@ -47,6 +49,8 @@ class LinearBNReLU(nn.Module):
         """``BN(Linear(x))``, with the ReLU if ``relu``."""
         bn = self.bn
         if not self._folds():
+            if fuses(x, bn):  # train-mode BN cancels the Linear's bias: one pass fewer
+                return batch_norm_act(F.linear(x, self.linear.weight), bn, relu, self.linear.bias)
             return batch_norm_act(self.linear(x), bn, relu)
         assert bn.running_mean is not None and bn.running_var is not None
         scale = bn.running_var.add(bn.eps).rsqrt()
@@ -71,11 +75,17 @@ class LinearBNReLU(nn.Module):
         :func:`paintnet.model.batchnorm.batch_norm_max`, which never writes the normalised rows.
         """
         if dim == len(lead) - 1 and not self._folds():
-            z = x if linear_applied else self.linear(x)
-            pooled = batch_norm_max(z.view(-1, lead[-1], z.shape[-1]), self.bn)
+            shift = None
+            if linear_applied:
+                z = x
+            elif fuses(x, self.bn):  # as in pre_activation
+                z, shift = F.linear(x, self.linear.weight), self.linear.bias
+            else:
+                z = self.linear(x)
+            pooled = batch_norm_max(z.view(-1, lead[-1], z.shape[-1]), self.bn, shift)
             if pooled is not None:
                 return pooled.view(*lead[:-1], z.shape[-1])
-            z = self.normalize(z, relu=False)
+            z = batch_norm_act(z, self.bn, False, shift)
         elif linear_applied:
             z = self.normalize(x, relu=False)
         else:

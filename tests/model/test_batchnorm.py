@@ -14,7 +14,7 @@ from paintnet.model.pointnet2 import LinearBNReLU
 
 
 def _rel(a: torch.Tensor, b: torch.Tensor) -> float:
-    a, b = a.double(), b.double()
+    a, b = a.detach().double(), b.detach().double()
     return float((a - b).norm() / b.norm().clamp_min(1e-30))
 
 
@@ -98,6 +98,31 @@ def test_fused_max_pool_equals_nn_batchnorm_then_max(momentum):
         assert _rel(fused.running_var, ref.running_var) < 2e-6
     fused.eval()
     assert batch_norm_max(x, fused) is None  # eval: the caller folds BN into the Linear
+
+
+@pytest.mark.parametrize("pooled", [False, True])
+def test_shift_enters_only_the_running_mean(pooled):
+    """A Linear's bias left out of ``x``: outputs and gradients as with ``x + shift``, the
+    running mean of ``x + shift``, and a zero gradient for the shift."""
+    gen = torch.Generator().manual_seed(9)
+    x = torch.randn(64, 8, 6, generator=gen)
+    shift = (torch.randn(6, generator=gen) * 5).requires_grad_()
+    g = torch.randn(64, 6 if pooled else 8 * 6, generator=gen)
+    ref, fused = _bn(6, 0.1, seed=1).double(), _bn(6, 0.1, seed=1)
+    xr = (x.double() + shift.detach().double()).requires_grad_()
+    xf = x.clone().requires_grad_()
+    if pooled:
+        want = ref(xr.view(-1, 6)).view(64, 8, 6).max(dim=1).values
+        got = batch_norm_max(xf, fused, shift)
+    else:
+        want = ref(xr.view(-1, 6)).relu().view(64, -1)
+        got = batch_norm_act(xf.view(-1, 6), fused, True, shift).view(64, -1)
+    want.backward(g.double())
+    got.backward(g)
+    assert _rel(got, want) < 2e-6 and _rel(xf.grad, xr.grad) < 2e-6
+    assert _rel(fused.weight.grad, ref.weight.grad) < 2e-6
+    assert _rel(fused.running_mean, ref.running_mean) < 2e-6
+    assert torch.equal(shift.grad, torch.zeros(6))
 
 
 def test_moments_are_centred_and_match_float64():
