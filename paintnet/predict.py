@@ -14,7 +14,7 @@ outputs and per-part PCD) that validation, ``paintnet evaluate`` and the experim
 Outputs (:func:`write_prediction`): ``trajectory.txt`` (PaintNet format, each predicted segment
 its own stroke id), ``segments.npy`` (raw normalised model output), ``prediction.json``
 (normalisation, run, K*, λ, ..., and ``timing``: how the programs run — per-pose, each pose
-the run's train-split spray seconds per mm² × the part's area / the output's pose intervals,
+the run's train-split expert spray time for the part's area / the output's pose intervals,
 :func:`prediction_timing`, with ``timing_basis`` saying which rule and numbers set it — with
 the final program's ``spray_time_s`` and ``cycle_time_s``), plus optionally the joined strokes
 and exported programs (which carry the same timing).
@@ -321,8 +321,8 @@ def joined_program(pred: Prediction, run: LoadedRun, tau: float, method: str = "
 
 
 def prediction_timing(pred: Prediction, run: LoadedRun) -> PartTiming:
-    """How ``pred``'s programs (segments or joined) are executed: the run's spray seconds per
-    mm² times the part's area, spread over the output's pose intervals
+    """How ``pred``'s programs (segments or joined) are executed: the run's fitted expert spray
+    time for the part's area, spread over the output's pose intervals
     (:meth:`~paintnet.train.config.TrainConfig.part_timing`); a fallback is logged."""
     pt = run.config.part_timing(pred.area_mm2)
     msg = fallback_message(pt)

@@ -150,8 +150,8 @@ def mean_seconds_per_pose(items: list[dict[str, Any]]) -> float | None:
 
 
 def spray_rate_of_items(root: str | Path, items: list[dict[str, Any]]) -> SprayRateFit | None:
-    """The expert's spray seconds per mm² of part surface over preprocessed items of ``root``
-    (a run's train split; :func:`paintnet.data.spray_time.fit_spray_rate`). An item's area
+    """The expert's spray time against part area over preprocessed items of ``root`` (a run's
+    train split; :func:`paintnet.data.spray_time.fit_spray_rate`). An item's area
     comes from the item, or from its mesh when it was cached before items carried it. None
     when no item has a spray time."""
     times, areas = [], []

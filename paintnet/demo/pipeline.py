@@ -206,7 +206,7 @@ def stage_plan_and_score(
         write_trajectory(part_dir / "raster" / "trajectory.txt", raster)
         surface = prepare_surface(mesh, params)
         # PC under both timing rules (docs/TRAINING.md). Per-pose: the predictions spray the
-        # run's seconds per mm² × the part's area (spread over their poses), the expert at its
+        # run's fitted expert time for the part's area (spread over their poses), the expert at its
         # recording interval, the raster at its own constant speed. Constant speed: every
         # program at the gun speed (the films drawn are per-pose).
         programs = {
@@ -479,8 +479,9 @@ def stage_report(
             "plane-slicer baseline (paintnet plan-raster) on the same simulator.",
             "Timing rules (docs/TRAINING.md). per-pose: "
             + (
-                f"a predicted program sprays {rate * 1e6:.3g} s per m² of the part's surface (the "
-                "training data's experts' spray time per area), shared equally by its "
+                f"a predicted program sprays {rate * 1e6:.3g} s × (the part's area / m²)^"
+                f"{trained.spray_area_exponent or 1.0:.2f} (the training data's experts' spray "
+                "time fitted against part area), shared equally by its "
                 f"{trained.output_intervals} pose intervals, so larger parts are sprayed longer"
                 if rate is not None
                 else f"every predicted pose keeps {timing.seconds_per_pose or float('nan'):.4g} "

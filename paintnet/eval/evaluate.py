@@ -10,8 +10,8 @@ change the result. The simulator is an approximation of the authors' proprietary
 values are not comparable with the paper's.
 
 PC is reported under two timing rules (docs/TRAINING.md): ``pc_percent`` under the run's
-per-pose timing (the predicted program sprays the train split's seconds per mm² times the
-part's area, :meth:`~paintnet.train.config.TrainConfig.part_timing`; runs without that rate keep
+per-pose timing (the predicted program sprays the train split's expert spray time for a part
+of its area, :meth:`~paintnet.train.config.TrainConfig.part_timing`; runs without that fit keep
 the train split's mean seconds per pose on every part; the expert runs at its recording
 interval), and ``pc_constant_speed_percent`` with prediction and expert both at the constant gun
 speed. A run that predates per-pose timing has only constant speed (``pc_timing`` says which
@@ -132,6 +132,7 @@ def evaluate_run(
     cfg = run.config
     timings = pc_timings(cfg)  # part-independent: the report's description of each column
     rate = cfg.spray_s_per_mm2  # None: a run from before part-scaled timing (logged)
+    exponent = cfg.spray_area_exponent
     if rate is None and (msg := fallback_message(cfg.part_timing(None))) is not None:
         log.info(msg)
     cats = list(categories) if categories else list(cfg.categories)
@@ -185,7 +186,7 @@ def evaluate_run(
         "pc_source": "paintnet.sim (open approximation)" if coverage is not None else None,
         "pc_timing": {
             col: {
-                "prediction": _describe(tp, rate if col == "pc_percent" else None),
+                "prediction": _describe(tp, rate if col == "pc_percent" else None, exponent),
                 "expert": tr.describe(),
             }
             for col, (tp, tr) in timings.items()
@@ -216,10 +217,17 @@ def _spray_ratio(part: dict[str, Any]) -> float | None:
     return pred / ref if pred is not None and ref else None
 
 
-def _describe(timing: Timing, spray_s_per_mm2: float | None) -> dict[str, Any]:
-    """A column's prediction timing; the part-area rule has no one s/pose, so it states its rate."""
+def _describe(
+    timing: Timing, spray_s_per_mm2: float | None, exponent: float | None
+) -> dict[str, Any]:
+    """A column's prediction timing; the part-area rule has no one s/pose, so it states its fit."""
     if spray_s_per_mm2 is not None:
-        return {"timing": "per-pose", "rule": "part-area", "spray_s_per_mm2": spray_s_per_mm2}
+        return {
+            "timing": "per-pose",
+            "rule": "part-area",
+            "spray_s_per_mm2": spray_s_per_mm2,
+            "spray_area_exponent": exponent,
+        }
     return timing.describe()
 
 
@@ -242,7 +250,8 @@ def _rule(metrics: dict[str, Any], col: str) -> str:
     """``per-pose 0.0123 s/pose`` / ``constant speed 400 mm/s``: how a PC column was timed."""
     t = (metrics.get("pc_timing") or {}).get(col, {}).get("prediction") or {}
     if t.get("rule") == "part-area":
-        return f"per-pose, {t['spray_s_per_mm2'] * 1e6:.3g} s/m² × part area"
+        p = t.get("spray_area_exponent") or 1.0
+        return f"per-pose, {t['spray_s_per_mm2'] * 1e6:.3g} s × (part area / m²)^{p:.2f}"
     if t.get("timing") == "per-pose":
         return f"per-pose {t['seconds_per_pose']:.4g} s/pose"
     if t.get("timing") == "constant-speed":
@@ -261,7 +270,7 @@ def metrics_markdown(metrics: dict[str, Any]) -> str:
         f"{metrics['kind']} K*={metrics['k_star']} λ={metrics['lambda_points']}. "
         f"{pcd}: ×10⁴ in the normalised space against all L resampled GT poses; "
         "PC from the open simulator (not comparable with the paper's), under per-pose timing "
-        "(the predicted program sprays the train split's seconds per m² × the part's area, or, "
+        "(the predicted program sprays the train split's expert time for the part's area, or, "
         "for older runs, every pose keeps the train split's mean seconds per pose) and at "
         "constant speed (docs/TRAINING.md).",
         "",

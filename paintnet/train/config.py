@@ -10,6 +10,7 @@ trajectory size, λ and overlap so that the two never disagree.
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
@@ -79,10 +80,13 @@ class TrainConfig(JsonConfig):
     predictions are executed per-pose at this value (:meth:`program_timing`). Runs saved
     before it existed have None and fall back to constant speed."""
     spray_s_per_mm2: float | None = setting(None, cli=False)
-    """The train split's expert spray seconds per mm² of part surface (Σ time / Σ area), filled
-    when the run starts: a predicted program on a part of area A sprays ``spray_s_per_mm2 · A``
-    (:meth:`part_timing`, :mod:`paintnet.data.spray_time`). Runs saved before it existed have
-    None and keep :meth:`program_timing`'s fixed time per pose."""
+    """With ``spray_area_exponent`` p, the train split's expert spray time T as a function of
+    part area A, fitted when the run starts: ``T = spray_s_per_mm2 · A₀ · (A / A₀)^p`` (A₀ = 1
+    m²), which a predicted program on a part of area A sprays (:meth:`part_timing`,
+    :mod:`paintnet.data.spray_time`). Runs saved before it existed have None and keep
+    :meth:`program_timing`'s fixed time per pose."""
+    spray_area_exponent: float | None = setting(None, cli=False)
+    """p above; None (runs saved before it existed): 1, spray time proportional to the area."""
     init_from: str | None = None
     """Run directory (or checkpoint) whose weights initialise this run (fine-tuning)."""
     encoder_init: str | None = None
@@ -129,6 +133,8 @@ class TrainConfig(JsonConfig):
             raise InputError(f"seconds_per_pose must be > 0, got {self.seconds_per_pose}")
         if self.spray_s_per_mm2 is not None and not self.spray_s_per_mm2 > 0:
             raise InputError(f"spray_s_per_mm2 must be > 0, got {self.spray_s_per_mm2}")
+        if self.spray_area_exponent is not None and not math.isfinite(self.spray_area_exponent):
+            raise InputError(f"spray_area_exponent must be finite, got {self.spray_area_exponent}")
         if not 0.0 < self.val_fraction < 1.0:
             raise InputError(f"val_fraction must be in (0, 1), got {self.val_fraction}")
         if not 0.0 < self.train_fraction <= 1.0:
@@ -170,12 +176,14 @@ class TrainConfig(JsonConfig):
 
     def part_timing(self, area_mm2: float | None) -> PartTiming:
         """How this run's predicted program on a part of ``area_mm2`` (mm²; None: unknown, e.g.
-        a point cloud) is executed: per-pose at ``spray_s_per_mm2 · area / output_intervals``
-        seconds, so it sprays as long as the train split's experts spray per area; else the
+        a point cloud) is executed: per-pose at ``T(area) / output_intervals`` seconds (T: the
+        train split's expert spray time fitted against area), so it sprays as long as the
+        train split's experts spray on a part of that size; else the
         fixed rule of :meth:`program_timing` (its ``fallback`` says why). The one timing path of
         predict, evaluate and the demo."""
         return part_timing(
             self.spray_s_per_mm2,
+            self.spray_area_exponent,
             self.seconds_per_pose,
             area_mm2,
             self.output_intervals,

@@ -257,11 +257,13 @@ def _load_data(
     train_set, val_set = build_sample_sets(root, cfg, splits)
     if cfg.seconds_per_pose is None:  # the train split's time per pose (train + val carve-out)
         cfg = replace(cfg, seconds_per_pose=mean_seconds_per_pose(train_set.items + val_set.items))
-    if cfg.spray_s_per_mm2 is None:  # ... and its spray seconds per mm² of part surface
+    if cfg.spray_s_per_mm2 is None:  # ... and its spray time against part area
         fit = spray_rate_of_items(root, train_set.items + val_set.items)
         if fit is not None:
             log.info("predicted programs spray %s", fit.describe())
-            cfg = replace(cfg, spray_s_per_mm2=fit.spray_s_per_mm2)
+            cfg = replace(
+                cfg, spray_s_per_mm2=fit.spray_s_per_mm2, spray_area_exponent=fit.area_exponent
+            )
     return cfg, splits, train_set, val_set
 
 

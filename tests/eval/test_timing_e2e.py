@@ -34,12 +34,17 @@ def _mesh(box_root):
     return box_root / "boxes" / name / f"{name}.obj"
 
 
+def _spray_time(cfg: dict, area_mm2: float) -> float:
+    """r · 1 m² · (A / 1 m²)^p from a config.json's fit, by hand."""
+    return cfg["spray_s_per_mm2"] * 1e6 * (area_mm2 / 1e6) ** cfg["spray_area_exponent"]
+
+
 def _part_timing(run_dir, mesh_path) -> Timing:
-    """rate · area / intervals per pose, from the run's config and the mesh, by hand."""
-    cfg = TrainConfig.from_dict(json.loads((run_dir / "config.json").read_text()))
-    k, lam = cfg.model.output_shape
+    """T(area) / intervals per pose, from the run's config and the mesh, by hand."""
+    cfg = json.loads((run_dir / "config.json").read_text())
+    k, lam = TrainConfig.from_dict(cfg).model.output_shape
     area = load_mesh(mesh_path, check_scale=False).area
-    return Timing.per_pose(cfg.spray_s_per_mm2 * area / (k * (lam - 1)))
+    return Timing.per_pose(_spray_time(cfg, area) / (k * (lam - 1)))
 
 
 def test_prediction_sidecar_and_exports_carry_the_runs_timing(run_dir, box_root, tmp_path):
@@ -52,7 +57,8 @@ def test_prediction_sidecar_and_exports_carry_the_runs_timing(run_dir, box_root,
     assert timing.rule == "per-pose" and timing.seconds_per_pose == pytest.approx(spp, rel=1e-12)
     basis = info["timing_basis"]
     assert basis["rule"] == "part-area" and basis["fallback"] is None
-    assert basis["spray_time_s"] == pytest.approx(basis["spray_s_per_mm2"] * basis["part_area_mm2"])
+    cfg = json.loads((run_dir / "config.json").read_text())
+    assert basis["spray_time_s"] == pytest.approx(_spray_time(cfg, basis["part_area_mm2"]))
     segments = read_trajectory(out / "trajectory.txt")
     assert timing.spray_time_s(segments) == pytest.approx(basis["spray_time_s"])
     joined = read_trajectory(out / "trajectory_joined.txt")
@@ -85,6 +91,7 @@ def test_evaluate_reports_both_pc_rules_and_the_pcd_ruler(run_dir, box_root, tmp
         "timing": "per-pose",
         "rule": "part-area",
         "spray_s_per_mm2": cfg["spray_s_per_mm2"],
+        "spray_area_exponent": cfg["spray_area_exponent"],
     }
     assert m["pc_timing"]["pc_percent"]["expert"]["seconds_per_pose"] == 0.004
     assert m["pc_timing"]["pc_constant_speed_percent"]["prediction"]["timing"] == "constant-speed"
@@ -93,7 +100,7 @@ def test_evaluate_reports_both_pc_rules_and_the_pcd_ruler(run_dir, box_root, tmp
     assert part["seconds_per_pose"] == pytest.approx(_part_timing(run_dir, mesh).seconds_per_pose)
     area = load_mesh(mesh, check_scale=False).area
     expert = read_trajectory(mesh.with_name("trajectory.txt"))
-    assert part["spray_time_s"]["prediction"] == pytest.approx(cfg["spray_s_per_mm2"] * area)
+    assert part["spray_time_s"]["prediction"] == pytest.approx(_spray_time(cfg, area))
     assert part["spray_time_s"]["expert"] == pytest.approx(
         Timing.per_pose(0.004).spray_time_s(expert)
     )
@@ -128,7 +135,7 @@ def _old_run(run_dir, old, *drop):
 
 
 def test_a_run_saved_before_timing_predicts_at_constant_speed(run_dir, box_root, tmp_path, capsys):
-    drop = ("seconds_per_pose", "spray_s_per_mm2", "sample_dt_s")
+    drop = ("seconds_per_pose", "spray_s_per_mm2", "spray_area_exponent", "sample_dt_s")
     old = _old_run(run_dir, tmp_path / "old-run", *drop)
     out = tmp_path / "pred"
     args = ["predict", "--checkpoint", str(old), "--mesh", str(_mesh(box_root)), "--out", str(out)]
@@ -142,7 +149,7 @@ def test_a_run_saved_before_timing_predicts_at_constant_speed(run_dir, box_root,
 def test_a_run_saved_before_part_scaling_keeps_its_fixed_time_per_pose(
     run_dir, box_root, tmp_path, capsys
 ):
-    old = _old_run(run_dir, tmp_path / "old-run", "spray_s_per_mm2")
+    old = _old_run(run_dir, tmp_path / "old-run", "spray_s_per_mm2", "spray_area_exponent")
     spp = json.loads((run_dir / "config.json").read_text())["seconds_per_pose"]
     out = tmp_path / "pred"
     args = ["predict", "--checkpoint", str(old), "--mesh", str(_mesh(box_root)), "--out", str(out)]
@@ -159,7 +166,7 @@ def _predict(run_dir, out, *source: str) -> dict:
     return json.loads((out / "prediction.json").read_text())
 
 
-def test_a_doubled_part_sprays_twice_as_long_and_a_cloud_keeps_the_fixed_rule(
+def test_a_doubled_part_sprays_2_to_the_p_as_long_and_a_cloud_keeps_the_fixed_rule(
     run_dir, box_root, tmp_path, capsys
 ):
     mesh = load_mesh(_mesh(box_root), check_scale=False)
@@ -168,7 +175,8 @@ def test_a_doubled_part_sprays_twice_as_long_and_a_cloud_keeps_the_fixed_rule(
     big.export(tmp_path / "big.obj")
     small = _predict(run_dir, tmp_path / "small", "--mesh", str(_mesh(box_root)))
     double = _predict(run_dir, tmp_path / "big", "--mesh", str(tmp_path / "big.obj"))
-    assert double["spray_time_s"] == pytest.approx(2.0 * small["spray_time_s"], rel=1e-6)
+    p = json.loads((run_dir / "config.json").read_text())["spray_area_exponent"]
+    assert double["spray_time_s"] == pytest.approx(2.0**p * small["spray_time_s"], rel=1e-6)
     capsys.readouterr()
     np.save(tmp_path / "cloud.npy", mesh.sample(3000))
     cloud = _predict(run_dir, tmp_path / "cloud", "--points", str(tmp_path / "cloud.npy"))

@@ -11,11 +11,11 @@ import pytest
 
 from paintnet.conventions import SAMPLE_DT_S
 from paintnet.io.layout import list_samples
-from paintnet.io.mesh import load_mesh
 from paintnet.io.trajectory import read_trajectory
 from paintnet.program import Timing
 from paintnet.train.config import TrainConfig, build_config
 from paintnet.train.loop import train
+from tests.helpers.spray_fit import slow_fit
 
 
 def _slow_seconds_per_pose(path, traj_points: int) -> float:
@@ -41,14 +41,11 @@ def test_run_stores_the_train_splits_mean_seconds_per_pose(box_root, tmp_path):
     assert saved.seconds_per_pose == pytest.approx(expected)
     assert saved.seconds_per_pose > SAMPLE_DT_S  # 120 recorded poses stand behind 50
     assert saved.program_timing() == Timing.per_pose(saved.seconds_per_pose)
-    # Σ spray seconds / Σ area over the same parts (boxes: area 2(ab + bc + ca))
-    spray = area = 0.0
-    for sp in list_samples(box_root, ["boxes"], "train"):
-        si = read_trajectory(sp.trajectory).stroke_index
-        spray += SAMPLE_DT_S * sum(1 for i in range(1, len(si)) if si[i] == si[i - 1])
-        a, b, c = np.ptp(load_mesh(sp.mesh, check_scale=False).vertices, axis=0)
-        area += 2.0 * (a * b + b * c + c * a)
-    assert saved.spray_s_per_mm2 == pytest.approx(spray / area)
+    # spray time against area, fitted on the same parts (tests/data/test_spray_time.py)
+    r, p = slow_fit(box_root)
+    assert saved.spray_s_per_mm2 == pytest.approx(r) and saved.spray_area_exponent == pytest.approx(
+        p
+    )
 
 
 def test_runs_without_seconds_per_pose_load_and_run_at_constant_speed(caplog):
