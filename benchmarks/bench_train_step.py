@@ -26,6 +26,7 @@ Usage::
 
     python benchmarks/bench_train_step.py                       # all configs, paper sizes
     python benchmarks/bench_train_step.py --configs naive,bf16 --batch 8 --steps 3
+    python benchmarks/bench_train_step.py --configs fp32,fp32-nnbn --preset cpu   # cpu preset
     BENCH_THREADS=1 python benchmarks/bench_train_step.py ...   # torch threads per worker
 
 Besides wall times it reports process CPU seconds (all threads): on a shared machine the wall
@@ -171,11 +172,22 @@ def _timed(fn, n, cpu=None):
     return times
 
 
-def worker(name: str, batch: int, points: int, k: int, lam: int, steps: int, warmup: int) -> dict:
+def worker(
+    name: str, batch: int, points: int, k: int, lam: int, steps: int, warmup: int, preset: str = ""
+) -> dict:
     torch.manual_seed(0)
+    model_cfg = ModelConfig(num_segments=k, lambda_points=lam)
+    if preset:  # that preset's model, points and batch size (the naive model stays paper-sized)
+        from paintnet.train.config import build_config
+
+        train_cfg = build_config(preset)
+        model_cfg = train_cfg.model
+        batch, points = train_cfg.batch_size, train_cfg.data.pc_points
+        k, lam = model_cfg.num_segments, model_cfg.lambda_points
     torch.set_num_threads(int(os.environ.get("BENCH_THREADS", torch.get_num_threads())))
     pts, gt, lengths = _data(batch, points, k, lam)
     result: dict = {"config": name, "batch": batch, "points": points, "k": k, "lam": lam}
+    result["preset"] = preset or None
     result["keep_freed_memory"] = name != "naive" and keep_freed_memory()
     bf16 = name.startswith("bf16")
     if name == "naive":
@@ -188,7 +200,7 @@ def worker(name: str, batch: int, points: int, k: int, lam: int, steps: int, war
         def one_part():
             return model(pts[:1])
     else:
-        cfg = ModelConfig(num_segments=k, lambda_points=lam)
+        cfg = model_cfg
         model = build_model(cfg, seed=0)
         opt = torch.optim.Adam(model.parameters(), lr=1e-3, fused=True)
         t = time.perf_counter()
@@ -279,6 +291,11 @@ def main() -> int:
     ap.add_argument("--lam", type=int, default=4)
     ap.add_argument("--steps", type=int, default=3)
     ap.add_argument("--warmup", type=int, default=1)
+    ap.add_argument(
+        "--preset",
+        default="",
+        help="a train preset's model, points and batch size instead of the paper configuration",
+    )
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--json", default=None, help="also write all results to this JSON file")
     ap.add_argument(
@@ -290,7 +307,14 @@ def main() -> int:
         return 0
     if args.worker:
         res = worker(
-            args.worker, args.batch, args.points, args.k, args.lam, args.steps, args.warmup
+            args.worker,
+            args.batch,
+            args.points,
+            args.k,
+            args.lam,
+            args.steps,
+            args.warmup,
+            args.preset,
         )
         print("RESULT " + json.dumps(res))
         return 0
@@ -299,7 +323,7 @@ def main() -> int:
         if name not in ALL_CONFIGS:
             raise SystemExit(f"unknown config {name!r}; choose from {ALL_CONFIGS}")
         cmd = [sys.executable, __file__, "--worker", name]
-        for opt in ("batch", "points", "k", "lam", "steps", "warmup"):
+        for opt in ("batch", "points", "k", "lam", "steps", "warmup", "preset"):
             cmd += [f"--{opt}", str(getattr(args, opt))]
         load = os.getloadavg()[0]
         env = dict(os.environ)
