@@ -203,6 +203,25 @@ def _zero_grad(shift: tuple | None) -> torch.Tensor | None:
     return None if shift is None else torch.zeros(shift[0], dtype=shift[1])
 
 
+def _save(ctx, x, shift, consts: tuple, mean: np.ndarray, var: np.ndarray) -> tuple:
+    """Keep what both backwards need; the batch moments leave as non-differentiable outputs."""
+    ctx.save_for_backward(x)
+    ctx.shift_shape = None if shift is None else (shift.shape, shift.dtype)
+    ctx.consts = consts
+    mean_t, var_t = torch.from_numpy(mean), torch.from_numpy(var)
+    ctx.mark_non_differentiable(mean_t, var_t)
+    return mean_t, var_t
+
+
+def _input_grad_coefs(w64, rstd, sum_g, sum_gx, n: int):
+    """BatchNorm's input gradient is ``ka·g + kb·(x − μ) + kc`` per column (before the ReLU
+    mask or the max routing): the float64 coefficients, rounded once to float32."""
+    a64 = w64 * rstd
+    kb = (-a64 * rstd * rstd * sum_gx / n).astype(np.float32)
+    kc = (-a64 * sum_g / n).astype(np.float32)
+    return a64.astype(np.float32), kb, kc
+
+
 class _BatchNormAct(torch.autograd.Function):
     """``(x, γ, β) → (act(BN(x)), batch mean, batch biased variance)``; the last two carry no
     gradient and feed the running-stat update."""
@@ -213,13 +232,8 @@ class _BatchNormAct(torch.autograd.Function):
         mean, var, rstd, w64, a, b = _normalisation(xn, weight, bias, eps)
         y = torch.empty_like(x)
         _run_parallel(_affine_kernel, xn, a, b, relu, _chunk_rows(x.shape[1]), y.numpy())
-        ctx.save_for_backward(x)
-        ctx.shift_shape = None if shift is None else (shift.shape, shift.dtype)
         ctx.relu = relu
-        ctx.consts = (a, b, mean, rstd, w64)
-        mean_t, var_t = torch.from_numpy(mean), torch.from_numpy(var)
-        ctx.mark_non_differentiable(mean_t, var_t)
-        return y, mean_t, var_t
+        return (y, *_save(ctx, x, shift, (a, b, mean, rstd, w64), mean, var))
 
     @staticmethod
     @torch.autograd.function.once_differentiable
@@ -237,10 +251,7 @@ class _BatchNormAct(torch.autograd.Function):
         sum_g, sum_gx = part[:, 0].sum(0), part[:, 1].sum(0)
         dx = None
         if ctx.needs_input_grad[0]:
-            a64 = w64 * rstd
-            ka = a.astype(np.float32)
-            kb = (-a64 * rstd * rstd * sum_gx / n).astype(np.float32)
-            kc = (-a64 * sum_g / n).astype(np.float32)
+            ka, kb, kc = _input_grad_coefs(w64, rstd, sum_g, sum_gx, n)  # ka equals a
             dx = torch.empty_like(x)
             _run_parallel(
                 _grad_input_kernel, g, xn, a, b, mu, ka, kb, kc, ctx.relu, rows, dx.numpy()
@@ -269,12 +280,7 @@ class _BatchNormMax(torch.autograd.Function):
         sel = np.empty((groups, c), np.float32)
         y = torch.empty((groups, c), dtype=x.dtype)
         _run_parallel(_select_kernel, xn, a, b, idx, sel, y.numpy())
-        ctx.save_for_backward(x)
-        ctx.shift_shape = None if shift is None else (shift.shape, shift.dtype)
-        ctx.consts = (idx, sel, mean, rstd, w64)
-        mean_t, var_t = torch.from_numpy(mean), torch.from_numpy(var)
-        ctx.mark_non_differentiable(mean_t, var_t)
-        return y, mean_t, var_t
+        return (y, *_save(ctx, x, shift, (idx, sel, mean, rstd, w64), mean, var))
 
     @staticmethod
     @torch.autograd.function.once_differentiable
@@ -288,10 +294,7 @@ class _BatchNormMax(torch.autograd.Function):
         sum_gx = (g64 * (sel - mean)).sum(0)
         dx = None
         if ctx.needs_input_grad[0]:
-            a64 = w64 * rstd
-            ka = a64.astype(np.float32)
-            kb = (-a64 * rstd * rstd * sum_gx / n).astype(np.float32)
-            kc = (-a64 * sum_g / n).astype(np.float32)
+            ka, kb, kc = _input_grad_coefs(w64, rstd, sum_g, sum_gx, n)
             dx = torch.empty_like(x)
             mu = mean.astype(np.float32)
             _run_parallel(
