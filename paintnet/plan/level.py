@@ -68,16 +68,11 @@ class LevelStats:
 def film_cv(film: np.ndarray, areas: np.ndarray, counted: np.ndarray | None = None) -> float:
     """Area-weighted std / mean of the film over the painted (``> 0``) counted vertices, as the
     simulator's ``film_cv`` (:func:`paintnet.sim.coverage.film_metrics`)."""
-    from paintnet.sim.coverage import ZERO_UM
+    from paintnet.sim.coverage import film_cv as sim_film_cv
 
-    p = film > ZERO_UM
-    if counted is not None:
-        p &= counted
-    a = areas[p]
-    if a.sum() <= 0:
-        return math.nan
-    m = float((a * film[p]).sum() / a.sum())
-    return math.sqrt(float((a * (film[p] - m) ** 2).sum() / a.sum())) / m if m > 0 else math.nan
+    if counted is None:
+        return sim_film_cv(film, areas)
+    return sim_film_cv(film[counted], areas[counted])
 
 
 class LevelObjective:

@@ -98,6 +98,24 @@ def paint_coverage(
     return out
 
 
+def _painted_mean_cv(t: np.ndarray, a: np.ndarray) -> tuple[float, float]:
+    """Area-weighted mean and std / mean of the film over the painted (``> ZERO_UM``) vertices;
+    NaN where nothing is painted."""
+    painted = t > ZERO_UM
+    ap = a[painted].sum()
+    if not ap > 0:
+        return math.nan, math.nan
+    mean = float((t[painted] * a[painted]).sum() / ap)
+    var = float((a[painted] * (t[painted] - mean) ** 2).sum() / ap)
+    return mean, (math.sqrt(var) / mean if mean > 0 else math.nan)
+
+
+def film_cv(film_um: np.ndarray, vertex_areas: np.ndarray) -> float:
+    """The ``film_cv`` of :func:`film_metrics` alone (the plan's levelling minimises it)."""
+    t = np.asarray(film_um, dtype=np.float64)
+    return _painted_mean_cv(t, np.asarray(vertex_areas, dtype=np.float64))[1]
+
+
 def film_metrics(
     film_um: np.ndarray,
     vertex_areas: np.ndarray,
@@ -111,12 +129,7 @@ def film_metrics(
     painted = t > ZERO_UM
     ap = a[painted].sum()
     deposited = float((t * a).sum())
-    if ap > 0:
-        mean = float((t[painted] * a[painted]).sum() / ap)
-        var = float((a[painted] * (t[painted] - mean) ** 2).sum() / ap)
-        cv = math.sqrt(var) / mean if mean > 0 else math.nan
-    else:
-        mean = cv = math.nan
+    mean, cv = _painted_mean_cv(t, a)
     over = (
         100.0 * min(1.0, max(0.0, 1.0 - deposited / emitted_um_mm2))
         if emitted_um_mm2 > 0
