@@ -5,15 +5,16 @@ The plane-slicer baseline (:mod:`paintnet.planners.slicing`) keeps only surface 
 of a window — paintable, since a gun fits at standoff — are never painted. Completion needs
 passes exactly there, so this module slices the region's own vertices instead of the mesh:
 
-1. region vertices are grouped by facing (nearest of 26 directions of the part's principal
-   frame: faces, edges, corners of a cube, ≤ 27° from any normal), then into connected patches
-   of the surface;
+1. the faces touching the region are grouped by facing (nearest of 26 directions of the part's
+   principal frame: faces, edges, corners of a cube, ≤ 27° from any normal), then into
+   connected patches of the surface; a patch's vertices carry the normal of its own faces, so
+   a vertex on a sharp edge is in the patch of each face meeting there;
 2. each patch gets a travel direction (the hint, e.g. the learned strokes' dominant direction
    there, else the patch's longest extent) and is cut into bands ``spacing_mm`` apart across it,
    centred like the raster's planes (``offset`` shifts them by a share of the spacing);
 3. along each band, one deposit point per ``step_mm`` cell: the cell's vertex nearest the band's
    centre line, so every point lies on the part; the spray direction is the smoothed inward
-   vertex normal, or the hint's ``aim`` there (the learned strokes' tilt, within the refine
+   patch normal, or the hint's ``aim`` there (the learned strokes' tilt, within the refine
    stage's cone); gaps longer than ``join_gap_mm`` split the pass;
 4. passes run on ``extend_mm`` past their ends (full film at the patch's borders); a pose whose
    nozzle segment (standoff) is blocked — or, with a :class:`~paintnet.plan.clearance.PoseCheck`,
@@ -39,6 +40,10 @@ from paintnet.plan.clearance import PoseCheck
 from paintnet.plan.refine import nozzle_clear, split_runs
 from paintnet.planners.slicing import plane_offsets
 
+CREASE_DEG = 30.0
+"""Faces whose normals are more than this apart meet at a sharp edge (:func:`patches`): the
+refine stage's tilt cone, so a gun along the edge's blended normal would be outside it."""
+
 TravelHint = Callable[[np.ndarray, np.ndarray], np.ndarray | None]
 """``hint(patch_points (n, 3), patch_normal (3,)) -> unit travel direction or None``. A hint may
 also have ``aim(points (n, 3), inward (n, 3)) -> (n, 3)`` spray directions (the learned tilt;
@@ -52,8 +57,79 @@ def facing_directions(axes: np.ndarray) -> np.ndarray:
     return local @ np.asarray(axes)
 
 
-def patches(surface, mask: np.ndarray, axes: np.ndarray) -> list[np.ndarray]:
-    """Vertex index sets of the masked surface, grouped by facing and connectivity."""
+def face_normals_angles(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit normals ``(F, 3)`` (the winding's) and corner angles ``(F, 3)`` of ``faces``: the
+    weights of the simulator's angle-weighted vertex normals
+    (:func:`paintnet.sim.surface.areas_and_normals`)."""
+    tri = vertices[faces]
+    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    length = np.linalg.norm(cross, axis=1)
+    angles = np.zeros(faces.shape)
+    for c in range(3):
+        e1, e2 = tri[:, (c + 1) % 3] - tri[:, c], tri[:, (c + 2) % 3] - tri[:, c]
+        den = np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1)
+        cos = np.einsum("ij,ij->i", e1, e2) / np.where(den > 0, den, 1.0)
+        angles[:, c] = np.arccos(np.clip(cos, -1.0, 1.0))
+    return cross / np.where(length > 0, length, 1.0)[:, None], angles
+
+
+def patches(surface, mask: np.ndarray, axes: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``(vertex indices, their unit normals in the patch)`` of the masked surface's patches.
+
+    *Faces* touching the mask are grouped by facing (nearest of the 26 directions) and edge
+    connectivity; a patch holds its faces' masked vertices, each with the angle-weighted mean
+    normal of the patch's faces around it (as the simulator's vertex normals, over the patch).
+    A vertex on a sharp edge thus belongs to the patch of each face that meets there and is
+    sprayed along that face's normal. Grouped by their own normals instead, the vertices of a
+    convex 90° edge (normal blended 45° between the faces) formed a one-vertex-wide patch whose
+    pass sprayed both faces 45° off their normals — outside the tilt cone, unlike any expert
+    (half of window 0009's plan→expert PCD, docs/PLANNING.md). A *concave* sharp edge (an
+    inside corner: a shelf cell's floor and back panel) keeps that patch as well: its 45° pass
+    is the one whose nozzle stands clear of both faces (every face's own pass near the corner
+    has its nozzle beside the other face, tilted away by the clearance), so without it shelf
+    0010's film CV went from 0.144 to 0.328 (no sketch).
+    """
+    f = surface.faces
+    n_v = surface.num_vertices
+    sel = np.flatnonzero(mask[f].any(axis=1))
+    if len(sel) == 0:
+        return []
+    fs = f[sel]
+    fn, angles = face_normals_angles(surface.vertices, fs)
+    bins = np.argmax(fn @ facing_directions(axes).T, axis=1)
+    # faces sharing an edge (consecutive in the sorted edge list)
+    e = np.sort(np.concatenate([fs[:, [0, 1]], fs[:, [1, 2]], fs[:, [2, 0]]]), axis=1)
+    owner = np.tile(np.arange(len(sel)), 3)
+    key = e[:, 0].astype(np.int64) * n_v + e[:, 1]
+    order = np.argsort(key, kind="stable")
+    same = key[order[1:]] == key[order[:-1]]
+    a, b = owner[order[:-1]][same], owner[order[1:]][same]
+    # concave sharp edges: the faces' normals > CREASE_DEG apart, b's centre above a's plane
+    centre = surface.vertices[fs].mean(axis=1)
+    sharp = np.einsum("ij,ij->i", fn[a], fn[b]) < math.cos(math.radians(CREASE_DEG))
+    concave = sharp & (np.einsum("ij,ij->i", centre[b] - centre[a], fn[a]) > 1e-6)
+    inside = np.zeros(n_v, dtype=bool)
+    inside[e[order[:-1]][same][concave].ravel()] = True
+    keep = bins[a] == bins[b]
+    a, b = a[keep], b[keep]
+    g = sparse.coo_matrix((np.ones(len(a)), (a, b)), shape=(len(sel), len(sel)))
+    _, comp = connected_components(g, directed=False)
+    # (patch, vertex) pairs with the angle-weighted normals of the patch's faces there
+    pv = comp.repeat(3).astype(np.int64) * n_v + fs.ravel()
+    uniq, inv = np.unique(pv, return_inverse=True)
+    w = fn.repeat(3, axis=0) * angles.ravel()[:, None]
+    nrm = np.stack([np.bincount(inv, weights=w[:, i], minlength=len(uniq)) for i in range(3)], 1)
+    pid, vid = uniq // n_v, uniq % n_v
+    ok = mask[vid]
+    pid, vid, nrm = pid[ok], vid[ok], unit_rows(nrm[ok])
+    bounds = np.flatnonzero(np.diff(pid)) + 1
+    out = list(zip(np.split(vid, bounds), np.split(nrm, bounds), strict=True))
+    return out + [(p, surface.normals[p]) for p in vertex_patches(surface, mask & inside, axes)]
+
+
+def vertex_patches(surface, mask: np.ndarray, axes: np.ndarray) -> list[np.ndarray]:
+    """Vertex index sets of the masked vertices, grouped by the facing of their own (blended)
+    normals and by connectivity: the patches of the concave edges in :func:`patches`."""
     idx = np.flatnonzero(mask)
     if len(idx) == 0:
         return []
@@ -117,14 +193,16 @@ def band_passes(
     join_gap_mm: float = 40.0,
     extend_mm: float = 0.0,
     check: PoseCheck | None = None,
+    normals: np.ndarray | None = None,
 ) -> list[np.ndarray]:
     """The passes (``(n, 6)`` poses) of one patch (module docstring).
 
     ``check``: poses keep the nozzle clear of the part too (:mod:`paintnet.plan.clearance`);
-    None: only the standoff segment is checked.
+    None: only the standoff segment is checked. ``normals``: the patch's unit normals at its
+    vertices (:func:`patches`); None: the surface's vertex normals.
     """
     pts = surface.vertices[patch]
-    nrm = surface.normals[patch]
+    nrm = surface.normals[patch] if normals is None else np.asarray(normals)
     areas = surface.vertex_areas[patch]
     nbar, travel, cut = _patch_frame(pts, nrm, areas, hint)
     aim: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = getattr(hint, "aim", None)
@@ -187,10 +265,10 @@ def region_passes(
 ) -> list[np.ndarray]:
     """Passes over every patch of ``mask`` (a ``(V,)`` bool over evaluation vertices)."""
     out: list[np.ndarray] = []
-    for patch in patches(surface, mask, axes):
+    for patch, normals in patches(surface, mask, axes):
         if len(patch) >= min_vertices:
             out += band_passes(
                 surface, patch, spacing_mm, step_mm, standoff_mm, hint, offset,
-                extend_mm=extend_mm, check=check,
+                extend_mm=extend_mm, check=check, normals=normals,
             )  # fmt: skip
     return out

@@ -105,7 +105,12 @@ class SketchHint:
 
     Built from the refined sketch's poses (deposit points, unit tangents, spray directions).
     Only poses within ``radius_mm`` that spray roughly into the surface there (within 45° of its
-    inward normal) count, so strokes on other faces do not steer a patch.
+    inward normal) count, so strokes on other faces do not steer a patch. ``learned`` marks the
+    poses whose direction is the network's own (:func:`paintnet.plan.refine.refine_program`);
+    only those give the tilt: a pose the refine stage pulled to the edge of the cone (one aimed
+    at another face, e.g. a window's reveal, that snapped onto the frame's face) carries the
+    cone's limit, not a learned tilt (window 0009: a 30° tilt on the frame face beside the
+    reveal, docs/PLANNING.md).
     """
 
     def __init__(
@@ -116,11 +121,15 @@ class SketchHint:
         radius_mm: float,
         max_tilt_deg: float,
         min_samples: int = 5,
+        learned: np.ndarray | None = None,
     ):
         from scipy.spatial import cKDTree
 
         self.P, self.T, self.D = points, tangents, dirs
         self.tree = cKDTree(points)
+        mask = np.ones(len(points), dtype=bool) if learned is None else np.asarray(learned)
+        self.D_aim = dirs[mask]
+        self.aim_tree = cKDTree(points[mask]) if mask.any() else None
         self.radius_mm = radius_mm
         self.max_tilt = math.radians(max_tilt_deg)
         self.min_samples = min_samples
@@ -151,10 +160,12 @@ class SketchHint:
         from paintnet.plan.refine import limit_tilt
 
         out = np.array(inward, dtype=np.float64, copy=True)
-        for i, nb in enumerate(self.tree.query_ball_point(points, self.radius_mm)):
+        if self.aim_tree is None:
+            return out
+        for i, nb in enumerate(self.aim_tree.query_ball_point(points, self.radius_mm)):
             if len(nb) < self.min_samples:
                 continue
-            d = self.D[nb]
+            d = self.D_aim[nb]
             d = d[d @ inward[i] > self._cos45]
             if len(d) >= self.min_samples:
                 out[i] = d.mean(axis=0)
@@ -162,21 +173,30 @@ class SketchHint:
 
 
 def travel_hint(
-    program: Program, radius_mm: float, max_tilt_deg: float = 30.0, min_samples: int = 5
+    program: Program,
+    radius_mm: float,
+    max_tilt_deg: float = 30.0,
+    min_samples: int = 5,
+    learned: np.ndarray | None = None,
 ) -> SketchHint | None:
-    """The :class:`SketchHint` of a program's strokes (None for a program without strokes)."""
-    pts, tans, dirs = [], [], []
+    """The :class:`SketchHint` of a program's strokes (None for a program without strokes);
+    ``learned``: ``(P,)`` bool per pose, the poses whose direction may give the tilt."""
+    pts, tans, dirs, keep = [], [], [], []
+    mask = np.ones(program.num_poses, dtype=bool) if learned is None else np.asarray(learned)
+    start = 0
     for s in program.strokes():
-        if len(s) < 2:
-            continue
-        pts.append(s[:, :3])
-        tans.append(unit_rows(np.gradient(s[:, :3], axis=0)))
-        dirs.append(unit_rows(s[:, 3:]))
+        stop = start + len(s)
+        if len(s) >= 2:
+            pts.append(s[:, :3])
+            tans.append(unit_rows(np.gradient(s[:, :3], axis=0)))
+            dirs.append(unit_rows(s[:, 3:]))
+            keep.append(mask[start:stop])
+        start = stop
     if not pts:
         return None
     return SketchHint(
         np.concatenate(pts), np.concatenate(tans), np.concatenate(dirs), radius_mm,
-        max_tilt_deg, min_samples,
+        max_tilt_deg, min_samples, np.concatenate(keep),
     )  # fmt: skip
 
 
@@ -258,7 +278,7 @@ def plan_part(
 
     # 2. surface-true strokes
     if cfg.do_refine and sketch.num_strokes:
-        refined, rstats = refine_program(
+        refined, rstats, learned = refine_program(
             sketch, mesh, surface, paintable, params.standoff_mm, cfg.refine, forbidden, check
         )
         info["refine"] = rstats
@@ -267,7 +287,7 @@ def plan_part(
             f"strokes ({rstats['dropped']} of {rstats['poses_in']} poses dropped)"
         )
     else:
-        refined = sketch
+        refined, learned = sketch, None
     lap("refine")
 
     # 3. completion and speeds
@@ -275,7 +295,7 @@ def plan_part(
     operator = FilmOperator(surface, params)
     ccfg = cfg.complete if cfg.do_complete else replace(cfg.complete, rounds=0)
     hint = (
-        travel_hint(refined, params.footprint_radius_mm, cfg.refine.max_tilt_deg)
+        travel_hint(refined, params.footprint_radius_mm, cfg.refine.max_tilt_deg, learned=learned)
         if refined.num_strokes
         else None
     )

@@ -194,8 +194,10 @@ def refine_program(
     cfg: RefineConfig | None = None,
     forbidden: Callable[[np.ndarray], np.ndarray] | None = None,
     check: PoseCheck | None = None,
-) -> tuple[Program, dict]:
-    """Surface-true strokes from a joined sketch (module docstring); returns program + counts.
+) -> tuple[Program, dict, np.ndarray]:
+    """Surface-true strokes from a joined sketch (module docstring): the program, counts, and
+    ``(P,)`` bool per pose of the program: its direction is the learned one (within the tilt
+    cone and clear as predicted), not pulled to the cone's edge or replaced by a fallback.
 
     ``forbidden(points) -> bool`` marks deposit points no pass may aim at (keep-out zones).
     ``check``: the nozzle's clearance from the part as well (:mod:`paintnet.plan.clearance`);
@@ -209,6 +211,7 @@ def refine_program(
     tree = cKDTree(surface.vertices[idx]) if len(idx) else None
     max_tilt = math.radians(cfg.max_tilt_deg)
     pieces: list[np.ndarray] = []
+    learned_parts: list[np.ndarray] = []
     ids: list[int] = []
     stats = {"poses_in": 0, "by_ray": 0, "by_nearest": 0, "dropped": 0, "tilt_limited": 0}
     for sid, stroke in zip(sketch.stroke_ids.tolist(), sketch.strokes(), strict=True):
@@ -219,11 +222,9 @@ def refine_program(
         )  # fmt: skip
         inward = -snap.normals
         d = limit_tilt(s[:, 3:], np.where(snap.ok[:, None], inward, s[:, 3:]), max_tilt)
-        stats["tilt_limited"] += int(
-            (
-                snap.ok & (np.einsum("ij,ij->i", unit_rows(s[:, 3:]), inward) < math.cos(max_tilt))
-            ).sum()
-        )
+        in_cone = np.einsum("ij,ij->i", unit_rows(s[:, 3:]), inward) >= math.cos(max_tilt)
+        stats["tilt_limited"] += int((snap.ok & ~in_cone).sum())
+        d_learned = d.copy()
         if check is None:
             clear = snap.ok & nozzle_clear(surface.occluder, snap.points, d, standoff_mm)
             retry = snap.ok & ~clear
@@ -237,6 +238,7 @@ def refine_program(
             clear = np.zeros(len(s), dtype=bool)
             d[on], clear[on] = check.first_clear(snap.points[on], d[on], [inward[on]], inward[on])
         keep = clear
+        learned = in_cone & np.all(d == d_learned, axis=1)  # no fallback direction
         if forbidden is not None and keep.any():
             keep = keep & ~forbidden(snap.points)
         stats["by_ray"] += int((keep & snap.by_ray).sum())
@@ -251,7 +253,10 @@ def refine_program(
             length = float(np.linalg.norm(np.diff(piece[:, :3], axis=0), axis=1).sum())
             if length >= cfg.min_length_mm:
                 pieces.append(piece)
+                learned_parts.append(learned[run])
                 ids.append(int(sid))
     stats["strokes_in"] = sketch.num_strokes
     stats["strokes_out"] = len(pieces)
-    return Program.from_strokes(pieces, ids), stats
+    learned_all = np.concatenate(learned_parts) if learned_parts else np.zeros(0, dtype=bool)
+    stats["learned_direction_poses"] = int(learned_all.sum())
+    return Program.from_strokes(pieces, ids), stats, learned_all

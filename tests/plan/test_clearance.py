@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import trimesh
 
+from paintnet.program import Program
 from paintnet.sim import SprayParams, prepare_surface
 
 
@@ -133,11 +134,25 @@ def test_plan_keeps_every_nozzle_clear_of_a_shelf_cell():
     assert _nozzle_distance(mesh, _plan(mesh, 0.0).program).min() < 10.0
 
 
-def test_a_convex_part_plans_as_without_the_clearance(rng):
-    from tests.plan.test_plan import _noisy_sketch
+def _top_face_sketch(rng):
+    """Five nearly straight strokes 5-15 mm above the +z face of the box, 70 mm apart, spraying
+    nearly straight down: as good as added passes there, so the programme keeps them."""
+    strokes = []
+    for k in range(5):
+        x = np.linspace(-250, 250, 30)
+        y = np.full_like(x, -140 + 70 * k) + rng.normal(0, 3, len(x))
+        z = 120 + rng.uniform(5, 15, len(x))
+        d = np.stack(
+            [rng.normal(0, 0.05, len(x)), rng.normal(0, 0.05, len(x)), -np.ones(len(x))], 1
+        )
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        strokes.append(np.concatenate([np.stack([x, y, z], 1), d], 1))
+    return Program.from_strokes(strokes)
 
+
+def test_a_convex_part_plans_as_without_the_clearance(rng):
     box = trimesh.creation.box((500.0, 360.0, 240.0))
-    sketch = _noisy_sketch(rng)
+    sketch = _top_face_sketch(rng)
     on, off = _plan(box, 60.0, sketch), _plan(box, 0.0, sketch)
     assert on.info["strokes"]["kept_from_sketch"] >= 1
     np.testing.assert_array_equal(on.program.poses, off.program.poses)

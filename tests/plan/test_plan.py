@@ -71,7 +71,9 @@ def test_refine_puts_poses_on_the_part_with_a_clear_nozzle(box, surface, rng):
     paintable = paintable_mask(surface, params.standoff_mm)
     sketch = _noisy_sketch(rng)
     cfg = RefineConfig()
-    refined, stats = refine_program(sketch, box, surface, paintable, params.standoff_mm, cfg)
+    refined, stats, learned = refine_program(
+        sketch, box, surface, paintable, params.standoff_mm, cfg
+    )
     assert refined.num_strokes >= 1 and stats["poses_in"] > 0
     p, d = refined.poses[:, :3], refined.poses[:, 3:]
     _, dist, _ = trimesh.proximity.closest_point(box, p)
