@@ -57,6 +57,32 @@ def builtin_robots() -> list[str]:
     return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".json"))
 
 
+def builtin_table(name: str = DEFAULT_ROBOT) -> dict[str, Any]:
+    """The DH table of a built-in robot (the JSON's dict form)."""
+    if name not in builtin_robots():
+        raise InputError(f"unknown built-in robot {name!r}: one of {', '.join(builtin_robots())}")
+    text = (resources.files("paintnet.robot") / "data" / f"{name}.json").read_text("utf-8")
+    return dict(json.loads(text))
+
+
+def dh_last_link(table: dict[str, Any]) -> tuple[np.ndarray, float]:
+    """The last link of a DH table without Pinocchio: the last joint's origin (the wrist end of
+    the link the gun is mounted on) in the flange frame (mm), and the link's collision radius.
+
+    The same placement :func:`robot_from_dh` gives Pinocchio, inverted as
+    :class:`RobotModel` does; the synthetic experts (:mod:`paintnet.synth.clearance`) keep the
+    straight gun and this link clear of the part without the ``robot`` extra.
+    """
+    j = table["joints"][-1]
+    off, alpha = math.radians(float(j.get("offset_deg", 0.0))), math.radians(float(j["alpha_deg"]))
+    co, so, ca, sa = math.cos(off), math.sin(off), math.cos(alpha), math.sin(alpha)
+    rz = np.array([[co, -so, 0.0], [so, co, 0.0], [0.0, 0.0, 1.0]])
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, ca, -sa], [0.0, sa, ca]])
+    t = rz @ np.array([float(j["a_mm"]), 0.0, float(j["d_mm"])])
+    radius = float(j.get("radius_mm", DEFAULT_LINK_RADIUS_MM))
+    return -(rz @ rx).T @ t, radius
+
+
 def _pin():
     try:
         import pinocchio as pin
@@ -335,10 +361,7 @@ def load_robot(
         raise InputError(f"--track-mm must be a positive length in mm, got {track_mm}")
     text = str(spec)
     if text in builtin_robots():
-        table = json.loads(
-            (resources.files("paintnet.robot") / "data" / f"{text}.json").read_text("utf-8")
-        )
-        return robot_from_dh(table, gun, track_mm, text)
+        return robot_from_dh(builtin_table(text), gun, track_mm, text)
     path = Path(text)
     if path.suffix.lower() == ".urdf":
         return load_urdf(path, gun, track_mm)

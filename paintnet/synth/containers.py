@@ -13,6 +13,13 @@ per height station on the inner walls (gun leaning down into the bin), one aroun
 loop per station on the outer walls, one around the rounded bottom edge and a raster under the
 bottom. Loops follow the wall
 pattern with the gun on the nominal wall normal, as a programmer would not chase every rib.
+
+Every pose is one a real gun can be at (:mod:`paintnet.synth.clearance`: the straight 300 mm
+gun and the arm's last link clear of the part): an inner-wall loop pose leans down by at least
+the drawn 10–30°, and further where the gun would otherwise reach the opposite wall, by the
+least angle that gets it out over the rim (:mod:`paintnet.synth.aim`; in a narrow deep bin up
+to ~60° near the floor); the floor spiral's outer rounds lean in from the walls. Poses that
+would need more than 70° from the normal are left out (none in the bins measured).
 """
 
 from __future__ import annotations
@@ -20,6 +27,9 @@ from __future__ import annotations
 import numpy as np
 
 from paintnet.conventions import PASS_SPACING_MM
+from paintnet.geometry.poses import unit_rows
+from paintnet.synth.aim import clear_tilts, densify, tilted_dirs
+from paintnet.synth.clearance import ToolClearance
 from paintnet.synth.meshes import loft_rings
 from paintnet.synth.part import SynthPart, spacing, uniform
 from paintnet.synth.paths import Waypoints, pass_offsets, tilted
@@ -181,8 +191,23 @@ def stations(bn: Bin, inner: bool, s: float) -> np.ndarray:
     return z_lo + pass_offsets(slant, s) * np.cos(bn.alpha)
 
 
-def loops(bn: Bin, inner: bool, s: float, tilt: float) -> list[Waypoints]:
-    """One closed loop per height station on the inner (top down) or outer wall."""
+def aimed(ring: np.ndarray, n_out: np.ndarray, tilt: float, clearance: ToolClearance) -> Waypoints:
+    """An inner-wall loop through ``ring`` with each pose leaning down from the wall's normal
+    ``n_out`` by the least angle >= ``tilt`` that gets the gun out over the rim (in a narrow
+    deep bin up to 70° near the floor); poses no such angle clears are left out."""
+    p, into = densify(ring, n_out)
+    down = unit_rows(-EZ - np.sum(-EZ * into, axis=1, keepdims=True) * into)
+    t = clear_tilts(clearance, p, into, down, tilt)
+    keep = np.isfinite(t)
+    return Waypoints.new().add(p[keep], tilted_dirs(into[keep], down[keep], t[keep]))
+
+
+def loops(
+    bn: Bin, inner: bool, s: float, tilt: float, clearance: ToolClearance | None = None
+) -> list[Waypoints]:
+    """One closed loop per height station on the inner (top down) or outer wall. The inner
+    ones lean down by ``tilt``; with a ``clearance``, by as much more as the gun needs
+    (:func:`aimed`)."""
     z_lo, w_pat = wall_range(bn, inner)
     ca, sa = np.cos(bn.alpha), np.sin(bn.alpha)
     # Nominal outward normal of the wall (the outer wall leans out: its normal points down a bit).
@@ -200,23 +225,34 @@ def loops(bn: Bin, inner: bool, s: float, tilt: float) -> list[Waypoints]:
             dirs = -n_out
         m = len(ring) // 12
         idx = np.concatenate([np.arange(len(ring)), np.arange(m + 1)])  # close, overlap the seam
+        if inner and clearance is not None:
+            out.append(aimed(ring[idx], n_out[idx], tilt, clearance))
+            continue
         out.append(Waypoints.new().add(ring[idx], dirs[idx]))
     return out
 
 
-def floor_spiral(bn: Bin, s: float) -> Waypoints:
-    """Concentric offsets of the floor outline, joined into one inward spiral, gun straight down."""
+def floor_spiral(bn: Bin, s: float, clearance: ToolClearance | None = None) -> Waypoints:
+    """Concentric offsets of the floor outline, joined into one inward spiral, gun straight
+    down; with a ``clearance``, leaning in from the walls where the gun would touch them (the
+    outer rounds of a narrow bin)."""
     ie, _ = bn.fillet(float(bn.e_in(bn.tf)), bn.tf, bn.r_in)
     e = ie[0] - s / 2
-    wp = Waypoints.new()
+    pts, out = [], []
     while min(bn.a, bn.b) + e > s / 2:
-        p, _ = outline(bn.a + e, bn.b + e, max(bn.rc + e, 0.0), 80.0)
-        p = np.vstack([p, p[:1]])
-        wp.add(np.concatenate([p, np.full((len(p), 1), bn.tf)], axis=1), -EZ)
+        p, n = outline(bn.a + e, bn.b + e, max(bn.rc + e, 0.0), 80.0)
+        pts.append(np.concatenate([np.vstack([p, p[:1]]), np.full((len(p) + 1, 1), bn.tf)], 1))
+        out.append(np.concatenate([np.vstack([n, n[:1]]), np.zeros((len(n) + 1, 1))], 1))
         e -= s
     half = max(bn.a - bn.b, 0.0)
-    wp.add(np.array([[half, 0.0, bn.tf], [-half, 0.0, bn.tf]]), -EZ)
-    return wp
+    pts.append(np.array([[half, 0.0, bn.tf], [-half, 0.0, bn.tf]]))
+    out.append(np.array([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0]]))
+    if clearance is None:
+        return Waypoints.new().add(np.concatenate(pts), -EZ)
+    p, toward = densify(np.concatenate(pts), np.concatenate(out))  # toward: outwards
+    tilt = clear_tilts(clearance, p, np.broadcast_to(-EZ, p.shape), toward, 0.0)
+    keep = np.isfinite(tilt)
+    return Waypoints.new().add(p[keep], tilted_dirs(-EZ, toward[keep], tilt[keep]))
 
 
 def bottom_edge_loop(bn: Bin) -> Waypoints:
@@ -259,7 +295,9 @@ def build(rng: np.random.Generator) -> SynthPart:
         if STROKE_RANGE[0] <= 4 + len(inner) + len(outer) <= STROKE_RANGE[1]:
             break
     mesh = build_mesh(bn, stations(bn, False, s), stations(bn, True, s))
-    strokes = [floor_spiral(bn, s), *inner]
+    clearance = ToolClearance(mesh)
+    inner = loops(bn, True, s, tilt, clearance)
+    strokes = [floor_spiral(bn, s, clearance), *inner]
     rim = bn.ring(
         float(bn.e_out(bn.height) + bn.e_in(bn.height)) / 2,
         bn.height,

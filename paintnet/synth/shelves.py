@@ -11,9 +11,18 @@ Expert strokes:
   panels' front edges), and per row with dividers one stroke snaking over the dividers' front
   edges;
 * one stroke per cell, reached through the open front: loops around the cell (floor, side
-  wall, ceiling, side wall) at depth stations from the front to the back, the gun tilted 20–35°
-  towards the back and swung into the inner edges, then a raster of the cell's back panel (a
-  stroke of its own in cells larger than 0.12 m²).
+  wall, ceiling, side wall) at depth stations from the front to the back, the gun tilted at
+  least 20–35° (drawn per part) towards the back and swung into the inner edges, then a raster
+  of the cell's back panel (a stroke of its own in cells larger than 0.12 m²).
+
+Every pose is one a real gun can be at (:mod:`paintnet.synth.clearance`: the straight 300 mm
+gun and the arm's last link, behind the nozzle at the 120 mm standoff, clear of the part): a
+loop pose leans further towards the back, by the least angle that gets the gun out through the
+open front (:mod:`paintnet.synth.aim`; deep in a low cell up to ~70° from the normal), and the
+back raster's border passes lean in from the walls. Where a loop would need more than 70° (the
+deepest station of a deep, low or narrow cell, at its corners first) the stations are spread
+up to the deepest depth at which a whole loop fits instead, so the last ~15–100 mm of such a
+cell's walls are painted only by the spray of the last loop and of the back raster.
 
 Rows and dividers are drawn so that the program has 6–34 strokes (the paper's 20 ± 14).
 """
@@ -24,10 +33,12 @@ import numpy as np
 
 from paintnet.conventions import PASS_SPACING_MM
 from paintnet.geometry.poses import unit_rows
+from paintnet.synth.aim import clear_tilts, densify, tilted_dirs
+from paintnet.synth.clearance import ToolClearance
 from paintnet.synth.cuboids import box_faces, face_raster
 from paintnet.synth.meshes import grid_solid
 from paintnet.synth.part import SynthPart, spacing, uniform
-from paintnet.synth.paths import Waypoints, corner_loop, pass_offsets, raster_rect, tilted
+from paintnet.synth.paths import Waypoints, corner_loop, pass_offsets, raster_rect
 
 STROKE_RANGE = (6, 34)
 EXTERIOR_STROKES = 6
@@ -59,33 +70,94 @@ def strokes_per_cell(w_cell: float, h_cell: float) -> int:
     return 2 if w_cell * h_cell > BIG_CELL_MM2 else 1
 
 
-def cell_strokes(
-    box: tuple[float, float, float, float], depth_in: float, s: float, tilt: float
-) -> list[Waypoints]:
-    """Paint one cell ``(x0, x1, z0, z1)`` open at y=0 with its back at ``depth_in``."""
+FACE_INTO = [-EZ, EX, EZ, -EX]  # into the floor, right wall, ceiling, left wall
+CORNER_INTO = [unit_rows(FACE_INTO[k - 1] + FACE_INTO[k]) for k in range(4)]
+STATION_STEP_MM = 15.0
+BACK_INSET_MM = 100.0
+
+
+def station_loop(
+    box: tuple[float, float, float, float], y: float, tilt: float, clearance: ToolClearance
+) -> Waypoints | None:
+    """The loop round a cell at depth ``y``, each pose tilted towards the back by the least
+    angle >= ``tilt`` that gets the gun out through the open front; None if some pose needs
+    more than :data:`paintnet.synth.aim.MAX_INCIDENCE_RAD`."""
     x0, x1, z0, z1 = box
-    normals = [EZ, -EX, -EZ, EX]  # floor, right wall, ceiling, left wall (pointing into the cell)
-    face_dirs = [tilted(-n, EY, tilt) for n in normals]
-    corner_dirs = [tilted(unit_rows(-(normals[k - 1] + normals[k])), EY, tilt) for k in range(4)]
-    wp = Waypoints.new()
-    for y in pass_offsets(depth_in, s):
-        c = [
-            np.array([x0, y, z0]),
-            np.array([x1, y, z0]),
-            np.array([x1, y, z1]),
-            np.array([x0, y, z1]),
-        ]
-        loop = corner_loop(c, face_dirs, corner_dirs, blend_mm=BLEND_MM)
-        wp.points += loop.points
-        wp.dirs += loop.dirs
-    # The back panel of the cell: a raster, gun straight at it.
+    c = [np.array(v, float) for v in ([x0, y, z0], [x1, y, z0], [x1, y, z1], [x0, y, z1])]
+    p, into = densify(*corner_loop(c, FACE_INTO, CORNER_INTO, blend_mm=BLEND_MM).arrays())
+    t = clear_tilts(clearance, p, into, EY, tilt)
+    if np.isnan(t).any():
+        return None
+    return Waypoints.new().add(p, tilted_dirs(into, EY, t))
+
+
+def cell_loops(
+    box: tuple[float, float, float, float], depth_in: float, s: float, tilt: float,
+    clearance: ToolClearance,
+) -> list[Waypoints]:  # fmt: skip
+    """Loops at depth stations from the front to the back. Deep in a low or narrow cell no
+    tilt up to the largest incidence clears the gun: then the stations are spread evenly up
+    to the deepest depth where a whole loop fits (the back corners get the back raster's and
+    the last loop's film only)."""
+    ys = pass_offsets(depth_in, s)
+    last = station_loop(box, float(ys[-1]), tilt, clearance)
+    if last is not None:
+        loops = [station_loop(box, float(y), tilt, clearance) for y in ys[:-1]]
+        return [lp for lp in [*loops, last] if lp is not None]
+    y_max = float(ys[-1]) - STATION_STEP_MM
+    while y_max > 0.0 and (last := station_loop(box, y_max, tilt, clearance)) is None:
+        y_max -= STATION_STEP_MM
+    if last is None:
+        return []
+    front = ys[ys < y_max]
+    stations = np.linspace(front[0], y_max, len(ys))[:-1] if len(front) else []
+    loops = [station_loop(box, float(y), tilt, clearance) for y in stations]
+    return [lp for lp in [*loops, last] if lp is not None]
+
+
+def back_raster(
+    box: tuple[float, float, float, float], depth_in: float, s: float, clearance: ToolClearance
+) -> Waypoints:
+    """The cell's back panel: a raster with the gun straight at it, leaning in from the walls
+    near its edges by the least angle that keeps the gun and the last link off them (the
+    passes stay ``BACK_MARGIN_MM`` from the walls, so the panel's border is painted)."""
+    x0, x1, z0, z1 = box
     corner = np.array([x0, depth_in, z0])
     pts = raster_rect(corner, EX, EZ, x1 - x0, z1 - z0, s, margin_u_mm=BACK_MARGIN_MM)
-    if strokes_per_cell(x1 - x0, z1 - z0) == 2:
-        return [wp, Waypoints.new().add(pts, EY)]
-    wp.add(corner, corner_dirs[0])
-    wp.add(pts[0], EY).add(pts, EY)
+    p, into = densify(pts, np.broadcast_to(EY, pts.shape))
+    # Lean towards the nearest walls (the gun away from them): from the panel's middle part.
+    inset = np.minimum(BACK_INSET_MM, 0.5 * np.array([x1 - x0, z1 - z0]))
+    lo, hi = np.array([x0, z0]) + inset, np.array([x1, z1]) - inset
+    out = p[:, [0, 2]] - np.clip(p[:, [0, 2]], lo, hi)
+    toward = np.zeros_like(p)
+    toward[:, [0, 2]] = out
+    toward[np.linalg.norm(out, axis=1) < 1e-9] = EX  # the middle: no lean needed
+    t = clear_tilts(clearance, p, into, unit_rows(toward), 0.0)
+    keep = np.isfinite(t)
+    return Waypoints.new().add(p[keep], tilted_dirs(into[keep], unit_rows(toward[keep]), t[keep]))
+
+
+def cell_strokes(
+    box: tuple[float, float, float, float], depth_in: float, s: float, tilt: float,
+    clearance: ToolClearance,
+) -> list[Waypoints]:  # fmt: skip
+    """Paint one cell ``(x0, x1, z0, z1)`` open at y=0 with its back at ``depth_in``: loops at
+    depth stations (:func:`cell_loops`), then the back panel (:func:`back_raster`), a stroke
+    of its own in a large cell."""
+    wp = Waypoints.new()
+    for lp in cell_loops(box, depth_in, s, tilt, clearance):
+        wp.points += lp.points
+        wp.dirs += lp.dirs
+    back = back_raster(box, depth_in, s, clearance)
+    if strokes_per_cell(box[1] - box[0], box[3] - box[2]) == 2:
+        return [wp, back]
+    wp.points += back.points
+    wp.dirs += back.dirs
     return [wp]
+
+
+def translated(strokes: list[Waypoints], offset: np.ndarray) -> list[Waypoints]:
+    return [Waypoints([p + offset for p in w.points], list(w.dirs)) for w in strokes]
 
 
 def build(rng: np.random.Generator) -> SynthPart:
@@ -139,7 +211,17 @@ def build(rng: np.random.Generator) -> SynthPart:
             wp.add(np.array([[x + t / 2, 0.0, a], [x + t / 2, 0.0, b]]), EY)
         strokes.append(wp)
     tilt = np.deg2rad(uniform(rng, 20.0, 35.0))
-    strokes += [w for b in boxes for w in cell_strokes(b, depth - tb, s, tilt)]
+    # Cells of one size are the same cavity behind the same front (the gun leaves through it):
+    # their strokes differ by a translation.
+    clearance = ToolClearance(mesh)
+    done: dict[tuple[float, float], tuple[np.ndarray, list[Waypoints]]] = {}
+    for box in boxes:
+        key = (round(box[1] - box[0], 6), round(box[3] - box[2], 6))
+        origin = np.array([box[0], 0.0, box[2]])
+        if key not in done:
+            done[key] = (origin, cell_strokes(box, depth - tb, s, tilt, clearance))
+        first, cell = done[key]
+        strokes += translated(cell, origin - first)
     name = f"shelf_{rows}r{sum(cells)}c_w{round(width)}_h{round(height)}_d{round(depth)}"
     params = {
         "cells_per_row": cells,

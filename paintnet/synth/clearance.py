@@ -1,0 +1,148 @@
+"""Can a real gun be there? The straight gun's tool line against the part, for the experts.
+
+An expert pose is only a program if a gun can be at it: the nozzle ``STANDOFF_MM`` behind the
+deposit point, the gun body (a cylinder, :class:`paintnet.robot.model.Gun`'s default 300 mm ×
+40 mm) from the nozzle back to the flange and the arm's last link (the default robot's, 200 mm ×
+60 mm) on to the wrist. That line follows from the pose alone; the arm behind the wrist is the
+placement's business (:mod:`paintnet.robot`). The geometry is the robot module's own
+(:func:`paintnet.robot.roll.tool_line`, :func:`paintnet.robot.collide.capsule_spheres`: the same
+sphere chains :func:`paintnet.robot.roll.tool_line_hits` scores), read without Pinocchio, so
+generating data never needs the ``robot`` extra.
+
+The part side is exact rather than sampled: the mesh is subdivided to short edges (the same
+surface) and :class:`paintnet.geometry.distance.SurfaceDistance` decides every sphere, so a pose
+called clear here is clear for the reach check's sampled surface too.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from paintnet.conventions import STANDOFF_MM
+from paintnet.geometry.distance import SurfaceDistance
+from paintnet.geometry.poses import unit_rows
+from paintnet.robot.collide import capsule_spheres
+from paintnet.robot.model import DEFAULT_ROBOT, Gun, builtin_table, dh_last_link
+from paintnet.robot.roll import tool_line
+
+SUBDIVIDE_MM = 8.0
+"""Edge length of the subdivisions both tests use: the fast test's slack is this / √3, and the
+exact test is needed only for spheres within this band of the radius."""
+
+
+@dataclass(frozen=True)
+class StraightGun:
+    """A straight gun at the expert's standoff and the last link behind its flange (mm)."""
+
+    standoff_mm: float
+    length_mm: float
+    radius_mm: float
+    wrist_in_flange_mm: tuple[float, float, float]
+    wrist_radius_mm: float
+
+    @classmethod
+    def default(cls) -> StraightGun:
+        """The robot module's default gun on its default robot."""
+        gun = Gun()
+        wrist, radius = dh_last_link(builtin_table(DEFAULT_ROBOT))
+        w = (float(wrist[0]), float(wrist[1]), float(wrist[2]))
+        return cls(STANDOFF_MM, gun.length_mm, gun.radius_mm, w, radius)
+
+    def rolls(self) -> int:
+        """Rolls to check: one when the wrist lies on the gun's axis (the roll moves nothing)."""
+        return 1 if math.hypot(*self.wrist_in_flange_mm[:2]) < 1e-6 else 8
+
+
+def _perpendicular(d: np.ndarray) -> np.ndarray:
+    """A unit vector ⟂ each row of ``d``."""
+    helper = np.where(np.abs(d[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+    return unit_rows(np.cross(d, helper))
+
+
+def tool_spheres(poses: np.ndarray, gun: StraightGun) -> tuple[np.ndarray, np.ndarray]:
+    """Sphere centres ``(N, R, M, 3)`` (R rolls) covering the gun body and the last link of
+    poses ``(N, 6)``, and their radii ``(M,)``."""
+    p, d = poses[:, :3], unit_rows(poses[:, 3:6])
+    e1 = _perpendicular(d)
+    e2 = np.cross(d, e1)
+    phi = 2.0 * math.pi * np.arange(gun.rolls()) / gun.rolls()
+    rolls = np.cos(phi)[None, :, None] * e1[:, None] + np.sin(phi)[None, :, None] * e2[:, None]
+    nozzle = p - gun.standoff_mm * d
+    flange, wrist = tool_line(
+        nozzle, d, rolls, gun.length_mm, 0.0, np.asarray(gun.wrist_in_flange_mm)
+    )
+    n, r = rolls.shape[:2]
+    starts = np.stack([np.broadcast_to(nozzle[:, None], rolls.shape), flange], axis=2)
+    ends = np.stack([flange, wrist], axis=2)
+    radii = np.array([gun.radius_mm, gun.wrist_radius_mm])
+    centres, rad, _ = capsule_spheres(starts.reshape(n * r, 2, 3), ends.reshape(n * r, 2, 3), radii)
+    return centres.reshape(n, r, -1, 3), rad
+
+
+def surface_grid(vertices: np.ndarray, faces: np.ndarray, edge_mm: float) -> np.ndarray:
+    """Points on every triangle at the nodes of its regular subdivision into triangles with
+    edges <= ``edge_mm`` (duplicates along shared edges kept): every point of the surface
+    lies within ``edge_mm / √3`` of one of them."""
+    tri = np.asarray(vertices, float)[np.asarray(faces)]
+    longest = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).max(axis=1)
+    n_div = np.maximum(1, np.ceil(longest / edge_mm - 1e-9)).astype(int)
+    out = [np.asarray(vertices, float)]
+    for n in np.unique(n_div):
+        i, j = np.meshgrid(np.arange(n + 1), np.arange(n + 1), indexing="ij")
+        keep = i + j <= n
+        w = np.stack([i[keep], j[keep], n - i[keep] - j[keep]], axis=1) / n  # (P, 3)
+        out.append(np.einsum("pk,tkc->tpc", w, tri[n_div == n]).reshape(-1, 3))
+    return np.concatenate(out)
+
+
+class ToolClearance:
+    """Tool-line queries against one part mesh (mm): a fast stricter test on a grid of surface
+    points and the exact one (:class:`SurfaceDistance` on a subdivided copy, built when first
+    asked)."""
+
+    def __init__(self, mesh, gun: StraightGun | None = None) -> None:
+        from scipy.spatial import cKDTree
+
+        self.gun = gun or StraightGun.default()
+        self._vertices = np.asarray(mesh.vertices, float)
+        self._faces = np.asarray(mesh.faces)
+        self.tree = cKDTree(surface_grid(self._vertices, self._faces, SUBDIVIDE_MM))
+        self.slack_mm = SUBDIVIDE_MM / math.sqrt(3.0)
+        self._exact: SurfaceDistance | None = None
+
+    def exact_surface(self) -> SurfaceDistance:
+        if self._exact is None:
+            import trimesh
+
+            v, f = trimesh.remesh.subdivide_to_size(self._vertices, self._faces, SUBDIVIDE_MM)
+            self._exact = SurfaceDistance(v, f)
+        return self._exact
+
+    def hits(self, poses: np.ndarray, margin_mm: float = 0.0, exact: bool = True) -> np.ndarray:
+        """``(N,)`` bool: some sphere of the tool line at a pose comes closer to the part than
+        its radius plus ``margin_mm`` (at any roll).
+
+        ``exact=False`` is the fast, stricter test the generators use: a sphere counts as a
+        hit when a grid point (:func:`surface_grid`) lies within its radius + margin +
+        ``SUBDIVIDE_MM / √3``, so what it calls clear the exact test calls clear with at least
+        ``margin_mm`` to spare.
+        """
+        poses = np.asarray(poses, float).reshape(-1, 6)
+        if not len(poses):
+            return np.zeros(0, dtype=bool)
+        centres, rad = tool_spheres(poses, self.gun)
+        out = np.zeros(centres.shape[:3], dtype=bool)
+        for r in np.unique(rad):
+            cols = rad == r
+            pts = centres[:, :, cols].reshape(-1, 3)
+            if exact:
+                near = self.exact_surface().near(pts, float(r) + margin_mm)
+            else:
+                bound = float(r) + margin_mm + self.slack_mm
+                d_v, _ = self.tree.query(pts, distance_upper_bound=bound)
+                near = d_v < bound
+            out[:, :, cols] = near.reshape(centres.shape[0], centres.shape[1], -1)
+        return np.asarray(out.any(axis=(1, 2)), dtype=bool)
