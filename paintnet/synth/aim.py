@@ -26,7 +26,7 @@ CLEAR_MARGIN_MM = 1.0
 """Chosen tilts clear the part by this much plus the fast test's own slack (up to
 ``SUBDIVIDE_MM / √3``, :meth:`ToolClearance.hits`): the executed poses between two waypoints
 (their directions interpolated) stay clear."""
-DENSE_MM = 15.0
+DENSE_MM = 25.0
 DENSE_RAD = float(np.deg2rad(5.0))
 
 

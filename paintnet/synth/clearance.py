@@ -28,7 +28,7 @@ from paintnet.robot.collide import capsule_spheres
 from paintnet.robot.model import DEFAULT_ROBOT, Gun, builtin_table, dh_last_link
 from paintnet.robot.roll import tool_line
 
-SUBDIVIDE_MM = 8.0
+SUBDIVIDE_MM = 10.0
 """Edge length of the subdivisions both tests use: the fast test's slack is this / √3, and the
 exact test is needed only for spheres within this band of the radius."""
 
@@ -111,6 +111,7 @@ class ToolClearance:
         self._faces = np.asarray(mesh.faces)
         self.tree = cKDTree(surface_grid(self._vertices, self._faces, SUBDIVIDE_MM))
         self.slack_mm = SUBDIVIDE_MM / math.sqrt(3.0)
+        self._lo, self._hi = self._vertices.min(axis=0), self._vertices.max(axis=0)
         self._exact: SurfaceDistance | None = None
 
     def exact_surface(self) -> SurfaceDistance:
@@ -142,7 +143,9 @@ class ToolClearance:
                 near = self.exact_surface().near(pts, float(r) + margin_mm)
             else:
                 bound = float(r) + margin_mm + self.slack_mm
-                d_v, _ = self.tree.query(pts, distance_upper_bound=bound)
-                near = d_v < bound
+                near = np.zeros(len(pts), dtype=bool)
+                inside = np.all((pts > self._lo - bound) & (pts < self._hi + bound), axis=1)
+                d_v, _ = self.tree.query(pts[inside], distance_upper_bound=bound)
+                near[inside] = d_v < bound
             out[:, :, cols] = near.reshape(centres.shape[0], centres.shape[1], -1)
         return np.asarray(out.any(axis=(1, 2)), dtype=bool)
