@@ -69,6 +69,13 @@ class CompleteConfig(JsonConfig):
     extend_mm: float = 50.0
     margin_mm: float = 100.0
     added_pass_weight: float = 1.25
+    convex_edge_weight: float = 1.25
+    """Passes along a convex sharp edge, sprayed along its blended normal (45° off both faces
+    of a box edge: outside the tilt cone and unlike any expert, but they paint both faces' rims
+    at once) are offered at this multiple of an added pass's weight, so the programme takes one
+    only where it saves more than that share of time (0: not offered). Without them window
+    0009's plan PCD fell from 214 to 82 (raster 192), but the cycle at the expert's PC threshold
+    rose above 1.2 × the expert's spray time on 6 of 16 held-out windows (docs/PLANNING.md)."""
     bare_weight: float = 100.0
     keepout_weight: float = 10.0
     excess_weight: float = 0.0
@@ -100,6 +107,8 @@ class CompleteConfig(JsonConfig):
         for name in ("spacing_mm", "step_mm", "ref_speed_mm_s", "added_pass_weight"):
             if not getattr(self, name) > 0:
                 raise InputError(f"complete config: {name} must be positive")
+        if not (math.isfinite(self.convex_edge_weight) and self.convex_edge_weight >= 0):
+            raise InputError("complete config: convex_edge_weight must be >= 0")
         if not (math.isfinite(self.level_time_slack) and self.level_time_slack >= 0):
             raise InputError(f"level time slack must be >= 0, got {self.level_time_slack!r}")
 
@@ -118,6 +127,8 @@ class Completion:
     rounds: list[dict] = field(default_factory=list)
     level: LevelStats | None = None
     """What levelling did (None: not run)."""
+    convex_edge: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    """Per kept stroke: an added pass along a convex sharp edge (``convex_edge_weight``)."""
 
 
 def _area_share(mask: np.ndarray, areas: np.ndarray, of: np.ndarray) -> float:
@@ -251,20 +262,35 @@ def complete_coverage(
     rounds: list[dict] = []
     u = np.zeros(len(strokes))
     offsets = (0.0, 0.5, 0.25, 0.75)
+    edge = np.zeros(len(strokes), dtype=bool)
+
+    def passes(region: np.ndarray, offset: float) -> tuple[list[np.ndarray], np.ndarray]:
+        """Added passes over ``region`` and which of them run along convex edges."""
+        kinds = (False, True) if cfg.convex_edge_weight > 0 else (False,)
+        out: list[np.ndarray] = []
+        flags: list[bool] = []
+        for convex in kinds:
+            new = region_passes(
+                surface, region, axes, cfg.spacing_mm, cfg.step_mm, operator.params.standoff_mm,
+                hint, offset, cfg.extend_mm, check=check, convex_edges=convex,
+            )  # fmt: skip
+            if forbidden is not None:
+                new = _drop_forbidden(new, forbidden)
+            out += new
+            flags += [convex] * len(new)
+        return out, np.array(flags, dtype=bool)
+
     if cfg.seed_passes and cfg.rounds > 0:
-        seed = region_passes(
-            surface, targets, axes, cfg.spacing_mm, cfg.step_mm, operator.params.standoff_mm,
-            hint, 0.0, cfg.extend_mm, check=check,
-        )  # fmt: skip
-        if forbidden is not None:
-            seed = _drop_forbidden(seed, forbidden)
+        seed, seed_edge = passes(targets, 0.0)
         if seed:
             strokes, added, ids, A, lengths = _with_passes(
                 seed, operator, cfg, strokes, added, ids, A, lengths
             )
+            edge = np.concatenate([edge, seed_edge])
             offsets = (0.5, 0.25, 0.75, 0.0)  # later rounds fall between the seed's bands
     for r in range(cfg.rounds + 1):
         weights = np.where(added, cfg.added_pass_weight, 1.0)
+        weights = np.where(edge, weights * cfg.convex_edge_weight, weights)
         extra = _keepout_cost(A, areas, keepout, lengths, weights, cfg)
         u = solve_speeds(
             A[tgt].tocsr(), lengths, weights, areas[tgt], cfg.target_film_um, cfg, extra
@@ -291,25 +317,13 @@ def complete_coverage(
         if int(((u > 0) & added).sum()) >= cfg.max_added_passes:
             break
         region = _dilate(surface, short, targets, cfg.margin_mm)
-        new = region_passes(
-            surface,
-            region,
-            axes,
-            cfg.spacing_mm,
-            cfg.step_mm,
-            operator.params.standoff_mm,
-            hint,
-            offsets[r % len(offsets)],
-            cfg.extend_mm,
-            check=check,
-        )
-        if forbidden is not None:
-            new = _drop_forbidden(new, forbidden)
+        new, new_edge = passes(region, offsets[r % len(offsets)])
         if not new:
             break
         strokes, added, ids, A, lengths = _with_passes(
             new, operator, cfg, strokes, added, ids, A, lengths
         )
+        edge = np.concatenate([edge, new_edge])
     keep = u > 0
     level = None
     if keep.any():
@@ -336,6 +350,7 @@ def complete_coverage(
         film,
         rounds,
         level,
+        edge[keep],
     )
 
 

@@ -73,7 +73,9 @@ def face_normals_angles(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.nda
     return cross / np.where(length > 0, length, 1.0)[:, None], angles
 
 
-def patches(surface, mask: np.ndarray, axes: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+def patches(
+    surface, mask: np.ndarray, axes: np.ndarray, convex_edges: bool = False
+) -> list[tuple[np.ndarray, np.ndarray]]:
     """``(vertex indices, their unit normals in the patch)`` of the masked surface's patches.
 
     *Faces* touching the mask are grouped by facing (nearest of the 26 directions) and edge
@@ -88,6 +90,10 @@ def patches(surface, mask: np.ndarray, axes: np.ndarray) -> list[tuple[np.ndarra
     is the one whose nozzle stands clear of both faces (every face's own pass near the corner
     has its nozzle beside the other face, tilted away by the clearance), so without it shelf
     0010's film CV went from 0.144 to 0.328 (no sketch).
+
+    ``convex_edges``: instead, only the patches of the *convex* sharp edges' vertices, along
+    their blended normals — the passes that paint both faces' rims at once, which completion
+    offers at a price (:attr:`paintnet.plan.complete.CompleteConfig.convex_edge_weight`).
     """
     f = surface.faces
     n_v = surface.num_vertices
@@ -110,6 +116,10 @@ def patches(surface, mask: np.ndarray, axes: np.ndarray) -> list[tuple[np.ndarra
     concave = sharp & (np.einsum("ij,ij->i", centre[b] - centre[a], fn[a]) > 1e-6)
     inside = np.zeros(n_v, dtype=bool)
     inside[e[order[:-1]][same][concave].ravel()] = True
+    if convex_edges:
+        outside = np.zeros(n_v, dtype=bool)
+        outside[e[order[:-1]][same][sharp & ~concave].ravel()] = True
+        return [(p, surface.normals[p]) for p in vertex_patches(surface, mask & outside, axes)]
     keep = bins[a] == bins[b]
     a, b = a[keep], b[keep]
     g = sparse.coo_matrix((np.ones(len(a)), (a, b)), shape=(len(sel), len(sel)))
@@ -262,10 +272,12 @@ def region_passes(
     extend_mm: float = 0.0,
     min_vertices: int = 3,
     check: PoseCheck | None = None,
+    convex_edges: bool = False,
 ) -> list[np.ndarray]:
-    """Passes over every patch of ``mask`` (a ``(V,)`` bool over evaluation vertices)."""
+    """Passes over every patch of ``mask`` (a ``(V,)`` bool over evaluation vertices);
+    ``convex_edges``: only along the convex sharp edges (:func:`patches`)."""
     out: list[np.ndarray] = []
-    for patch, normals in patches(surface, mask, axes):
+    for patch, normals in patches(surface, mask, axes, convex_edges):
         if len(patch) >= min_vertices:
             out += band_passes(
                 surface, patch, spacing_mm, step_mm, standoff_mm, hint, offset,

@@ -317,6 +317,7 @@ def plan_part(
     info["complete"] = {
         "rounds": comp.rounds,
         "added_passes": int(comp.added.sum()),
+        "convex_edge_passes": int(comp.convex_edge.sum()),
         "level": comp.level.to_dict() if comp.level is not None else None,
     }
     lap("complete")

@@ -35,7 +35,7 @@ def _l_prism(h=300.0):
     return trimesh.Trimesh(np.array(v, float), np.array(f), process=False)
 
 
-def _slow_patches(surface, mask, axes):
+def _slow_patches(surface, mask, axes, convex_edges=False):
     """Union-find over faces touching the mask (same facing, shared edge); per patch its masked
     vertices and the angle-weighted mean of its faces' normals there, one vertex at a time; plus
     the vertices of concave sharp edges (the far vertex of one face above the other's plane),
@@ -59,15 +59,17 @@ def _slow_patches(surface, mask, axes):
         f = surface.faces[fi].tolist()
         for a, b in ((f[0], f[1]), (f[1], f[2]), (f[2], f[0])):
             by_edge.setdefault((min(a, b), max(a, b)), []).append(fi)
-    concave = set()
+    concave, convex = set(), set()
     for edge, group in by_edge.items():
         for a, b in zip(group, group[1:], strict=False):
             if facing[a] == facing[b]:
                 parent[root(a)] = root(b)
             far = [v for v in surface.faces[b].tolist() if v not in edge][0]
             above = (surface.vertices[far] - surface.vertices[edge[0]]) @ normal[a] > 1e-6
-            if normal[a] @ normal[b] < math.cos(math.radians(CREASE_DEG)) and above:
-                concave |= {v for v in edge if mask[v]}
+            if normal[a] @ normal[b] < math.cos(math.radians(CREASE_DEG)):
+                (concave if above else convex).update(v for v in edge if mask[v])
+    if convex_edges:
+        concave = convex
     out = {}
     for k, fi in enumerate(faces):
         acc = out.setdefault(root(fi), {})
@@ -75,6 +77,7 @@ def _slow_patches(surface, mask, axes):
             if mask[v]:
                 acc[v] = acc.get(v, np.zeros(3)) + fn[k] * ang[k, c]
     result = [{v: n / np.linalg.norm(n) for v, n in acc.items()} for acc in out.values() if acc]
+    result = [] if convex_edges else result
     vbin = {v: int(np.argmax(dirs @ surface.normals[v])) for v in concave}
     vparent = {v: v for v in concave}
 
@@ -96,8 +99,9 @@ def _as_sets(patch_list):
     return sorted((tuple(sorted(p.keys())), p) for p in patch_list)  # sorted by their vertex sets
 
 
+@pytest.mark.parametrize("convex_edges", [False, True])
 @pytest.mark.parametrize("part", ["box", "cylinder", "l_prism"])
-def test_patches_equal_the_slow_face_grouping(part, box, surface, rng):
+def test_patches_equal_the_slow_face_grouping(part, convex_edges, box, surface, rng):
     from paintnet.plan.passes import patches
 
     if part == "box":
@@ -108,8 +112,10 @@ def test_patches_equal_the_slow_face_grouping(part, box, surface, rng):
         surf = prepare_surface(_l_prism(), SprayParams())
     mask = rng.uniform(size=surf.num_vertices) < 0.7
     axes = np.linalg.qr(rng.normal(size=(3, 3)))[0] if part == "cylinder" else np.eye(3)
-    fast = [dict(zip(idx.tolist(), nrm, strict=True)) for idx, nrm in patches(surf, mask, axes)]
-    slow = _slow_patches(surf, mask, axes)
+    got = patches(surf, mask, axes, convex_edges)
+    fast = [dict(zip(idx.tolist(), nrm, strict=True)) for idx, nrm in got]
+    slow = _slow_patches(surf, mask, axes, convex_edges)
+    assert len(slow) > 0
     assert len(fast) == len(slow)
     for (ka, a), (kb, b) in zip(_as_sets(fast), _as_sets(slow), strict=True):
         assert ka == kb
@@ -211,3 +217,35 @@ def test_hint_aims_with_learned_directions_only():
     np.testing.assert_allclose(both[0], mean / np.linalg.norm(mean), atol=1e-9)
     nothing = travel_hint(prog, 100.0, 30.0, learned=np.zeros(50, bool)).aim(pts, inward)
     np.testing.assert_allclose(nothing, inward)
+
+
+def test_box_convex_edge_patches_follow_the_blended_normals(surface):
+    from paintnet.plan.passes import patches
+
+    got = patches(surface, np.ones(surface.num_vertices, dtype=bool), np.eye(3), True)
+    blended = np.abs(surface.normals).max(axis=1) < 1.0 - 1e-9
+    idx = np.concatenate([i for i, _ in got])
+    assert set(idx.tolist()) == set(np.flatnonzero(blended).tolist())  # each edge vertex once
+    assert len(got) == 12 + 8  # the box's edges and its corners
+    for i, n in got:
+        np.testing.assert_allclose(n, surface.normals[i])
+
+
+def test_convex_edge_passes_are_offered_at_their_weight(box, surface):
+    from paintnet.plan.complete import CompleteConfig, complete_coverage
+    from paintnet.plan.film import FilmOperator
+
+    params = SprayParams()
+    targets = paintable_mask(surface, params.standoff_mm)
+    op = FilmOperator(surface, params)
+    none = complete_coverage(op, [], np.zeros(0, int), targets, np.eye(3),
+                             CompleteConfig(convex_edge_weight=0.0))  # fmt: skip
+    assert not none.convex_edge.any()
+    d = np.concatenate([s[:, 3:] for s in none.strokes])
+    np.testing.assert_allclose(np.abs(d).max(axis=1), 1.0, atol=1e-9)  # only face normals
+    cheap = complete_coverage(op, [], np.zeros(0, int), targets, np.eye(3),
+                              CompleteConfig(convex_edge_weight=0.5))  # fmt: skip
+    assert cheap.convex_edge.any() and len(cheap.convex_edge) == len(cheap.strokes)
+    for s, e in zip(cheap.strokes, cheap.convex_edge, strict=True):
+        tilted = np.abs(s[:, 3:]).max(axis=1) < 0.99  # a box edge's blend: 45° off both faces
+        assert tilted.mean() > 0.5 if e else not tilted.any()
