@@ -110,3 +110,24 @@ def test_completion_levels_the_box_film_without_losing_coverage():
                 for s, v in zip(c.strokes, c.speeds_mm_s, strict=True)) for c in (off, on)]  # fmt: skip
     assert time[1] == pytest.approx(on.level.spray_time_ratio * time[0], rel=1e-6)
     assert on.level.spray_time_ratio <= 1.0 + cfg.level_time_slack + 0.01
+
+
+def test_repair_holds_the_lp_film_where_the_floor_is_out_of_reach(rng):
+    """A vertex the LP left between the target and the floor, reached only by a stroke already
+    at its slowest speed: the floor is out of reach there, so the repair holds the LP's own film
+    instead of failing (which left the LP's speeds unlevelled: window 0002, docs/PLANNING.md)."""
+    A, lengths, u, areas, targets = _line_problem(rng)
+    n_v, n_s = A.shape
+    col = np.zeros((n_v + 1, 1))
+    col[-1, 0] = 1.0005 / 4.0  # film 1.0005 at u_max = 4: above the target 1, below the floor
+    A2 = sparse.hstack(
+        [sparse.vstack([A, sparse.csc_matrix((1, n_s))]), sparse.csc_matrix(col)], format="csc"
+    )
+    u2, lengths2 = np.append(u, 4.0), np.append(lengths, 300.0)
+    areas2, targets2 = np.append(areas, 1.0), np.append(targets, True)
+    x, st = level_speeds(A2, lengths2, u2, areas2, targets2, 1.0, (0.4, 4.0), 400.0, 0.1)
+    assert st.applied, st.reason
+    f = A2 @ x
+    held = targets2 & (A2 @ u2 >= 1.0)
+    assert held[-1] and (f[held] >= 1.0).all()
+    assert x[-1] == pytest.approx(4.0)
