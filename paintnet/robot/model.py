@@ -83,6 +83,16 @@ def dh_last_link(table: dict[str, Any]) -> tuple[np.ndarray, float]:
     return -(rz @ rx).T @ t, radius
 
 
+def dh_forearm(table: dict[str, Any]) -> tuple[float, float]:
+    """Length and collision radius (mm) of the link that ends at the wrist: the last link
+    before the flange's one with a length (a spherical wrist's zero-length link skipped)."""
+    for j in table["joints"][-2::-1]:
+        length = math.hypot(float(j["a_mm"]), float(j["d_mm"]))
+        if length > 1e-6:
+            return length, float(j.get("radius_mm", DEFAULT_LINK_RADIUS_MM))
+    return 0.0, 0.0
+
+
 def _pin():
     try:
         import pinocchio as pin

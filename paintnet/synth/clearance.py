@@ -2,9 +2,12 @@
 
 An expert pose is only a program if a gun can be at it: the nozzle ``STANDOFF_MM`` behind the
 deposit point, the gun body (a cylinder, :class:`paintnet.robot.model.Gun`'s default 300 mm ×
-40 mm) from the nozzle back to the flange and the arm's last link (the default robot's, 200 mm ×
-60 mm) on to the wrist. That line follows from the pose alone; the arm behind the wrist is the
-placement's business (:mod:`paintnet.robot`). The geometry is the robot module's own
+40 mm) from the nozzle back to the flange, the arm's last link (the default robot's, 200 mm ×
+60 mm) on to the wrist, and the forearm (1142.5 mm × 110 mm) held in line with them, as a
+painter reaches into a cell or a bin with the wrist straight. That line follows from the pose
+alone; the rest of the arm is the placement's business (:mod:`paintnet.robot`). Without the
+forearm the gun fits, but the reach check finds the forearm on the rim of a narrow bin or the
+front of a shelf cell (docs/REACH.md). The geometry is the robot module's own
 (:func:`paintnet.robot.roll.tool_line`, :func:`paintnet.robot.collide.capsule_spheres`: the same
 sphere chains :func:`paintnet.robot.roll.tool_line_hits` scores), read without Pinocchio, so
 generating data never needs the ``robot`` extra.
@@ -25,7 +28,7 @@ from paintnet.conventions import STANDOFF_MM
 from paintnet.geometry.distance import SurfaceDistance
 from paintnet.geometry.poses import unit_rows
 from paintnet.robot.collide import capsule_spheres
-from paintnet.robot.model import DEFAULT_ROBOT, Gun, builtin_table, dh_last_link
+from paintnet.robot.model import DEFAULT_ROBOT, Gun, builtin_table, dh_forearm, dh_last_link
 from paintnet.robot.roll import tool_line
 
 SUBDIVIDE_MM = 10.0
@@ -35,21 +38,26 @@ exact test is needed only for spheres within this band of the radius."""
 
 @dataclass(frozen=True)
 class StraightGun:
-    """A straight gun at the expert's standoff and the last link behind its flange (mm)."""
+    """A straight gun at the expert's standoff, the last link behind its flange and the forearm
+    continuing their line from the wrist (mm; a zero forearm leaves it out)."""
 
     standoff_mm: float
     length_mm: float
     radius_mm: float
     wrist_in_flange_mm: tuple[float, float, float]
     wrist_radius_mm: float
+    forearm_mm: float = 0.0
+    forearm_radius_mm: float = 0.0
 
     @classmethod
     def default(cls) -> StraightGun:
-        """The robot module's default gun on its default robot."""
+        """The robot module's default gun on its default robot, with its forearm in line."""
         gun = Gun()
-        wrist, radius = dh_last_link(builtin_table(DEFAULT_ROBOT))
+        table = builtin_table(DEFAULT_ROBOT)
+        wrist, radius = dh_last_link(table)
+        forearm, forearm_radius = dh_forearm(table)
         w = (float(wrist[0]), float(wrist[1]), float(wrist[2]))
-        return cls(STANDOFF_MM, gun.length_mm, gun.radius_mm, w, radius)
+        return cls(STANDOFF_MM, gun.length_mm, gun.radius_mm, w, radius, forearm, forearm_radius)
 
     def rolls(self) -> int:
         """Rolls to check: one when the wrist lies on the gun's axis (the roll moves nothing)."""
@@ -63,8 +71,8 @@ def _perpendicular(d: np.ndarray) -> np.ndarray:
 
 
 def tool_spheres(poses: np.ndarray, gun: StraightGun) -> tuple[np.ndarray, np.ndarray]:
-    """Sphere centres ``(N, R, M, 3)`` (R rolls) covering the gun body and the last link of
-    poses ``(N, 6)``, and their radii ``(M,)``."""
+    """Sphere centres ``(N, R, M, 3)`` (R rolls) covering the gun body, the last link and
+    the forearm in line with them of poses ``(N, 6)``, and their radii ``(M,)``."""
     p, d = poses[:, :3], unit_rows(poses[:, 3:6])
     e1 = _perpendicular(d)
     e2 = np.cross(d, e1)
@@ -75,10 +83,14 @@ def tool_spheres(poses: np.ndarray, gun: StraightGun) -> tuple[np.ndarray, np.nd
         nozzle, d, rolls, gun.length_mm, 0.0, np.asarray(gun.wrist_in_flange_mm)
     )
     n, r = rolls.shape[:2]
-    starts = np.stack([np.broadcast_to(nozzle[:, None], rolls.shape), flange], axis=2)
-    ends = np.stack([flange, wrist], axis=2)
-    radii = np.array([gun.radius_mm, gun.wrist_radius_mm])
-    centres, rad, _ = capsule_spheres(starts.reshape(n * r, 2, 3), ends.reshape(n * r, 2, 3), radii)
+    elbow = wrist - gun.forearm_mm * d[:, None, :]  # the forearm continuing the gun's line
+    starts = np.stack([np.broadcast_to(nozzle[:, None], rolls.shape), flange, wrist], axis=2)
+    ends = np.stack([flange, wrist, elbow], axis=2)
+    radii = np.array([gun.radius_mm, gun.wrist_radius_mm, gun.forearm_radius_mm])
+    if gun.forearm_mm <= 0 or gun.forearm_radius_mm <= 0:
+        starts, ends, radii = starts[:, :, :2], ends[:, :, :2], radii[:2]
+    k = len(radii)
+    centres, rad, _ = capsule_spheres(starts.reshape(n * r, k, 3), ends.reshape(n * r, k, 3), radii)
     return centres.reshape(n, r, -1, 3), rad
 
 

@@ -15,11 +15,11 @@ bottom. Loops follow the wall
 pattern with the gun on the nominal wall normal, as a programmer would not chase every rib.
 
 Every pose is one a real gun can be at (:mod:`paintnet.synth.clearance`: the straight 300 mm
-gun and the arm's last link clear of the part): an inner-wall loop pose leans down by at least
-the drawn 10–30°, and further where the gun would otherwise reach the opposite wall, by the
-least angle that gets it out over the rim (:mod:`paintnet.synth.aim`; in a narrow deep bin up
-to ~60° near the floor); the floor spiral's outer rounds lean in from the walls. Poses that
-would need more than 70° from the normal are left out (none in the bins measured).
+gun, the arm's last link and its forearm in line clear of the part): an inner-wall loop pose
+leans down by at least the drawn 10–30°, and further where the arm would otherwise meet the
+opposite wall or rim, by the least angle that gets it out over the rim
+(:mod:`paintnet.synth.aim`, at most 70° from the normal); the floor spiral's outer rounds lean
+in from the walls. Poses that would need more than 70° are left out.
 """
 
 from __future__ import annotations

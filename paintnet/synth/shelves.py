@@ -16,13 +16,13 @@ Expert strokes:
   of the cell's back panel (a stroke of its own in cells larger than 0.12 m²).
 
 Every pose is one a real gun can be at (:mod:`paintnet.synth.clearance`: the straight 300 mm
-gun and the arm's last link, behind the nozzle at the 120 mm standoff, clear of the part): a
-loop pose leans further towards the back, by the least angle that gets the gun out through the
-open front (:mod:`paintnet.synth.aim`; deep in a low cell up to ~70° from the normal), and the
-back raster's border passes lean in from the walls. Where a loop would need more than 70° (the
-deepest station of a deep, low or narrow cell, at its corners first) the stations are spread
-up to the deepest depth at which a whole loop fits instead, so the last ~15–100 mm of such a
-cell's walls are painted only by the spray of the last loop and of the back raster.
+gun, the arm's last link and its forearm in line, behind the nozzle at the 120 mm standoff,
+clear of the part): a loop pose leans further towards the back, by the least angle that gets
+the arm out through the open front (:mod:`paintnet.synth.aim`; deep in a low cell up to 70°
+from the normal), and the back raster's border passes lean in from the walls. Where a loop
+would need more than 70° (the deepest stations of deep, low or narrow cells, at the corners
+first) the stations are spread up to the deepest depth at which a whole loop fits, so the
+back of such a cell's walls is painted only by the spray of the last loop and the back raster.
 
 Rows and dividers are drawn so that the program has 6–34 strokes (the paper's 20 ± 14).
 """
