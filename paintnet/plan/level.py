@@ -15,12 +15,13 @@ even film on the same strokes:
 with ``u_k = v_ref / v_k`` as in the LP. CV² is smooth, so this is solved with L-BFGS-B in
 ``y = log u`` (box bounds only), the three inequality constraints as stiff quadratic penalties
 (the film floor aimed 1 % above the target). A *repair* LP then restores the floor exactly —
-or the LP's own film where that lies between the target and the floor (every stroke reaching
-the vertex already at its slowest speed: the floor is out of reach, and asking for it made the
-repair infeasible and left the LP's speeds unlevelled, film CV 0.413, on window 0002 with the
-`quick-windows-big` model, docs/PLANNING.md): it may only slow strokes down (``u ≥`` the levelled ``u``),
-so it needs only the few rows still short (film is monotone in ``u``). If the repair fails or the CV does not improve, the LP's
-speeds stand — levelling never loses coverage.
+or the LP's own film where that lies between the target and the floor (a vertex may stay below
+the floor even with every stroke at its slowest speed, and asking for it made the repair
+infeasible and left the LP's speeds unlevelled, film CV 0.413, on window 0002 with the
+`quick-windows-big` model, docs/PLANNING.md): it may only slow strokes down (``u ≥`` the
+levelled ``u``), so it needs only the few rows still short (film is monotone in ``u``). If the
+repair fails or the CV does not improve, the LP's speeds stand — levelling never loses
+coverage.
 """
 
 from __future__ import annotations
@@ -183,8 +184,8 @@ def level_speeds(
     f = np.asarray(A @ x).ravel()
     short = np.flatnonzero(held & (f < floor))
     if len(short):  # repair: slow strokes down (u up) only, on the rows still short
-        # the floor, or the LP's own film where that is lower: a vertex the LP left between the
-        # target and the floor with every stroke reaching it at u_max cannot reach the floor
+        # the floor, or the LP's own film where that is lower (always feasible: the LP's u is
+        # within the bounds): a vertex may stay below the floor even with every stroke at u_max
         rep = linprog(
             c, A_ub=-A[short], b_ub=-np.minimum(floor, f0[short]),
             bounds=np.stack([x, np.full(len(x), u_max)], axis=1), method="highs",
