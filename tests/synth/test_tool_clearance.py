@@ -120,3 +120,9 @@ def test_last_link_read_without_pinocchio_is_the_robot_models():
     assert gun.wrist_radius_mm == robot.link_radius_mm[-1]
     assert (gun.length_mm, gun.radius_mm) == (robot.gun.length_mm, robot.gun.radius_mm)
     assert gun.rolls() == 1  # the default wrist lies on the gun's axis
+    # The forearm: the last arm segment with a length between joint origins (to the wrist).
+    o = robot.origins_mm(np.zeros(robot.nq))[:-2]
+    lengths = np.linalg.norm(np.diff(o, axis=0), axis=1)
+    k = int(np.flatnonzero(lengths > 1e-6)[-1])
+    assert gun.forearm_mm == pytest.approx(lengths[k])
+    assert gun.forearm_radius_mm == robot.link_radius_mm[k]
