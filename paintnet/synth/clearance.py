@@ -31,6 +31,8 @@ from paintnet.robot.collide import capsule_spheres
 from paintnet.robot.model import DEFAULT_ROBOT, Gun, builtin_table, dh_forearm, dh_last_link
 from paintnet.robot.roll import tool_line
 
+COARSE_MM = 40.0
+"""Edge length of a coarse grid that answers the spheres far from the part first."""
 SUBDIVIDE_MM = 10.0
 """Edge length of the subdivisions both tests use: the fast test's slack is this / √3, and the
 exact test is needed only for spheres within this band of the radius."""
@@ -122,6 +124,7 @@ class ToolClearance:
         self._vertices = np.asarray(mesh.vertices, float)
         self._faces = np.asarray(mesh.faces)
         self.tree = cKDTree(surface_grid(self._vertices, self._faces, SUBDIVIDE_MM))
+        self._coarse = cKDTree(surface_grid(self._vertices, self._faces, COARSE_MM))
         self.slack_mm = SUBDIVIDE_MM / math.sqrt(3.0)
         self._lo, self._hi = self._vertices.min(axis=0), self._vertices.max(axis=0)
         self._exact: SurfaceDistance | None = None
@@ -156,8 +159,15 @@ class ToolClearance:
             else:
                 bound = float(r) + margin_mm + self.slack_mm
                 near = np.zeros(len(pts), dtype=bool)
-                inside = np.all((pts > self._lo - bound) & (pts < self._hi + bound), axis=1)
-                d_v, _ = self.tree.query(pts[inside], distance_upper_bound=bound)
-                near[inside] = d_v < bound
+                ask = np.flatnonzero(
+                    np.all((pts > self._lo - bound) & (pts < self._hi + bound), axis=1)
+                )
+                # The coarse grid settles the spheres far from the surface (the same answer:
+                # the surface is then farther than the bound from every fine grid point too).
+                far = bound + COARSE_MM / math.sqrt(3.0)
+                d_c, _ = self._coarse.query(pts[ask], distance_upper_bound=far)
+                ask = ask[d_c < far]
+                d_v, _ = self.tree.query(pts[ask], distance_upper_bound=bound)
+                near[ask] = d_v < bound
             out[:, :, cols] = near.reshape(centres.shape[0], centres.shape[1], -1)
         return np.asarray(out.any(axis=(1, 2)), dtype=bool)
