@@ -59,7 +59,7 @@ def raster_coverage(exp: Experiment, category: str) -> dict[str, Any]:
     path = exp.out_dir / "baselines" / f"raster-{exp.folder(category)}.json"
     if path.is_file():
         return json.loads(path.read_text(encoding="utf-8"))
-    parts = []
+    parts: list[dict[str, Any]] = []
     for name in exp.test_names(category)[: exp.budget.max_test]:
         t0 = time.perf_counter()
         program = plan_raster(exp.mesh(category, name), RasterConfig())
