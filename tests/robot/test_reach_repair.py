@@ -13,19 +13,23 @@ from paintnet.robot import BasePose, load_robot
 from paintnet.robot.cell import Hanger, ReachConfig, Station
 from paintnet.robot.check import GOOD_FINAL, _Evaluation
 from paintnet.robot.collide import PartCollider
-from paintnet.robot.placement import LIFT_STEP_MM, repair_states
+from paintnet.robot.placement import LIFT_STEP_MM, REPAIR_LIFTS_MM, repair_states
 
 
 def test_repair_states_move_the_hoist_first_then_turn_and_are_distinct() -> None:
     states = repair_states(90.0, 1218.0)
-    assert states[0] == (90.0, 1500.0)  # 1218 + 300, on the 100 mm grid
-    assert all(a == 90.0 for a, _ in states[:6])  # the hoist alone first
+    n_lifts = len(REPAIR_LIFTS_MM)
+    assert states[0] == (90.0, 1300.0)  # 1218 + 100, on the 100 mm grid: the nearest first
+    assert [h for _, h in states[:n_lifts]] == [
+        1300.0, 1100.0, 1400.0, 1000.0, 1500.0, 900.0, 1800.0, 600.0, 2100.0, 300.0
+    ]  # fmt: skip
+    assert all(a == 90.0 for a, _ in states[:n_lifts])  # the hoist alone first
     assert len(set(states)) == len(states)
     assert (90.0, 1218.0) not in states  # never the failing state itself
     assert {a for a, _ in states} == {90.0, 120.0, 60.0}
-    assert all(h % LIFT_STEP_MM == 0 for _, h in states[:6])  # moved lifts on the grid
+    assert all(h % LIFT_STEP_MM == 0 for _, h in states[:n_lifts])  # moved lifts on the grid
     assert (60.0, 1218.0) in states  # a turn at the run's own lift
-    assert repair_states(350.0, 0.0)[6][0] == 20.0  # angles wrap
+    assert repair_states(350.0, 0.0)[n_lifts][0] == 20.0  # angles wrap
 
 
 def _tall_face_passes() -> Program:
