@@ -345,8 +345,8 @@ REPAIR_LIFTS_MM = (100.0, -100.0, 200.0, -200.0, 300.0, -300.0, 600.0, -600.0, 9
 """Hoist moves the repair tries for a failing run, nearest first. The 100 and 200 mm steps are
 for runs that fold the arm at a limit by a little: on generated shelf 0001 (seed 7) the middle
 cell's two deepest loop stations stopped at a joint limit from every state ±300 mm or more
-away and from ±30° turns, and ran from a state 100–200 mm off (97.5 % → 99.38 % of the
-thinned program; docs/REACH.md)."""
+away and from ±30° (also ±45°, ±60°) turns; with these steps 6 of their 8 poses run (97.5 % →
+99.38 % of the thinned program; docs/REACH.md)."""
 REPAIR_TURNS_DEG = (30.0, -30.0)
 """Hanger turns the repair tries for a failing run (at its own and each moved lift)."""
 LIFT_STEP_MM = 100.0
