@@ -90,10 +90,13 @@ class CompleteConfig(JsonConfig):
     the 200-epoch quick model, docs/PLANNING.md)."""
     lp_max_rows: int = 12000
     lp_polish: int = 2
-    level_time_slack: float = 0.05
+    level_time_slack: float = 0.03
     """Levelling after the LP (:mod:`paintnet.plan.level`): up to this share more spray time
     for a more even film on the same strokes (0: off). 5 % took the held-out cuboid 0005's film
-    CV from 0.109 to 0.084 and window 0007's from 0.418 to 0.379 (raster 0.097 / 0.393,
+    CV from 0.109 to 0.084 and window 0007's from 0.418 to 0.379 (raster 0.097 / 0.393), but
+    with the face patches and convex-edge passes (206afc4, faa174f) it put the cycle of two of
+    16 held-out windows just over 1.2 x the expert's spray time (1.207, 1.201); 3 % keeps them
+    at 1.185 / 1.180 for film CV 0.180 / 0.182 instead of 0.169 / 0.172 (raster 0.406 / 0.430;
     docs/PLANNING.md)."""
     level_iterations: int = 400
 
