@@ -12,16 +12,6 @@ from paintnet.program import Program
 from paintnet.sim import SprayParams, paintable_mask, prepare_surface
 
 
-@pytest.fixture(scope="module")
-def box():
-    return trimesh.creation.box((500.0, 360.0, 240.0))
-
-
-@pytest.fixture(scope="module")
-def surface(box):
-    return prepare_surface(box, SprayParams())
-
-
 def _l_prism(h=300.0):
     """A closed L-shaped prism (600 x 500 mm, legs 200 mm): one concave vertical edge."""
     poly = [(0, 0), (600, 0), (600, 200), (200, 200), (200, 500), (0, 500), (0, 200)]

@@ -11,17 +11,7 @@ import trimesh
 
 from paintnet.errors import InputError
 from paintnet.program import Program, Timing
-from paintnet.sim import SprayParams, paintable_mask, prepare_surface, simulate_thickness
-
-
-@pytest.fixture(scope="module")
-def box():
-    return trimesh.creation.box((500.0, 360.0, 240.0))
-
-
-@pytest.fixture(scope="module")
-def surface(box):
-    return prepare_surface(box, SprayParams())
+from paintnet.sim import SprayParams, paintable_mask, simulate_thickness
 
 
 def _noisy_sketch(rng, n_strokes=4):
