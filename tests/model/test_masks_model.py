@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 import torch
 
-from paintnet.losses.masks import paintnet_mask_loss
+from paintnet.losses.masks import paintnet_mask_loss, segment_stroke_targets
 from paintnet.model.build import ModelConfig, build_model, compute_groups
 from paintnet.model.masks import PathMaskOutput
-from paintnet.postprocess.masks import join_by_masks
+from paintnet.postprocess.masks import assign_paths, join_by_masks
 from tests.model.test_overfit import _part
 
 
@@ -62,10 +62,17 @@ def test_tiny_model_overfits_two_parts_to_the_exact_stroke_count(one_thread):
         opt.zero_grad()
         loss.backward()
         opt.step()
-    model.eval()
+    # Train-mode BatchNorm, as in test_overfit: the running statistics of 100 steps on a batch
+    # of two are not this batch's, and in eval mode the segments then collapse onto one stroke
+    # (measured: 45 of 50 segments in one path), so an eval-mode count of 3 was luck.
     with torch.no_grad():
         out = model(points, groups=groups, with_masks=True)
+        target = segment_stroke_targets(out.segments, segs, seg_len, stroke).numpy()
     for b in range(2):
+        labels = assign_paths(out.mask_logits[b].numpy(), out.conf_logits[b].numpy())
+        # Every path holds the segments of exactly one expert stroke and vice versa.
+        pairs = set(zip(labels.tolist(), target[b].tolist(), strict=True))
+        assert len(pairs) == len(set(labels.tolist())) == len(set(target[b].tolist())) == 3
         strokes = join_by_masks(
             out.segments[b].numpy(), out.mask_logits[b].numpy(), out.conf_logits[b].numpy()
         )
