@@ -29,9 +29,12 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("paintnet.losses",),
     ("paintnet.model",),
     ("paintnet.sim",),
-    ("paintnet.synth", "paintnet.planners", "paintnet.postprocess"),
+    ("paintnet.planners", "paintnet.postprocess"),
     ("paintnet.export",),
     ("paintnet.robot",),
+    # the generator's experts keep the robot's gun, wrist and forearm clear of the part
+    # (synth/clearance.py reads the robot module's tool-line geometry)
+    ("paintnet.synth",),
     # what a run is (its config) and how it is stored, read by the predictor
     ("paintnet.train.config", "paintnet.train.checkpoint"),
     ("paintnet.predict",),
