@@ -39,6 +39,7 @@ from paintnet.geometry.poses import unit_rows
 from paintnet.plan.clearance import PoseCheck
 from paintnet.plan.refine import nozzle_clear, split_runs
 from paintnet.planners.slicing import plane_offsets
+from paintnet.sim.surface import face_normals_angles
 
 CREASE_DEG = 30.0
 """Faces whose normals are more than this apart meet at a sharp edge (:func:`patches`): the
@@ -55,22 +56,6 @@ def facing_directions(axes: np.ndarray) -> np.ndarray:
     dirs = [np.array(c, float) for c in itertools.product((-1, 0, 1), repeat=3) if any(c)]
     local = unit_rows(np.array(dirs))
     return local @ np.asarray(axes)
-
-
-def face_normals_angles(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Unit normals ``(F, 3)`` (the winding's) and corner angles ``(F, 3)`` of ``faces``: the
-    weights of the simulator's angle-weighted vertex normals
-    (:func:`paintnet.sim.surface.areas_and_normals`)."""
-    tri = vertices[faces]
-    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    length = np.linalg.norm(cross, axis=1)
-    angles = np.zeros(faces.shape)
-    for c in range(3):
-        e1, e2 = tri[:, (c + 1) % 3] - tri[:, c], tri[:, (c + 2) % 3] - tri[:, c]
-        den = np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1)
-        cos = np.einsum("ij,ij->i", e1, e2) / np.where(den > 0, den, 1.0)
-        angles[:, c] = np.arccos(np.clip(cos, -1.0, 1.0))
-    return cross / np.where(length > 0, length, 1.0)[:, None], angles
 
 
 def patches(

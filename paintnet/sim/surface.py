@@ -53,6 +53,23 @@ def vertex_areas_mm2(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return areas_and_normals(vertices, faces)[0]
 
 
+def face_normals_angles(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit face normals ``(F, 3)`` (the winding's; zero for a degenerate face) and the corner
+    angles ``(F, 3)`` of ``faces``: the weights of the angle-weighted vertex normals, here and in
+    the plan's face patches (:func:`paintnet.plan.passes.patches`)."""
+    tri = vertices[faces]
+    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])  # 2·area·unit normal
+    double_area = np.linalg.norm(cross, axis=1)
+    angles = np.zeros(faces.shape)
+    for c in range(3):
+        e1 = tri[:, (c + 1) % 3] - tri[:, c]
+        e2 = tri[:, (c + 2) % 3] - tri[:, c]
+        l1, l2 = np.linalg.norm(e1, axis=1), np.linalg.norm(e2, axis=1)
+        cos = np.einsum("ij,ij->i", e1, e2) / np.where(l1 * l2 > 0, l1 * l2, 1.0)
+        angles[:, c] = np.arccos(np.clip(cos, -1.0, 1.0))
+    return cross / np.where(double_area > 0, double_area, 1.0)[:, None], angles
+
+
 def areas_and_normals(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Vertex areas (⅓ of adjacent face areas) and angle-weighted unit vertex normals.
 
@@ -61,20 +78,16 @@ def areas_and_normals(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarr
     winding; a vertex of only degenerate faces gets a zero normal (and hence no paint).
     """
     tri = vertices[faces]
-    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])  # 2·area·unit normal
-    double_area = np.linalg.norm(cross, axis=1)
-    unit = cross / np.where(double_area > 0, double_area, 1.0)[:, None]
+    double_area = np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    unit, angles = face_normals_angles(vertices, faces)
     n = len(vertices)
     areas = np.bincount(faces.ravel(), weights=np.repeat(double_area / 6.0, 3), minlength=n)
     normals = np.zeros((n, 3))
     for c in range(3):
-        e1 = tri[:, (c + 1) % 3] - tri[:, c]
-        e2 = tri[:, (c + 2) % 3] - tri[:, c]
-        l1, l2 = np.linalg.norm(e1, axis=1), np.linalg.norm(e2, axis=1)
-        cos = np.einsum("ij,ij->i", e1, e2) / np.where(l1 * l2 > 0, l1 * l2, 1.0)
-        angle = np.arccos(np.clip(cos, -1.0, 1.0))
         for i in range(3):
-            normals[:, i] += np.bincount(faces[:, c], weights=unit[:, i] * angle, minlength=n)
+            normals[:, i] += np.bincount(
+                faces[:, c], weights=unit[:, i] * angles[:, c], minlength=n
+            )
     length = np.linalg.norm(normals, axis=1, keepdims=True)
     return areas, normals / np.where(length > 0, length, 1.0)
 

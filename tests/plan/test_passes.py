@@ -30,7 +30,8 @@ def _slow_patches(surface, mask, axes, convex_edges=False):
     vertices and the angle-weighted mean of its faces' normals there, one vertex at a time; plus
     the vertices of concave sharp edges (the far vertex of one face above the other's plane),
     grouped by their own normals' facing and connectivity, with their own normals."""
-    from paintnet.plan.passes import CREASE_DEG, face_normals_angles, facing_directions
+    from paintnet.plan.passes import CREASE_DEG, facing_directions
+    from paintnet.sim.surface import face_normals_angles
 
     faces = [i for i, f in enumerate(surface.faces) if any(mask[v] for v in f)]
     fn, ang = face_normals_angles(surface.vertices, surface.faces[faces])
