@@ -40,7 +40,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--dt-s",
         type=positive_float,
         default=SAMPLE_DT_S,
-        help="time between expert poses in s (default 0.004, as PaintNet)",
+        help="time between expert poses in s (default 0.004, as PaintNet); recorded in "
+        "OUT/paintnet_generate.json, which training reads",
     )
     p.add_argument(
         "--workers",

@@ -17,6 +17,7 @@ DATA_FLAGS = (
     "lambda_points",
     "overlap",
     "normalization",
+    "sample_dt_s",
 )
 """The :class:`~paintnet.data.dataset.PreprocessConfig` fields a run's flags may override."""
 MODEL_FLAGS = ("kind", "num_strokes", "stroke_points", "num_paths", "dropout")

@@ -3,7 +3,8 @@
 Items are dicts of numpy arrays (float32) so that they pickle cheaply into workers; batching
 pads them and adds explicit lengths (see :mod:`paintnet.conventions`). Preprocessed samples are
 cached on disk *outside* the dataset folder (``$PAINTNET_CACHE`` or ``~/.cache/paintnet``), keyed
-by every preprocessing parameter, the normalisation, the seed and the input files' contents.
+by every preprocessing parameter (the resolved ``sample_dt_s`` included), the normalisation, the
+seed and the input files' contents.
 """
 
 from __future__ import annotations
@@ -11,9 +12,10 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
+import math
 import os
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -49,6 +51,7 @@ from paintnet.geometry.normalize import (
     max_vertex_distance_mm,
 )
 from paintnet.io.atomic import atomic_open
+from paintnet.io.generated import recorded_sample_dt_s
 from paintnet.io.layout import SamplePaths, list_samples, sample_paths
 from paintnet.io.mesh import load_mesh
 from paintnet.io.trajectory import read_trajectory
@@ -81,9 +84,11 @@ class PreprocessConfig(JsonConfig):
     normalization: str = setting("per-dataset", choices=NORMALIZATION_MODES)
     """``per-dataset`` (paper), ``per-mesh`` or ``none``."""
     weight_orient: float = WEIGHT_ORIENT
-    sample_dt_s: float = SAMPLE_DT_S
-    """Seconds between consecutive poses of the dataset's programs (PaintNet records every
-    4 ms); with the resampling it gives each sample's ``seconds_per_pose``."""
+    sample_dt_s: float | None = setting(None, low=0, low_open=True)
+    """Seconds between consecutive recorded poses of the dataset's programs, which with the
+    resampling give each sample's ``seconds_per_pose`` (spray times, films). Default: the
+    dataset root's ``paintnet_generate.json`` (``paintnet generate --dt-s``), else PaintNet's
+    0.004 s; resolved when a dataset is opened (:func:`resolve_sample_dt`), stored by a run."""
     seed: int = 0
     """Seeds the point sampling of every sample (combined with the sample's name)."""
 
@@ -96,8 +101,39 @@ class PreprocessConfig(JsonConfig):
             raise ValueError("pc_points and traj_points must be positive")
         if not 0 <= self.overlap < self.lambda_points:
             raise ValueError("overlap must be in [0, lambda_points)")
-        if not self.sample_dt_s > 0:
-            raise ValueError("sample_dt_s must be positive")
+        if self.sample_dt_s is not None and not self.sample_dt_s > 0:
+            raise ValueError(f"sample_dt_s must be > 0 seconds, got {self.sample_dt_s}")
+
+    @property
+    def dt_s(self) -> float:
+        """``sample_dt_s``, which must be resolved (:func:`resolve_sample_dt`)."""
+        if self.sample_dt_s is None:
+            raise ValueError("sample_dt_s is not resolved against a dataset root yet")
+        return self.sample_dt_s
+
+
+def resolve_sample_dt(
+    cfg: PreprocessConfig, root: str | Path, categories: list[str] | str
+) -> PreprocessConfig:
+    """``cfg`` with ``sample_dt_s`` filled: kept when given (a warning when the root's generator
+    record says otherwise), else the record's interval (:mod:`paintnet.io.generated`), else
+    PaintNet's 4 ms. The record's categories must agree (an :class:`InputError` naming it)."""
+    cats = [categories] if isinstance(categories, str) else list(categories)
+    recorded = recorded_sample_dt_s(root, cats)
+    if cfg.sample_dt_s is None:
+        if recorded is None:
+            return replace(cfg, sample_dt_s=SAMPLE_DT_S)
+        log.info("poses recorded every %g s (%s)", recorded[0], recorded[1])
+        return replace(cfg, sample_dt_s=recorded[0])
+    if recorded is not None and not math.isclose(cfg.sample_dt_s, recorded[0], rel_tol=1e-9):
+        log.warning(
+            "sample_dt_s is %g s but %s records a pose every %g s: spray times follow %g s",
+            cfg.sample_dt_s,
+            recorded[1],
+            recorded[0],
+            cfg.sample_dt_s,
+        )
+    return cfg
 
 
 def sample_seed(seed: int, name: str) -> np.random.SeedSequence:
@@ -124,7 +160,7 @@ def preprocess_sample(
             norm.poses_to_model(program.poses), program.stroke_index, cfg.equal_spacing
         )
     seg = make_segments(poses, sidx, cfg.lambda_points, cfg.overlap)
-    spp = seconds_per_resampled_pose(program.stroke_index, sidx, cfg.sample_dt_s)
+    spp = seconds_per_resampled_pose(program.stroke_index, sidx, cfg.dt_s)
     return {
         "points": norm.points_to_model(pts).astype(np.float32),
         "poses": poses.astype(np.float32),
@@ -224,7 +260,7 @@ class PaintNetDataset:
         self.root = Path(root)
         self.categories = [categories] if isinstance(categories, str) else list(categories)
         self.split = split
-        self.cfg = cfg
+        self.cfg = resolve_sample_dt(cfg, self.root, self.categories)
         if cfg.normalization == "per-dataset" and dataset_scale_mm is None:
             raise ValueError(
                 "per-dataset normalisation needs dataset_scale_mm from the train split"

@@ -218,7 +218,7 @@ def stage_plan_and_score(
         const = Timing.constant_speed(params.gun_speed_mm_s)
         own = {"segments": timing, "joined": timing, "raster": const}
         expert_timing = (
-            Timing.per_pose(run.config.data.sample_dt_s) if timing.rule == "per-pose" else const
+            Timing.per_pose(run.config.data.dt_s) if timing.rule == "per-pose" else const
         )
         ref = simulate_thickness(surface, expert, params, expert_timing)
         films = {k2: simulate_thickness(surface, p, params, own[k2]) for k2, p in programs.items()}
@@ -356,7 +356,6 @@ def stage_plan(
     cfg: DemoConfig, data: Path, run_dir: Path, out: Path, say: Progress
 ) -> list[dict[str, Any]]:
     """``paintnet plan`` on the first held-out parts: the sketch made into a full program."""
-    from paintnet.conventions import SAMPLE_DT_S
     from paintnet.io.layout import list_samples
     from paintnet.io.mesh import load_mesh
     from paintnet.io.trajectory import read_trajectory
@@ -378,7 +377,7 @@ def stage_plan(
     for k, sp in enumerate(samples):
         mesh = load_mesh(sp.mesh)
         expert = read_trajectory(sp.trajectory)
-        et = Timing.per_pose(SAMPLE_DT_S)
+        et = Timing.per_pose(run.config.data.dt_s)
         tag = f"part {k + 1}/{len(samples)}"
         res = plan_part(
             mesh, run, sp.name, pcfg, params, None, expert, et,
@@ -488,7 +487,7 @@ def stage_report(
                 "s, the training data's mean spray time per resampled pose"
             )
             + ", so a short predicted segment moves slowly instead of starving, "
-            f"and the expert runs at its {trained.data.sample_dt_s * 1000:g} ms recording "
+            f"and the expert runs at its {trained.data.dt_s * 1000:g} ms recording "
             "interval; const.: every program, expert included, at the constant "
             f"{SprayParams().gun_speed_mm_s:g} mm/s. The raster program runs at its own constant "
             "speed in both (its PC at constant speed is in parts/.done).",

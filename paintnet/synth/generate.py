@@ -9,10 +9,14 @@ Written layout (see :mod:`paintnet.io.layout`)::
 
     OUT/<category>/train_split.json, test_split.json   # JSON arrays of names
     OUT/<category>/<name>/<name>.obj                    # mm
-    OUT/<category>/<name>/trajectory.txt                # 4 ms poses, PaintNet format
+    OUT/<category>/<name>/trajectory.txt                # a pose every dt_s (4 ms default)
+    OUT/paintnet_generate.json                          # dt_s, seeds, counts (io.generated)
 
 Each sample folder is built under a hidden temporary name and renamed into place, so a sample
-folder is complete or absent; split files are written last.
+folder is complete or absent; split files are written last, then the root's generator record
+(:mod:`paintnet.io.generated`): the PaintNet files carry no time, so the record is what tells
+training the interval between poses. A root records one interval: generating a category at
+another ``dt_s`` next to categories already recorded is refused before anything is written.
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ from paintnet.conventions import CATEGORIES, SAMPLE_DT_S, STANDOFF_MM
 from paintnet.errors import InputError
 from paintnet.geometry.normalize import max_vertex_distance_mm
 from paintnet.io.atomic import atomic_write_text
+from paintnet.io.generated import add_generated_category, check_generate_dt
 from paintnet.io.trajectory import format_trajectory
 from paintnet.program import Program
 from paintnet.synth import containers, cuboids, mixed, shelves, windows
@@ -249,6 +254,7 @@ def generate_dataset(
         raise InputError(f"--dt-s must be positive, got {dt_s}")
     if int(workers) < 1:
         raise InputError(f"--workers must be at least 1, got {workers}")
+    check_generate_dt(out_root, category, dt_s)
     cat_dir = prepare_category_dir(Path(out_root), category, overwrite)
     jobs = [(str(cat_dir), category, seed, i, dt_s) for i in range(n)]
     rows: list[tuple] = []
@@ -271,6 +277,7 @@ def generate_dataset(
     train, test = split_names(names, category, seed)
     atomic_write_text(cat_dir / "train_split.json", json.dumps(train, indent=1) + "\n")
     atomic_write_text(cat_dir / "test_split.json", json.dumps(test, indent=1) + "\n")
+    add_generated_category(out_root, category, n, seed, dt_s)
     train_idx = [names.index(t) for t in train]
     st = np.asarray(strokes)
     stats = CategoryStats(

@@ -32,7 +32,7 @@ from typing import Any
 import torch
 from torch import nn
 
-from paintnet.data.dataset import mean_seconds_per_pose, spray_rate_of_items
+from paintnet.data.dataset import mean_seconds_per_pose, resolve_sample_dt, spray_rate_of_items
 from paintnet.errors import InputError
 from paintnet.io.atomic import atomic_write_text, ensure_outside
 from paintnet.losses import multipath_loss, paintnet_loss
@@ -249,6 +249,8 @@ def _load_data(
     cfg: TrainConfig, root: Path, run_dir: Path, state: dict[str, Any] | None
 ) -> tuple[TrainConfig, RunSplits, SampleSet, SampleSet]:
     """The run's splits (new: carved now; resumed: as recorded) and its preloaded samples."""
+    if cfg.data.sample_dt_s is None:  # the root's generator record, else PaintNet's 4 ms
+        cfg = replace(cfg, data=resolve_sample_dt(cfg.data, root, list(cfg.categories)))
     if state is None:
         cfg = _resolve_scale(cfg, root)
         splits = make_splits(root, cfg)
