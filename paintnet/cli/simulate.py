@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
+
+log = logging.getLogger(__name__)
 
 HELP = "simulate spray painting of a trajectory on a mesh; write film thickness and coverage"
 
@@ -46,7 +49,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     t.add_argument(
         "--reference-seconds-per-pose",
         type=pos,
-        help="default 0.004: PaintNet programs are recorded every 4 ms",
+        help="default: the interval the reference's dataset records (paintnet_generate.json), "
+        "else 0.004, PaintNet's 4 ms",
     )
     p.add_argument("--no-png", action="store_true", help="skip coverage.png")
 
@@ -71,6 +75,7 @@ def run(args: argparse.Namespace) -> int:
     from paintnet.conventions import SAMPLE_DT_S
     from paintnet.errors import InputError
     from paintnet.io.atomic import ensure_outside
+    from paintnet.io.generated import recorded_dt_s_of_trajectory
     from paintnet.io.mesh import load_mesh
     from paintnet.io.trajectory import read_trajectory
     from paintnet.program import choose_timing, read_timing
@@ -110,13 +115,13 @@ def run(args: argparse.Namespace) -> int:
         ref_rule = args.reference_timing or (
             "per-pose" if timing.rule == "per-stroke-speed" else timing.rule
         )
-        ref_timing = choose_timing(
-            ref_rule,
-            (args.reference_seconds_per_pose or SAMPLE_DT_S)
-            if ref_rule == "per-pose"
-            else args.reference_seconds_per_pose,
-            params.gun_speed_mm_s,
-        )
+        ref_dt = args.reference_seconds_per_pose
+        if ref_rule == "per-pose" and ref_dt is None:
+            recorded = recorded_dt_s_of_trajectory(args.reference)
+            ref_dt = SAMPLE_DT_S if recorded is None else recorded[0]
+            if recorded is not None:
+                log.info("reference poses recorded every %g s (%s)", *recorded)
+        ref_timing = choose_timing(ref_rule, ref_dt, params.gun_speed_mm_s)
     result = simulate_part(mesh, program, reference, params, timing, ref_timing)
     files = {
         "mesh": args.mesh,

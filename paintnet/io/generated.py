@@ -198,3 +198,17 @@ def recorded_sample_dt_s(root: str | Path, categories: Iterable[str]) -> tuple[f
             path,
         )
     return (values[0] if values else record.dt_s), path
+
+
+def recorded_dt_s_of_trajectory(path: str | Path) -> tuple[float, Path] | None:
+    """The recorded interval of a sample's ``trajectory.txt`` inside a generated dataset
+    (``ROOT/<category>/<name>/trajectory.txt`` whose root's record lists the category) and the
+    record; None for any other file (PaintNet's 4 ms is then the caller's default)."""
+    p = Path(path).resolve()
+    if len(p.parents) < 3 or not is_category_folder(p.parents[1]):
+        return None
+    root, category = p.parents[2], p.parents[1].name
+    record = read_generate_record(root)
+    if record is None or category not in record.categories:
+        return None
+    return record.dt_s, record_path(root)

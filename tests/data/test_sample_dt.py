@@ -192,3 +192,14 @@ def test_train_flag_sets_the_interval(capsys):
     assert json.loads(capsys.readouterr().out)["data"]["sample_dt_s"] is None
     assert main(["train", "--preset", "tiny", "--sample-dt-s", "0", "--print-config"]) == 2
     assert "--sample-dt-s" in capsys.readouterr().err
+
+
+def test_simulate_runs_a_generated_reference_at_its_recorded_interval(roots, tmp_path):
+    r16, _ = roots
+    sp = list_samples(r16, "cuboids", "train")[0]
+    out = tmp_path / "sim"
+    args = ["simulate", "--mesh", str(sp.mesh), "--trajectory", str(sp.trajectory)]
+    args += ["--reference", str(sp.trajectory), "--timing", "per-pose"]
+    assert main([*args, "--seconds-per-pose", "0.016", "--out", str(out), "--no-png"]) == 0
+    film, ref = np.load(out / "thickness.npy"), np.load(out / "reference_thickness.npy")
+    assert film.max() > 0 and np.allclose(ref, film)  # the same program at the same interval
