@@ -7,7 +7,8 @@
         train_split.json        # JSON array of sample names
         test_split.json
         <name>/<name>.obj       # the part, mm
-        <name>/trajectory.txt   # the expert program
+        <name>/trajectory.txt   # the expert program (no time column: PaintNet records every 4 ms)
+      paintnet_generate.json    # only in generated roots: the pose interval (paintnet.io.generated)
 """
 
 from __future__ import annotations
