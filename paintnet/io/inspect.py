@@ -11,9 +11,10 @@ from typing import Any
 
 import numpy as np
 
-from paintnet.conventions import LAMBDA_POINTS
+from paintnet.conventions import LAMBDA_POINTS, SAMPLE_DT_S
 from paintnet.errors import InputError
 from paintnet.geometry.normalize import max_vertex_distance_mm
+from paintnet.io.generated import GENERATE_RECORD, read_generate_record
 from paintnet.io.layout import SPLITS, read_split, sample_paths, split_file
 from paintnet.io.mesh import CLOUD_SUFFIXES, MESH_SUFFIXES, load_mesh, load_point_cloud, mesh_report
 from paintnet.io.trajectory import read_trajectory
@@ -135,9 +136,13 @@ def inspect_path(
         return inspect_category(p, max_samples)
     cats = sorted(c.name for c in p.iterdir() if c.is_dir() and (c / "train_split.json").is_file())
     if cats:
+        record = read_generate_record(p)
         return {
             "kind": "dataset root",
             "path": str(p),
+            # seconds between recorded poses: the generator's record, else PaintNet's 4 ms
+            "pose_interval_s": SAMPLE_DT_S if record is None else record.dt_s,
+            "pose_interval_from": GENERATE_RECORD if record is not None else "PaintNet default",
             "categories": [inspect_category(p / c, max_samples) for c in cats],
         }
     raise InputError("not a mesh, trajectory, sample folder, category folder or dataset root", p)

@@ -23,6 +23,7 @@ from paintnet.io.generated import (
     read_generate_record,
     recorded_sample_dt_s,
 )
+from paintnet.io.inspect import inspect_path
 from paintnet.io.layout import list_samples
 from paintnet.io.trajectory import read_trajectory
 from paintnet.synth import generate_dataset
@@ -76,6 +77,8 @@ def test_generate_records_its_interval(roots):
     )
     n4 = sum(len(read_trajectory(s.trajectory).poses) for s in list_samples(r4, "cuboids", "train"))
     assert 3.9 < n4 / n16 < 4.1
+    rep = inspect_path(r16)  # paintnet inspect shows it
+    assert rep["pose_interval_s"] == 0.016 and rep["pose_interval_from"] == GENERATE_RECORD
 
 
 def test_items_time_follows_the_record(roots, tmp_path):
@@ -165,6 +168,7 @@ def test_regenerating_the_only_recorded_category_may_change_the_interval(roots, 
 def test_a_root_without_a_record_keeps_4_ms(tmp_path):
     root = write_box_dataset(tmp_path / "data", "boxes", n_train=2, n_test=1)
     assert recorded_sample_dt_s(root, ["boxes"]) is None
+    assert inspect_path(root)["pose_interval_s"] == SAMPLE_DT_S
     ds = PaintNetDataset(root, "boxes", "train", CFG, 900.0, cache_dir=tmp_path / "c")
     assert ds.cfg.sample_dt_s == SAMPLE_DT_S
     it = ds[0]
