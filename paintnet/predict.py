@@ -163,6 +163,20 @@ def forward(
     return out.float()
 
 
+def forward_paths(
+    model: nn.Module,
+    points: torch.Tensor,
+    groups: SAGroups,
+    device: torch.device,
+    precision: str,
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """fp32 ``(segments, mask_logits, conf_logits)`` of a ``kind="masks"`` model for one batch,
+    in one forward pass, without gradients (the segments equal :func:`forward`'s)."""
+    with torch.no_grad(), autocast(device, precision):
+        out = model(points, groups=groups, with_masks=True)
+    return out[0].float(), out[1].float(), out[2].float()
+
+
 @dataclass
 class BatchOutput:
     """One batch of :func:`infer_batches`: which samples, their collated batch, the outputs."""
@@ -173,6 +187,10 @@ class BatchOutput:
     """``(B, K, L, 6)`` fp32 model output in the normalised space, on the model's device."""
     pcd: list[float]
     """PCD ×10⁴ per part against all resampled GT poses (:func:`paintnet.losses.pcd.batch_pcd`)."""
+    mask_logits: torch.Tensor | None = None
+    """``(B, K, Q)`` fp32 path-mask logits, when :func:`infer_batches` was asked for masks."""
+    conf_logits: torch.Tensor | None = None
+    """``(B, Q)`` fp32 path-confidence logits, likewise."""
 
 
 def infer_batches(
@@ -181,10 +199,13 @@ def infer_batches(
     device: torch.device,
     precision: str,
     batch_size: int = INFER_BATCH,
+    with_masks: bool = False,
 ) -> Iterator[BatchOutput]:
     """Run ``model`` in eval mode over ``samples`` in batches of ``batch_size``.
 
-    The model's train/eval mode is restored afterwards, so validation can call this mid-training.
+    ``with_masks`` (a ``kind="masks"`` model only) also returns the path masks of the same
+    forward pass. The model's train/eval mode is restored afterwards, so validation can call
+    this mid-training.
     """
     was_training = model.training
     model.eval()
@@ -192,9 +213,14 @@ def infer_batches(
         for start in range(0, len(samples), batch_size):
             idx = list(range(start, min(len(samples), start + batch_size)))
             batch = samples.batch(idx, device)
-            out = forward(model, batch["points"], batch["groups"], device, precision)
+            points, groups = batch["points"], batch["groups"]
+            logits = conf = None
+            if with_masks:
+                out, logits, conf = forward_paths(model, points, groups, device, precision)
+            else:
+                out = forward(model, points, groups, device, precision)
             pcd = batch_pcd(out, batch["poses"], batch["num_poses"]).cpu().tolist()
-            yield BatchOutput(idx, batch, out, pcd)
+            yield BatchOutput(idx, batch, out, pcd, logits, conf)
     finally:
         model.train(was_training)
 
@@ -222,9 +248,9 @@ def predict_normalized_paths(
         return predict_normalized(run, pts), None, None
     groups = compute_groups(pts, run.config.model).to_torch(run.device)
     x = torch.from_numpy(pts).to(run.device)
-    with torch.no_grad(), autocast(run.device, run.precision):
-        out = run.model(x, groups=groups, with_masks=True)
-    return tuple(t.float().cpu().numpy() for t in out)
+    out = forward_paths(run.model, x, groups, run.device, run.precision)
+    segments, logits, conf = (t.cpu().numpy() for t in out)
+    return segments, logits, conf
 
 
 def _prediction(

@@ -11,7 +11,7 @@ HELP = (
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from paintnet.cli.options import add_model_device_arguments, positive_int
+    from paintnet.cli.options import add_model_device_arguments, non_negative_float, positive_int
 
     p.add_argument("--checkpoint", required=True, help="run folder (best.pt) or checkpoint file")
     p.add_argument("--data", help="dataset root (default $PAINTNET_ROOT)")
@@ -31,6 +31,20 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--max-parts", type=positive_int, default=None, help="evaluate at most N parts")
     p.add_argument(
+        "--join",
+        choices=("tau", "masks"),
+        default=None,
+        help="score PC on the joined program (what predict --join writes: tau-concatenation, or "
+        "the path masks of a --kind masks run) instead of each predicted segment as its own "
+        "stroke (the default)",
+    )
+    p.add_argument(
+        "--tau",
+        type=non_negative_float,
+        default=None,
+        help="joining threshold of --join tau (default 0.15)",
+    )
+    p.add_argument(
         "--strokes",
         action="store_true",
         help="also count joined strokes against the expert's (tau, and path masks for a "
@@ -40,6 +54,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from paintnet.errors import InputError
     from paintnet.eval.evaluate import (
         evaluate_run,
         simulated_coverage,
@@ -49,6 +64,10 @@ def run(args: argparse.Namespace) -> int:
     from paintnet.io.atomic import ensure_outside
     from paintnet.io.layout import parse_categories, resolve_root
 
+    if args.join is not None and not args.coverage:
+        raise InputError("--join changes only the PC columns: it cannot go with --no-coverage")
+    if args.tau is not None and args.join != "tau":
+        raise InputError("--tau is the threshold of --join tau: give --join tau with it")
     root = resolve_root(args.data)
     ensure_outside(args.out, [root])
     cats = parse_categories(args.category) if args.category else None
@@ -61,6 +80,8 @@ def run(args: argparse.Namespace) -> int:
         max_parts=args.max_parts,
         device=args.device,
         precision=args.precision,
+        join=args.join,
+        tau=args.tau,
     )
     files = write_metrics(args.out, m)
     print(summary_line(m, files[0]))

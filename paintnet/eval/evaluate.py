@@ -6,8 +6,12 @@ split), never with statistics of the evaluated split, and go through
 ``coverage`` callable; :func:`simulated_coverage` is the open simulator's (:mod:`paintnet.sim`):
 the predicted segments are each executed as their own stroke and compared with the full expert
 program (paper §IV); film deposition is additive, so the paper's random execution order does not
-change the result. The simulator is an approximation of the authors' proprietary one, so PC
-values are not comparable with the paper's.
+change the result. With ``join`` (``tau`` or ``masks``) the segments are first joined into
+strokes by :func:`paintnet.predict.joined_program` — the program ``paintnet predict --join``
+writes — so PC is the learned program's alone, as ``paintnet simulate --timing-from
+prediction.json --reference <expert> --reference-timing per-pose`` scores it. The simulator
+is an approximation of the authors' proprietary one, so PC values are not comparable with the
+paper's.
 
 PC is reported under two timing rules (docs/TRAINING.md): ``pc_percent`` under the run's
 per-pose timing (the predicted program sprays the train split's expert spray time for a part
@@ -21,7 +25,9 @@ rule ``pc_percent`` used). PCD depends on the number of resampled GT poses L
 Outputs: ``DIR/metrics.json`` — ``{"mean": {"pcd", "pc_percent", "pc_constant_speed_percent",
 "spray_time_ratio"}, "parts": [{"name", "category", "pcd", "pc_percent",
 "pc_constant_speed_percent", "seconds_per_pose", "spray_time_s": {"prediction", "expert"}}],
-"pc_timing", "pcd_traj_points", ...}`` — and ``DIR/metrics.md`` (a Markdown table).
+"pc_timing", "pcd_traj_points", "join" (None: each segment its own stroke; else ``{"method",
+"tau"}``), ...}`` (joined: every part also has ``strokes``) — and ``DIR/metrics.md`` (a
+Markdown table).
 """
 
 from __future__ import annotations
@@ -42,7 +48,15 @@ from paintnet.geometry.normalize import Normalization
 from paintnet.io.atomic import atomic_write_text
 from paintnet.io.layout import SamplePaths
 from paintnet.model.samples import load_samples
-from paintnet.predict import INFER_BATCH, LoadedRun, infer_batches, load_run
+from paintnet.predict import (
+    INFER_BATCH,
+    LoadedRun,
+    Prediction,
+    infer_batches,
+    joined_program,
+    load_run,
+    resolve_join_method,
+)
 from paintnet.program import Program, Timing
 
 log = logging.getLogger(__name__)
@@ -120,16 +134,25 @@ def evaluate_run(
     precision: str = "auto",
     batch_size: int = INFER_BATCH,
     run: LoadedRun | None = None,
+    join: str | None = None,
+    tau: float | None = None,
 ) -> dict[str, Any]:
     """PCD per part of ``split``, and PC where a ``coverage`` callable is given.
 
     ``categories`` defaults to the run's own. Each part's predicted segments are scored by
-    ``coverage`` as a program of one stroke per segment, in mm.
+    ``coverage`` as a program of one stroke per segment, in mm; with ``join`` (one of
+    :data:`paintnet.predict.JOIN_METHODS`; ``tau`` default 0.15) as the strokes
+    :func:`~paintnet.predict.joined_program` joins them into, as ``paintnet predict --join``
+    does (PCD is always of the segments; without ``coverage`` ``join`` has nothing to change).
     """
+    from paintnet.postprocess import DEFAULT_TAU
     from paintnet.sim import segments_program
 
     run = run or load_run(checkpoint, device, precision)
     cfg = run.config
+    method = resolve_join_method(join, run) if join is not None and coverage else None
+    t_join = DEFAULT_TAU if tau is None else float(tau)
+    with_masks = method == "masks"
     timings = pc_timings(cfg)  # part-independent: the report's description of each column
     rate = cfg.spray_s_per_mm2  # None: a run from before part-scaled timing (logged)
     exponent = cfg.spray_area_exponent
@@ -141,8 +164,13 @@ def evaluate_run(
     samples = load_samples(ds, list(range(n)), cfg.model)
     parts: list[dict[str, Any]] = []
     t0 = time.perf_counter()
-    for out in infer_batches(run.model, samples, run.device, run.precision, batch_size):
+    for out in infer_batches(
+        run.model, samples, run.device, run.precision, batch_size, with_masks=with_masks
+    ):
         pred_np = out.output.cpu().numpy()
+        logits, conf = (
+            None if t is None else t.cpu().numpy() for t in (out.mask_logits, out.conf_logits)
+        )
         for j, i in enumerate(out.indices):
             item = samples.items[i]
             row: dict[str, Any] = {
@@ -154,8 +182,23 @@ def evaluate_run(
             }
             if coverage is not None:
                 norm = Normalization.from_dict(item["normalization"])
-                program = segments_program(norm.poses_from_model(pred_np[j]))
-                part = pc_timings(cfg, area_mm2=_item_area_mm2(item, ds.samples[i]))
+                area = _item_area_mm2(item, ds.samples[i])
+                if method is None:
+                    program = segments_program(norm.poses_from_model(pred_np[j]))
+                else:  # the program `paintnet predict --join` writes for this part
+                    pred = Prediction(
+                        pred_np[j],
+                        norm,
+                        "mesh",
+                        "mesh-vertex-mean",
+                        item["name"],
+                        mask_logits=None if logits is None else logits[j],
+                        conf_logits=None if conf is None else conf[j],
+                        area_mm2=area,
+                    )
+                    program = joined_program(pred, run, t_join, method)
+                    row["strokes"] = program.num_strokes
+                part = pc_timings(cfg, area_mm2=area)
                 for col, (t_pred, t_ref) in part.items():
                     row[col] = coverage(ds.samples[i], program, t_pred, t_ref)
                 t_pred = part["pc_percent"][0]
@@ -184,6 +227,10 @@ def evaluate_run(
         "pcd_traj_points": cfg.data.traj_points if time_uniform else None,
         "pcd_traj_sampling": cfg.data.traj_sampling,
         "pc_source": "paintnet.sim (open approximation)" if coverage is not None else None,
+        # which program PC scored: None = each predicted segment its own stroke
+        "join": None
+        if method is None
+        else {"method": method, **({"tau": t_join} if method == "tau" else {})},
         "pc_timing": {
             col: {
                 "prediction": _describe(tp, rate if col == "pc_percent" else None, exponent),
@@ -197,6 +244,7 @@ def evaluate_run(
             **{col: _mean([p[col] for p in parts]) for col in PC_COLUMNS},
             # the predicted program's spray time over the expert's, per-pose rule, per part
             "spray_time_ratio": _mean([_spray_ratio(p) for p in parts]),
+            **({"strokes": _mean([p.get("strokes") for p in parts])} if method else {}),
         },
         "parts": parts,
     }
@@ -259,10 +307,20 @@ def _rule(metrics: dict[str, Any], col: str) -> str:
     return "timing unknown"
 
 
+def program_label(metrics: dict[str, Any]) -> str:
+    """Which program PC scored: ``each segment its own stroke`` or ``joined by tau 0.15``."""
+    j = metrics.get("join")
+    if not j:
+        return "each segment its own stroke"
+    return f"joined by tau {j['tau']:g}" if j["method"] == "tau" else "joined by path masks"
+
+
 def metrics_markdown(metrics: dict[str, Any]) -> str:
     """A Markdown table: one row per part, then the mean; every column says its rule."""
     pcd = pcd_label(metrics)
     pc1, pc2 = (f"PC % ({_rule(metrics, c)})" for c in PC_COLUMNS)
+    joined = bool(metrics.get("join"))
+    strokes_head, strokes_rule = (" strokes |", "---:|") if joined else ("", "")
     lines = [
         f"# Evaluation of `{metrics['run']}` on {'+'.join(metrics['categories'])} / {metrics['split']}",
         "",
@@ -272,20 +330,24 @@ def metrics_markdown(metrics: dict[str, Any]) -> str:
         "PC from the open simulator (not comparable with the paper's), under per-pose timing "
         "(the predicted program sprays the train split's expert time for the part's area, or, "
         "for older runs, every pose keeps the train split's mean seconds per pose) and at "
-        "constant speed (docs/TRAINING.md).",
+        f"constant speed (docs/TRAINING.md). PC scores the predicted program "
+        f"{program_label(metrics)}.",
         "",
-        f"| part | category | {pcd} | {pc1} | {pc2} |",
-        "|---|---|---:|---:|---:|",
+        f"| part | category | {pcd} | {pc1} | {pc2} |{strokes_head}",
+        f"|---|---|---:|---:|---:|{strokes_rule}",
     ]
     for p in metrics["parts"]:
+        strokes = f" {p.get('strokes', '—')} |" if joined else ""
         lines.append(
             f"| {p['name']} | {p['category']} | {_fmt(p['pcd'])} | "
-            f"{_fmt(p.get('pc_percent'))} | {_fmt(p.get('pc_constant_speed_percent'))} |"
+            f"{_fmt(p.get('pc_percent'))} | {_fmt(p.get('pc_constant_speed_percent'))} |{strokes}"
         )
     m = metrics["mean"]
+    strokes = f" **{_fmt(m.get('strokes'), 1)}** |" if joined else ""
     lines.append(
         f"| **mean** ({len(metrics['parts'])} parts) | | **{_fmt(m['pcd'])}** | "
         f"**{_fmt(m.get('pc_percent'))}** | **{_fmt(m.get('pc_constant_speed_percent'))}** |"
+        f"{strokes}"
     )
     return "\n".join(lines) + "\n"
 
@@ -309,5 +371,5 @@ def summary_line(metrics: dict[str, Any], path: str | Path) -> str:
     )
     return (
         f"{len(metrics['parts'])} parts: mean {pcd_label(metrics)} {_fmt(m['pcd'])}, "
-        f"mean PC {pcs} -> {path}"
+        f"mean PC {pcs}, {program_label(metrics)} -> {path}"
     )
