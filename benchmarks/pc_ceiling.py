@@ -11,8 +11,10 @@ recorded interval, the open simulator's PC):
   config cuts them — as if a network had predicted them exactly, then with independent Gaussian
   noise of σ mm added to every deposit point (directions untouched): PCD (×10⁴, the run's L) and
   PC of the segments and of the τ-joined strokes;
-* the **run's own prediction**: joined, and joined then put back on the part by the plan's refine
-  stage (``paintnet.plan.refine``: resampled, smoothed, snapped, no pass added, same spray time).
+* the **run's own prediction**: joined; joined then put back on the part by the plan's refine
+  stage (``paintnet.plan.refine``: resampled, smoothed, snapped, no pass added, same spray time);
+  and joined then paced by area (``paintnet.postprocess.pace``, what ``predict --join`` writes
+  for a mesh).
 
 So a PC target can be read against the protocol's ceiling, and a PCD against the PC it buys.
 Prints a Markdown table.
@@ -37,7 +39,7 @@ from paintnet.model.samples import load_samples
 from paintnet.plan.clearance import PoseCheck
 from paintnet.plan.pipeline import PlanConfig
 from paintnet.plan.refine import refine_program
-from paintnet.predict import Prediction, infer_batches, joined_program, load_run
+from paintnet.predict import PaceSurface, Prediction, infer_batches, joined_program, load_run
 from paintnet.program import Program, Timing
 from paintnet.sim import (
     SprayParams,
@@ -93,6 +95,8 @@ def _score(part: _Part, segs: np.ndarray, run: Any, refine: bool = False) -> dic
             joined, part.mesh, part.surface, paint, standoff, plan.refine, None, check
         )
         vals["pc_refined"] = _pc(part, refined)
+        paced = joined_program(pred, run, 0.15, "tau", PaceSurface.from_surface(part.surface))
+        vals["pc_paced"] = _pc(part, paced)
     return vals
 
 
@@ -156,13 +160,18 @@ def main() -> None:
         raise SystemExit("--max-parts must be >= 1 and every --noise-mm a finite value >= 0")
     rows, n = measure(a.checkpoint, a.data, a.max_parts, noise, a.seed)
     print(f"\n{n} test parts; PC per-pose, part-scaled spray time; PCD x1e4 at the run's L\n")
-    print("| program | PCD | PC segments | PC joined (τ 0.15) | PC joined + refine | strokes |")
-    print("|---|---:|---:|---:|---:|---:|")
+    print(
+        "| program | PCD | PC segments | PC joined (τ 0.15) | PC joined + refine | "
+        "PC joined + area pacing | strokes |"
+    )
+    print("|---|---:|---:|---:|---:|---:|---:|")
     for label, v in rows.items():
-        refined = f"{np.mean(v['pc_refined']):.1f} %" if "pc_refined" in v else "—"
+        refined, paced = (
+            f"{np.mean(v[k]):.1f} %" if k in v else "—" for k in ("pc_refined", "pc_paced")
+        )
         print(
             f"| {label} | {np.mean(v['pcd']):.1f} | {np.mean(v['pc_segments']):.1f} % | "
-            f"{np.mean(v['pc_joined']):.1f} % | {refined} | {np.mean(v['strokes']):.1f} |"
+            f"{np.mean(v['pc_joined']):.1f} % | {refined} | {paced} | {np.mean(v['strokes']):.1f} |"
         )
 
 

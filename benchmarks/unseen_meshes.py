@@ -1,11 +1,12 @@
 """Issue 12's unseen-mesh target: the learned program alone on eight meshes no generator made.
 
-    python benchmarks/unseen_meshes.py --checkpoint RUN --out OUT [--join tau|masks] [--tau 0.15]
+    python benchmarks/unseen_meshes.py --checkpoint RUN --out OUT [--join tau|masks] [--tau 0.15] \
+        [--pace area|none]
 
 For every mesh of ``plan_meshes.py`` (written to ``OUT/meshes``) it runs exactly the commands
 docs/TRAINING.md shows, in process::
 
-    paintnet predict  --checkpoint RUN --mesh M.obj --units mm --join J --out OUT/pred/M
+    paintnet predict  --checkpoint RUN --mesh M.obj --units mm --join J --pace P --out OUT/pred/M
     paintnet simulate --mesh M.obj --trajectory OUT/pred/M/trajectory_joined.txt \
         --timing-from OUT/pred/M/prediction.json --no-png --out OUT/sim/M
 
@@ -34,7 +35,9 @@ def _run(argv: list[str]) -> None:
         raise SystemExit(f"paintnet {' '.join(argv)} exited {rc}")
 
 
-def measure(checkpoint: str, out: Path, join: str, tau: float | None) -> list[dict]:
+def measure(
+    checkpoint: str, out: Path, join: str, tau: float | None, pace: str = "area"
+) -> list[dict]:
     meshes = out / "meshes"
     meshes.mkdir(parents=True, exist_ok=True)
     rows = []
@@ -44,7 +47,7 @@ def measure(checkpoint: str, out: Path, join: str, tau: float | None) -> list[di
         mesh.export(path)
         pred, sim = out / "pred" / name, out / "sim" / name
         argv = ["predict", "--checkpoint", checkpoint, "--mesh", str(path), "--units", "mm"]
-        argv += ["--join", join, "--out", str(pred)]
+        argv += ["--join", join, "--pace", pace, "--out", str(pred)]
         _run(argv + (["--tau", str(tau)] if tau is not None else []))
         _run(
             ["simulate", "--mesh", str(path), "--units", "mm", "--no-png", "--out", str(sim)]
@@ -99,12 +102,12 @@ def cli() -> None:
     ap.add_argument("--out", required=True, help="folder for meshes, predictions, simulations")
     ap.add_argument("--join", choices=("tau", "masks", "auto"), default="auto")
     ap.add_argument("--tau", type=float, default=None, help="threshold of --join tau")
+    ap.add_argument("--pace", choices=("area", "none"), default="area", help="predict's --pace")
     args = ap.parse_args()
     out = Path(args.out)
-    rows = measure(args.checkpoint, out, args.join, args.tau)
-    (out / "results.json").write_text(
-        json.dumps({"checkpoint": args.checkpoint, "join": args.join, "rows": rows}, indent=2)
-    )
+    rows = measure(args.checkpoint, out, args.join, args.tau, args.pace)
+    info = {"checkpoint": args.checkpoint, "join": args.join, "pace": args.pace, "rows": rows}
+    (out / "results.json").write_text(json.dumps(info, indent=2))
     print(table(rows))
 
 

@@ -313,9 +313,53 @@ def resolve_join_method(method: str, run: LoadedRun) -> str:
     return method
 
 
-def joined_program(pred: Prediction, run: LoadedRun, tau: float, method: str = "tau") -> Program:
+@dataclass(frozen=True)
+class PaceSurface:
+    """The paintable surface a joined program is paced on (:mod:`paintnet.postprocess.pace`):
+    evaluation vertices where a gun fits at standoff, their outward normals and areas."""
+
+    points_mm: np.ndarray
+    normals: np.ndarray
+    areas_mm2: np.ndarray
+    reach_mm: float
+
+    @classmethod
+    def from_surface(cls, surface: Any, params: Any = None) -> PaceSurface:
+        """From a prepared :class:`paintnet.sim.Surface` (``params``: its SprayParams)."""
+        from paintnet.postprocess.pace import REACH_FOOTPRINTS
+        from paintnet.sim import SprayParams, paintable_mask
+
+        params = params or SprayParams()
+        ok = paintable_mask(surface, params.standoff_mm)
+        return cls(
+            surface.vertices[ok],
+            surface.normals[ok],
+            surface.vertex_areas[ok],
+            REACH_FOOTPRINTS * params.footprint_radius_mm,
+        )
+
+
+def pace_surface(mesh: Any, params: Any = None) -> PaceSurface:
+    """:class:`PaceSurface` of a mesh in mm (the simulator's evaluation surface of it)."""
+    from paintnet.sim import SprayParams, prepare_surface
+
+    params = params or SprayParams()
+    return PaceSurface.from_surface(prepare_surface(mesh, params), params)
+
+
+def joined_program(
+    pred: Prediction,
+    run: LoadedRun,
+    tau: float,
+    method: str = "tau",
+    pace: PaceSurface | None = None,
+) -> Program:
     """The predicted segments joined into strokes, in mm: by τ-concatenation (paper §IV-C) or,
-    with ``method="masks"``, by the run's path masks (``auto`` picks as :data:`JOIN_METHODS`)."""
+    with ``method="masks"``, by the run's path masks (``auto`` picks as :data:`JOIN_METHODS`).
+
+    ``pace``: re-space the poses along every stroke by the area they serve
+    (:func:`paintnet.postprocess.pace.pace_by_area`: same paths and intervals, so the same
+    spray time under per-pose timing); None: the poses where the network put them."""
     from paintnet.postprocess import join_segments
 
     method = resolve_join_method(method, run)
@@ -336,14 +380,19 @@ def joined_program(pred: Prediction, run: LoadedRun, tau: float, method: str = "
             pred.normalization.weight_orient,
             run.config.data.overlap,
         )
-        return Program.from_strokes([pred.normalization.poses_from_model(s) for s in strokes])
-    strokes = join_segments(
-        pred.segments.astype(np.float64),
-        tau,
-        pred.normalization.weight_orient,
-        run.config.data.overlap,
-    )
-    return Program.from_strokes([pred.normalization.poses_from_model(s) for s in strokes])
+    else:
+        strokes = join_segments(
+            pred.segments.astype(np.float64),
+            tau,
+            pred.normalization.weight_orient,
+            run.config.data.overlap,
+        )
+    program = Program.from_strokes([pred.normalization.poses_from_model(s) for s in strokes])
+    if pace is None:
+        return program
+    from paintnet.postprocess.pace import pace_by_area
+
+    return pace_by_area(program, pace.points_mm, pace.normals, pace.areas_mm2, pace.reach_mm)
 
 
 def prediction_timing(pred: Prediction, run: LoadedRun) -> PartTiming:
@@ -393,10 +442,13 @@ def write_prediction(
     export_options: dict[str, Any] | None = None,
     joined: Program | None = None,
     join_method: str = "tau",
+    pace: PaceSurface | None = None,
 ) -> list[Path]:
     """Write trajectory.txt, segments.npy and prediction.json (+ joined / exported programs).
 
-    ``joined`` passes strokes the caller already joined with ``tau``, so they are not joined again.
+    ``joined`` passes strokes the caller already joined with ``tau`` (and paced with ``pace``,
+    which then only records it), so they are not joined again; else ``pace`` paces the joined
+    strokes (:func:`joined_program`).
     ``join_method`` (:data:`JOIN_METHODS`) picks τ-concatenation or the path masks; a masks run
     also writes its mask logits (``mask_logits.npy``, ``(K, Q)``) and path confidences.
     """
@@ -419,7 +471,7 @@ def write_prediction(
 
         t = DEFAULT_TAU if tau is None else float(tau)
         method = resolve_join_method(join_method, run) if joined is None else "tau"
-        final = joined if joined is not None else joined_program(pred, run, t, method)
+        final = joined if joined is not None else joined_program(pred, run, t, method, pace)
         write_trajectory(out / "trajectory_joined.txt", final)
         written.append(out / "trajectory_joined.txt")
         info["joined"] = {
@@ -428,6 +480,7 @@ def write_prediction(
             "file": "trajectory_joined.txt",
             **({"tau": t} if method == "tau" else {}),
         }
+        info["joined"]["pace"] = "area" if pace is not None else "none"
     if formats:
         from paintnet.export import export_programs
 

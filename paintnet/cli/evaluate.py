@@ -45,6 +45,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="joining threshold of --join tau (default 0.15)",
     )
     p.add_argument(
+        "--pace",
+        choices=("area", "none"),
+        default=None,
+        help="with --join: space the joined poses as predict --join does ('area', the default: "
+        "by the surface each stretch serves, same spray time) or keep the network's ('none')",
+    )
+    p.add_argument(
         "--strokes",
         action="store_true",
         help="also count joined strokes against the expert's (tau, and path masks for a "
@@ -68,6 +75,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--join changes only the PC columns: it cannot go with --no-coverage")
     if args.tau is not None and args.join != "tau":
         raise InputError("--tau is the threshold of --join tau: give --join tau with it")
+    if args.pace is not None and args.join is None:
+        raise InputError("--pace spaces the joined program's poses: give --join with it")
     root = resolve_root(args.data)
     ensure_outside(args.out, [root])
     cats = parse_categories(args.category) if args.category else None
@@ -82,6 +91,7 @@ def run(args: argparse.Namespace) -> int:
         precision=args.precision,
         join=args.join,
         tau=args.tau,
+        pace=args.pace,
     )
     files = write_metrics(args.out, m)
     print(summary_line(m, files[0]))

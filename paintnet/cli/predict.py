@@ -33,6 +33,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--tau", type=non_negative_float, default=None, help="joining threshold (default 0.15)"
     )
     p.add_argument(
+        "--pace",
+        choices=("area", "none"),
+        default=None,
+        help="how the joined poses are spaced along each stroke: 'area' (the default for a "
+        "mesh) re-spaces them by the surface each stretch serves, same paths and spray time; "
+        "'none' keeps the network's spacing (the only choice for a point cloud)",
+    )
+    p.add_argument(
         "--format",
         default=None,
         help="also export the (joined) program: comma list of paintnet,csv,json,rapid,krl",
@@ -54,9 +62,19 @@ def run(args: argparse.Namespace) -> int:
     from paintnet.cli.options import mesh_options
     from paintnet.errors import InputError
     from paintnet.io.atomic import ensure_outside
-    from paintnet.predict import load_run, predict_cloud, predict_mesh, write_prediction
+    from paintnet.predict import (
+        load_run,
+        pace_surface,
+        predict_cloud,
+        predict_loaded_mesh,
+        write_prediction,
+    )
 
     src = args.mesh or args.points
+    if args.pace is not None and args.join is None:
+        raise InputError("--pace spaces the joined program's poses: give --join with it")
+    if args.pace == "area" and args.points:
+        raise InputError("--pace area needs the part's surface: give --mesh, or --pace none")
     ensure_outside(args.out, [src, args.checkpoint], writes=PREDICT_FILES)
     formats = tuple(f.strip() for f in args.format.split(",") if f.strip()) if args.format else ()
     if formats:
@@ -67,8 +85,16 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"unknown export format(s) {bad}; choose from {sorted(EXPORTERS)}")
     run_ = load_run(args.checkpoint, args.device, args.precision)
     opts = mesh_options(args)
+    pace = None
     if args.mesh:
-        pred = predict_mesh(run_, args.mesh, **opts)
+        from pathlib import Path
+
+        from paintnet.io.mesh import load_mesh
+
+        mesh = load_mesh(args.mesh, **opts)
+        pred = predict_loaded_mesh(run_, mesh, Path(args.mesh).stem)
+        if args.join is not None and args.pace != "none":
+            pace = pace_surface(mesh)
     else:
         pred = predict_cloud(run_, args.points, units=opts["units"])
     files = write_prediction(
@@ -79,6 +105,7 @@ def run(args: argparse.Namespace) -> int:
         tau=args.tau,
         formats=formats,
         join_method=args.join or "auto",
+        pace=pace,
     )
     note = " (centred on the cloud mean)" if args.points else ""
     print(f"{pred.segments.shape[0]} segments{note} -> {files[0]}")

@@ -44,6 +44,7 @@ import numpy as np
 
 from paintnet.data.dataset import PaintNetDataset
 from paintnet.data.spray_time import fallback_message, item_spray_time_s, part_area_mm2
+from paintnet.errors import InputError
 from paintnet.geometry.normalize import Normalization
 from paintnet.io.atomic import atomic_write_text
 from paintnet.io.layout import SamplePaths
@@ -55,6 +56,7 @@ from paintnet.predict import (
     infer_batches,
     joined_program,
     load_run,
+    pace_surface,
     resolve_join_method,
 )
 from paintnet.program import Program, Timing
@@ -136,6 +138,7 @@ def evaluate_run(
     run: LoadedRun | None = None,
     join: str | None = None,
     tau: float | None = None,
+    pace: str | None = None,
 ) -> dict[str, Any]:
     """PCD per part of ``split``, and PC where a ``coverage`` callable is given.
 
@@ -143,9 +146,12 @@ def evaluate_run(
     ``coverage`` as a program of one stroke per segment, in mm; with ``join`` (one of
     :data:`paintnet.predict.JOIN_METHODS`; ``tau`` default 0.15) as the strokes
     :func:`~paintnet.predict.joined_program` joins them into, as ``paintnet predict --join``
-    does (PCD is always of the segments; without ``coverage`` ``join`` has nothing to change).
+    does (PCD is always of the segments; without ``coverage`` ``join`` has nothing to change),
+    paced as it paces them: ``pace`` one of :data:`~paintnet.postprocess.pace.PACE_RULES`,
+    default ``area`` (the part's mesh is known here).
     """
     from paintnet.postprocess import DEFAULT_TAU
+    from paintnet.postprocess.pace import PACE_RULES
     from paintnet.sim import segments_program
 
     run = run or load_run(checkpoint, device, precision)
@@ -153,6 +159,9 @@ def evaluate_run(
     method = resolve_join_method(join, run) if join is not None and coverage else None
     t_join = DEFAULT_TAU if tau is None else float(tau)
     with_masks = method == "masks"
+    pace = "area" if pace is None else pace
+    if pace not in PACE_RULES:
+        raise InputError(f"pace must be one of {PACE_RULES}, got {pace!r}")
     timings = pc_timings(cfg)  # part-independent: the report's description of each column
     rate = cfg.spray_s_per_mm2  # None: a run from before part-scaled timing (logged)
     exponent = cfg.spray_area_exponent
@@ -196,7 +205,12 @@ def evaluate_run(
                         conf_logits=None if conf is None else conf[j],
                         area_mm2=area,
                     )
-                    program = joined_program(pred, run, t_join, method)
+                    surf = None
+                    if pace == "area":
+                        from paintnet.io.mesh import load_mesh
+
+                        surf = pace_surface(load_mesh(ds.samples[i].mesh, check_scale=False))
+                    program = joined_program(pred, run, t_join, method, surf)
                     row["strokes"] = program.num_strokes
                 part = pc_timings(cfg, area_mm2=area)
                 for col, (t_pred, t_ref) in part.items():
@@ -230,7 +244,7 @@ def evaluate_run(
         # which program PC scored: None = each predicted segment its own stroke
         "join": None
         if method is None
-        else {"method": method, **({"tau": t_join} if method == "tau" else {})},
+        else {"method": method, **({"tau": t_join} if method == "tau" else {}), "pace": pace},
         "pc_timing": {
             col: {
                 "prediction": _describe(tp, rate if col == "pc_percent" else None, exponent),
@@ -312,7 +326,8 @@ def program_label(metrics: dict[str, Any]) -> str:
     j = metrics.get("join")
     if not j:
         return "each segment its own stroke"
-    return f"joined by tau {j['tau']:g}" if j["method"] == "tau" else "joined by path masks"
+    how = f"joined by tau {j['tau']:g}" if j["method"] == "tau" else "joined by path masks"
+    return how + (", paced by area" if j.get("pace") == "area" else "")
 
 
 def metrics_markdown(metrics: dict[str, Any]) -> str:

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from paintnet.cli import main
@@ -60,7 +61,8 @@ def test_evaluate_join_equals_predict_join_then_simulate(runs, box_root, tmp_pat
     name, mesh, expert = _first_test_part(box_root)
     part = m["parts"][0]
     assert part["name"] == name
-    assert m["join"] == ({"method": "tau", "tau": 0.5} if join == "tau" else {"method": "masks"})
+    how = {"method": "tau", "tau": 0.5} if join == "tau" else {"method": "masks"}
+    assert m["join"] == {**how, "pace": "area"}  # predict --join's default for a mesh
 
     pred = tmp_path / "pred"
     argv = ["-q", "predict", "--checkpoint", str(run), "--mesh", str(mesh), "--precision", "fp32"]
@@ -68,6 +70,7 @@ def test_evaluate_join_equals_predict_join_then_simulate(runs, box_root, tmp_pat
     joined = read_trajectory(pred / "trajectory_joined.txt")
     info = json.loads((pred / "prediction.json").read_text())
     assert part["strokes"] == joined.num_strokes == info["joined"]["strokes"]
+    assert info["joined"]["pace"] == "area"
     if join == "tau":  # the threshold joins segments here, so scoring them unjoined would differ
         assert joined.num_strokes < info["k_star"]
 
@@ -96,6 +99,34 @@ def test_evaluate_without_join_scores_each_segment_as_a_stroke(runs, box_root, t
     assert "each segment its own stroke" in (tmp_path / "eval" / "metrics.md").read_text()
 
 
+def test_pace_none_scores_the_networks_spacing(runs, box_root, tmp_path):
+    """``--pace none`` is the unpaced joined program: the one ``predict --join --pace none``
+    writes (same strokes, the network's poses), and pacing changes the poses, not the count."""
+    name, mesh, expert = _first_test_part(box_root)
+    run = runs["segments"]
+    assert _evaluate(run, box_root, tmp_path / "eval", "--join", "tau", "--pace", "none") == 0
+    m = json.loads((tmp_path / "eval" / "metrics.json").read_text())
+    assert (
+        m["join"]["pace"] == "none"
+        and "paced" not in (tmp_path / "eval" / "metrics.md").read_text()
+    )
+    argv = ["-q", "predict", "--checkpoint", str(run), "--mesh", str(mesh), "--precision", "fp32"]
+    assert main([*argv, "--join", "tau", "--pace", "none", "--out", str(tmp_path / "raw")]) == 0
+    assert main([*argv, "--join", "tau", "--out", str(tmp_path / "paced")]) == 0
+    raw = read_trajectory(tmp_path / "raw" / "trajectory_joined.txt")
+    paced = read_trajectory(tmp_path / "paced" / "trajectory_joined.txt")
+    assert (
+        json.loads((tmp_path / "raw" / "prediction.json").read_text())["joined"]["pace"] == "none"
+    )
+    assert raw.num_strokes == paced.num_strokes and len(raw.poses) == len(paced.poses)
+    assert not np.allclose(raw.poses, paced.poses)
+    per_pose = _simulate(
+        mesh, tmp_path / "raw", expert, tmp_path / "sim", "--timing-from",
+        str(tmp_path / "raw" / "prediction.json"), "--reference-timing", "per-pose",
+    )  # fmt: skip
+    assert m["parts"][0]["pc_percent"] == pytest.approx(per_pose, abs=1e-6)
+
+
 @pytest.mark.parametrize(
     ("kind", "flags", "words"),
     [
@@ -103,6 +134,7 @@ def test_evaluate_without_join_scores_each_segment_as_a_stroke(runs, box_root, t
         ("masks", ["--join", "masks", "--tau", "0.2"], "--tau"),
         ("segments", ["--join", "tau", "--no-coverage"], "--no-coverage"),
         ("segments", ["--join", "masks"], "--kind masks"),
+        ("segments", ["--pace", "none"], "--join"),
     ],
 )
 def test_bad_join_flags_are_one_line_errors(runs, box_root, tmp_path, capsys, kind, flags, words):
@@ -111,3 +143,22 @@ def test_bad_join_flags_are_one_line_errors(runs, box_root, tmp_path, capsys, ki
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and words in err
     assert not (tmp_path / "eval" / "metrics.json").exists()
+
+
+@pytest.mark.parametrize(
+    ("flags", "words"),
+    [(["--pace", "area"], "--join"), (["--join", "tau", "--pace", "area", "--points"], "--mesh")],
+)
+def test_bad_predict_pace_flags_are_one_line_errors(runs, box_root, tmp_path, capsys, flags, words):
+    """Pacing needs a joined program and a surface: a point cloud has none to pace on."""
+    _, mesh, _ = _first_test_part(box_root)
+    cloud = tmp_path / "cloud.npy"
+    np.save(cloud, np.random.default_rng(0).uniform(-300, 300, (500, 3)))
+    src = ["--points", str(cloud)] if "--points" in flags else ["--mesh", str(mesh)]
+    flags = [f for f in flags if f != "--points"]
+    argv = ["-q", "predict", "--checkpoint", str(runs["segments"]), *src, *flags]
+    capsys.readouterr()
+    assert main([*argv, "--out", str(tmp_path / "pred")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and words in err
+    assert not (tmp_path / "pred").exists()

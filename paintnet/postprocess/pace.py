@@ -1,0 +1,156 @@
+"""Area pacing: the learned strokes re-spaced so that per-pose timing sprays each stretch of
+path for as long as the surface it serves needs.
+
+Under per-pose timing every interval of a program gets the same time, so the gun's pace is set
+by how densely the network placed its poses. A set-predicting network (a fixed K* of segments,
+trained by Chamfer distance) does not place them by area: on the `cpu` cuboid model the number
+of predicted poses aimed along each axis is nearly the same on every part, whatever the size of
+its faces, and the faces that got too few poses come out thin (docs/TRAINING.md, "Why the
+learned program's PC stays low"). Pacing keeps the paths (every pose lies on the learned
+polyline, strokes and their order are kept) and the number of intervals — so the spray time
+under per-pose timing is unchanged — and moves the poses along each stroke so that the time
+spent on a stretch is proportional to the paintable area it serves:
+
+1. every stroke is sampled every ``spacing_mm`` of its length (the fine poses);
+2. every paintable surface vertex is served by its nearest fine pose in a 6-D distance
+   (deposit point, plus ``direction_weight_mm`` × the gap between the spray direction and the
+   vertex's inward normal, so a pose near an edge does not claim the face it does not face),
+   within ``reach_mm``; a pose's weight is the area of the vertices it serves;
+3. the weights are smoothed along the stroke (σ ``smooth_mm``); each interval's time weight is
+   the mean of its two poses' weights, floored at the mean over
+   ``max_speedup`` (a stretch that serves nothing — a pass running off the part — is crossed at
+   most that much faster than average);
+4. the program's intervals are shared among strokes by their total weight (largest remainder,
+   at least one each), and each stroke's poses are placed at equal steps of its cumulative
+   weight, on its own polyline (directions interpolated and re-normalised).
+
+It needs the part's surface (vertex positions, outward unit normals, areas), so it applies to
+predictions for meshes, not point clouds. Pure function: arrays in, a new Program out.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from paintnet.errors import InputError
+from paintnet.geometry.poses import unit_rows
+from paintnet.program import Program
+
+PACE_RULES = ("area", "none")
+"""``area``: :func:`pace_by_area`; ``none``: the poses where the network put them."""
+SPACING_MM = 10.0
+DIRECTION_WEIGHT_MM = 200.0
+MAX_SPEEDUP = 4.0
+SMOOTH_MM = 30.0
+"""σ of the Gaussian that smooths the weights along a stroke: a vertex goes to one fine pose,
+so unsmoothed weights flicker at the scale of the surface's vertex spacing (20 mm edges in the
+simulator), far below the spray footprint's that the film averages over."""
+REACH_FOOTPRINTS = 2.0
+"""``reach_mm`` in spray-footprint radii: a vertex farther than this from every pose is served
+by none (the defaults were chosen on 8 cuboid test parts, docs/TRAINING.md)."""
+
+
+def serving_weights(
+    fine_poses: np.ndarray,
+    points_mm: np.ndarray,
+    normals: np.ndarray,
+    areas_mm2: np.ndarray,
+    reach_mm: float,
+    direction_weight_mm: float = DIRECTION_WEIGHT_MM,
+) -> np.ndarray:
+    """``(P,)`` area (mm²) of the surface vertices each pose serves (nearest in 6-D, module doc)."""
+    from scipy.spatial import cKDTree
+
+    if len(fine_poses) == 0 or len(points_mm) == 0:
+        return np.zeros(len(fine_poses))
+    w = float(direction_weight_mm)
+    gun = np.concatenate([fine_poses[:, :3], w * unit_rows(fine_poses[:, 3:])], axis=1)
+    surf = np.concatenate([points_mm, -w * np.asarray(normals, dtype=np.float64)], axis=1)
+    dist, idx = cKDTree(gun).query(surf, distance_upper_bound=reach_mm)
+    served = np.isfinite(dist)
+    return np.bincount(idx[served], weights=areas_mm2[served], minlength=len(fine_poses))
+
+
+def _at_arc(stroke: np.ndarray, arc_mm: np.ndarray) -> np.ndarray:
+    """Poses of ``stroke`` at arc lengths ``arc_mm`` along its deposit-point polyline (linear
+    between its poses, so every point lies on the polyline; directions re-normalised)."""
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(stroke[:, :3], axis=0), axis=1))])
+    keep = np.concatenate([[True], np.diff(s) > 0])  # standing still: one pose of the run
+    out = np.stack([np.interp(arc_mm, s[keep], stroke[keep, i]) for i in range(6)], axis=1)
+    out[:, 3:] = unit_rows(out[:, 3:])
+    return out
+
+
+def _share(weights: np.ndarray, total: int) -> np.ndarray:
+    """``total`` integer intervals shared in proportion to ``weights``, at least 1 each."""
+    n = len(weights)
+    base = np.ones(n, dtype=np.int64)
+    rest = total - n
+    if rest <= 0:
+        return base
+    quota = rest * weights / weights.sum()
+    k = np.floor(quota).astype(np.int64)
+    left = rest - int(k.sum())
+    k[np.argsort(-(quota - k), kind="stable")[:left]] += 1
+    return base + k
+
+
+def pace_by_area(
+    program: Program,
+    points_mm: np.ndarray,
+    normals: np.ndarray,
+    areas_mm2: np.ndarray,
+    reach_mm: float,
+    spacing_mm: float = SPACING_MM,
+    direction_weight_mm: float = DIRECTION_WEIGHT_MM,
+    max_speedup: float = MAX_SPEEDUP,
+    smooth_mm: float = SMOOTH_MM,
+) -> Program:
+    """``program`` with its poses re-spaced along every stroke (module docstring).
+
+    ``points_mm``, ``normals``, ``areas_mm2``: the paintable surface vertices, their outward unit
+    normals and areas. Strokes of one pose or of zero length are kept as they are; the result
+    has the same strokes (ids), end poses and number of intervals as ``program``.
+    """
+    from scipy.ndimage import gaussian_filter1d
+
+    if not (math.isfinite(smooth_mm) and smooth_mm >= 0):
+        raise InputError(f"area pacing: smooth_mm must be >= 0, got {smooth_mm!r}")
+    for name, v in (("reach_mm", reach_mm), ("spacing_mm", spacing_mm)):
+        if not (math.isfinite(v) and v > 0):
+            raise InputError(f"area pacing: {name} must be positive, got {v!r}")
+    if not (math.isfinite(max_speedup) and max_speedup >= 1):
+        raise InputError(f"area pacing: max_speedup must be >= 1, got {max_speedup!r}")
+    strokes = program.strokes()
+    lengths = program.stroke_path_lengths_mm()
+    movable = [k for k, s in enumerate(strokes) if len(s) >= 2 and lengths[k] > 1e-9]
+    if not movable:
+        return program
+    arcs = [
+        np.linspace(0.0, lengths[k], int(np.ceil(lengths[k] / spacing_mm)) + 1) for k in movable
+    ]
+    fine = [_at_arc(strokes[k], a) for k, a in zip(movable, arcs, strict=True)]
+    weights = serving_weights(
+        np.concatenate(fine), points_mm, normals, np.asarray(areas_mm2, np.float64), reach_mm,
+        direction_weight_mm,
+    )  # fmt: skip
+    bounds = np.cumsum([0] + [len(f) for f in fine])
+    sigma = smooth_mm / spacing_mm
+    per_interval = []
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+        w = gaussian_filter1d(weights[a:b], sigma, mode="nearest") if sigma > 0 else weights[a:b]
+        per_interval.append(0.5 * (w[1:] + w[:-1]))
+    mean = float(np.concatenate(per_interval).mean())
+    floor = mean / max_speedup if mean > 0 else 1.0
+    per_interval = [np.maximum(w, floor) for w in per_interval]
+    totals = np.array([w.sum() for w in per_interval])
+    counts = _share(totals, int(sum(len(strokes[k]) - 1 for k in movable)))
+    out = list(strokes)
+    for j, k in enumerate(movable):
+        cum = np.concatenate([[0.0], np.cumsum(per_interval[j])])
+        arc = np.interp(np.linspace(0.0, cum[-1], int(counts[j]) + 1), cum, arcs[j])
+        out[k] = _at_arc(strokes[k], arc)
+        out[k][[0, -1]] = strokes[k][[0, -1]]
+    return Program.from_strokes(out, [int(i) for i in program.stroke_ids])
