@@ -6,7 +6,8 @@ weights — speed does not depend on them) in a temporary folder and times, per 
 
 * ``forward``: FPS + ball query + network on one normalised cloud (what a new part costs);
 * ``pipeline``: load mesh, sample the cloud, forward, join (τ = 0.15), write trajectory.txt +
-  segments.npy + prediction.json (+ trajectory_joined.txt) — ``paintnet predict --join``.
+  segments.npy + prediction.json (+ trajectory_joined.txt) — ``paintnet predict --join
+  --pace none``; and the same with area pacing, what ``paintnet predict --join`` does for a mesh.
 
 Random weights give segments that rarely join, so the join is also timed on the part's expert
 segments (a realistic workload). Usage::
@@ -77,7 +78,16 @@ def main() -> None:
     from paintnet.data.segments import make_segments
     from paintnet.model.build import build_model
     from paintnet.postprocess import join_segments
-    from paintnet.predict import load_run, mesh_input, predict_mesh, write_prediction
+    from paintnet.postprocess.pace import pace_by_area
+    from paintnet.predict import (
+        load_run,
+        mesh_input,
+        pace_surface,
+        predict_loaded_mesh,
+        predict_mesh,
+        write_prediction,
+    )
+    from paintnet.program import Program
     from paintnet.train.checkpoint import save_checkpoint
     from paintnet.train.config import build_config
 
@@ -114,12 +124,20 @@ def main() -> None:
                 pred = predict_mesh(run, mesh_path)
                 write_prediction(out, pred, run, join=True)
 
+            def paced(run=run, out=out) -> None:  # `paintnet predict --join` on a mesh
+                mesh = load_mesh(mesh_path)
+                pred = predict_loaded_mesh(run, mesh, mesh_path.stem)
+                write_prediction(out, pred, run, join=True, pace=pace_surface(mesh))
+
             fwd_cpu = CPU_TIMES[-1]
             pipe = _median_ms(pipeline, max(5, args.repeats // 2))
+            pipe_cpu = CPU_TIMES[-1]
+            pipe_paced = _median_ms(paced, max(5, args.repeats // 2))
             print(
                 f"{precision}: forward (FPS + ball query + net) {fwd:7.1f} ms wall "
                 f"({fwd_cpu:.1f} ms CPU)   predict + join + write {pipe:7.1f} ms wall "
-                f"({CPU_TIMES[-1]:.1f} ms CPU)"
+                f"({pipe_cpu:.1f} ms CPU)   with area pacing (the CLI default) "
+                f"{pipe_paced:7.1f} ms wall ({CPU_TIMES[-1]:.1f} ms CPU)"
             )
 
         # Components of the pipeline (fp32 run), to see where the time goes.
@@ -134,12 +152,23 @@ def main() -> None:
         norm = pred.normalization
         gt = make_segments(norm.poses_to_model(gt_poses), np.repeat([0, 1], 1000), 4, 1).segments
         t_join_gt = _median_ms(lambda: join_segments(gt, 0.15), args.repeats)
-        c = CPU_TIMES[-5:]
+        t_surf = _median_ms(lambda: pace_surface(mesh), args.repeats)
+        surf = pace_surface(mesh)
+        expert = Program.from_strokes([gt_poses[:1000], gt_poses[1000:]])
+        t_pace = _median_ms(
+            lambda: pace_by_area(
+                expert, surf.points_mm, surf.normals, surf.areas_mm2, surf.reach_mm
+            ),
+            args.repeats,
+        )
+        c = CPU_TIMES[-7:]
         print(
             f"components (wall / CPU ms): load mesh {t_load:.1f}/{c[0]:.1f}, "
             f"sample cloud {t_sample:.1f}/{c[1]:.1f}, write {t_write:.1f}/{c[2]:.1f}, "
             f"join model output {t_join_rand:.1f}/{c[3]:.1f}, "
-            f"join {len(gt)} expert segments {t_join_gt:.1f}/{c[4]:.1f}"
+            f"join {len(gt)} expert segments {t_join_gt:.1f}/{c[4]:.1f}, "
+            f"pacing surface ({len(surf.points_mm)} samples) {t_surf:.1f}/{c[5]:.1f}, "
+            f"pace the 2-stroke expert program {t_pace:.1f}/{c[6]:.1f}"
         )
 
 

@@ -39,7 +39,7 @@ from paintnet.model.samples import load_samples
 from paintnet.plan.clearance import PoseCheck
 from paintnet.plan.pipeline import PlanConfig
 from paintnet.plan.refine import refine_program
-from paintnet.predict import PaceSurface, Prediction, infer_batches, joined_program, load_run
+from paintnet.predict import Prediction, infer_batches, joined_program, load_run, pace_surface
 from paintnet.program import Program, Timing
 from paintnet.sim import (
     SprayParams,
@@ -95,7 +95,7 @@ def _score(part: _Part, segs: np.ndarray, run: Any, refine: bool = False) -> dic
             joined, part.mesh, part.surface, paint, standoff, plan.refine, None, check
         )
         vals["pc_refined"] = _pc(part, refined)
-        paced = joined_program(pred, run, 0.15, "tau", PaceSurface.from_surface(part.surface))
+        paced = joined_program(pred, run, 0.15, "tau", pace_surface(part.mesh))
         vals["pc_paced"] = _pc(part, paced)
     return vals
 

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -315,36 +316,44 @@ def resolve_join_method(method: str, run: LoadedRun) -> str:
 
 @dataclass(frozen=True)
 class PaceSurface:
-    """The paintable surface a joined program is paced on (:mod:`paintnet.postprocess.pace`):
-    evaluation vertices where a gun fits at standoff, their outward normals and areas."""
+    """The surface a joined program is paced on (:mod:`paintnet.postprocess.pace`): points on
+    the part, their outward unit normals and the area each stands for."""
 
     points_mm: np.ndarray
     normals: np.ndarray
     areas_mm2: np.ndarray
     reach_mm: float
 
-    @classmethod
-    def from_surface(cls, surface: Any, params: Any = None) -> PaceSurface:
-        """From a prepared :class:`paintnet.sim.Surface` (``params``: its SprayParams)."""
-        from paintnet.postprocess.pace import REACH_FOOTPRINTS
-        from paintnet.sim import SprayParams, paintable_mask
 
-        params = params or SprayParams()
-        ok = paintable_mask(surface, params.standoff_mm)
-        return cls(
-            surface.vertices[ok],
-            surface.normals[ok],
-            surface.vertex_areas[ok],
-            REACH_FOOTPRINTS * params.footprint_radius_mm,
+PACE_SAMPLE_MM2 = 100.0
+"""Part area per pacing sample (one per 10 × 10 mm): on the first 20 `cpu` cuboid test parts
+one per 20 × 20 mm gave joined PC 80.6 %, this 81.8 %, the simulator's own surface 82.2 %."""
+PACE_MAX_SAMPLES = 100_000
+
+
+def pace_surface(mesh: Any, seed: int = 0) -> PaceSurface:
+    """:class:`PaceSurface` of a mesh in mm: area-uniform random surface samples (seeded), one
+    per :data:`PACE_SAMPLE_MM2`, with their faces' normals. A mesh that is not watertight has no
+    outside, so each sample is kept facing both ways (half the area each): a gun on either side
+    of a sheet finds the side it faces. Cheap (milliseconds), so predict can pace by default."""
+    import trimesh
+
+    from paintnet.conventions import FOOTPRINT_RADIUS_MM
+    from paintnet.postprocess.pace import REACH_FOOTPRINTS
+
+    area = float(mesh.area)
+    n = int(min(PACE_MAX_SAMPLES, max(1000, math.ceil(area / PACE_SAMPLE_MM2))))
+    pts, face = trimesh.sample.sample_surface(mesh, n, seed=np.random.default_rng(seed))
+    normals = np.asarray(mesh.face_normals, dtype=np.float64)[face]
+    pts = np.asarray(pts, dtype=np.float64)
+    areas = np.full(n, area / n)
+    if not mesh.is_watertight:
+        pts, normals, areas = (
+            np.concatenate([pts, pts]),
+            np.concatenate([normals, -normals]),
+            np.concatenate([areas, areas]) / 2,
         )
-
-
-def pace_surface(mesh: Any, params: Any = None) -> PaceSurface:
-    """:class:`PaceSurface` of a mesh in mm (the simulator's evaluation surface of it)."""
-    from paintnet.sim import SprayParams, prepare_surface
-
-    params = params or SprayParams()
-    return PaceSurface.from_surface(prepare_surface(mesh, params), params)
+    return PaceSurface(pts, normals, areas, REACH_FOOTPRINTS * FOOTPRINT_RADIUS_MM)
 
 
 def joined_program(

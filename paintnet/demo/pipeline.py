@@ -162,9 +162,9 @@ def stage_plan_and_score(
     from paintnet.io.trajectory import read_trajectory, write_trajectory
     from paintnet.planners.raster import plan_raster
     from paintnet.predict import (
-        PaceSurface,
         joined_program,
         load_run,
+        pace_surface,
         predict_loaded_mesh,
         prediction_timing,
         write_prediction,
@@ -201,14 +201,14 @@ def stage_plan_and_score(
         mesh = load_mesh(sp.mesh)
         expert = read_trajectory(sp.trajectory)
         pred = predict_loaded_mesh(run, mesh, sp.name)
-        surface = prepare_surface(mesh, params)
-        pace = PaceSurface.from_surface(surface, params)  # as `paintnet predict --join` paces
+        pace = pace_surface(mesh)  # as `paintnet predict --join` paces
         joined = joined_program(pred, run, cfg.tau, pace=pace)
         write_prediction(
             part_dir / "predicted", pred, run, join=True, tau=cfg.tau, joined=joined, pace=pace
         )
         raster = plan_raster(mesh)
         write_trajectory(part_dir / "raster" / "trajectory.txt", raster)
+        surface = prepare_surface(mesh, params)
         # PC under both timing rules (docs/TRAINING.md). Per-pose: the predictions spray the
         # run's fitted expert time for the part's area (spread over their poses), the expert at its
         # recording interval, the raster at its own constant speed. Constant speed: every
