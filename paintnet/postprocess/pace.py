@@ -73,14 +73,36 @@ def serving_weights(
     return np.bincount(idx[served], weights=areas_mm2[served], minlength=len(fine_poses))
 
 
-def _at_arc(stroke: np.ndarray, arc_mm: np.ndarray) -> np.ndarray:
-    """Poses of ``stroke`` at arc lengths ``arc_mm`` along its deposit-point polyline (linear
-    between its poses, so every point lies on the polyline; directions re-normalised)."""
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(stroke[:, :3], axis=0), axis=1))])
-    keep = np.concatenate([[True], np.diff(s) > 0])  # standing still: one pose of the run
-    out = np.stack([np.interp(arc_mm, s[keep], stroke[keep, i]) for i in range(6)], axis=1)
+def _arc(stroke: np.ndarray) -> np.ndarray:
+    """Arc length (mm) of every pose along the stroke's deposit-point polyline."""
+    step = np.linalg.norm(np.diff(stroke[:, :3], axis=0), axis=1)
+    return np.concatenate([[0.0], np.cumsum(step)])
+
+
+def _interp_poses(q: np.ndarray, arc: np.ndarray, poses: np.ndarray) -> np.ndarray:
+    """Poses at arc positions ``q`` along ``(arc, poses)`` (linear between poses, so on the
+    polyline; directions re-normalised)."""
+    out = np.stack([np.interp(q, arc, poses[:, i]) for i in range(6)], axis=1)
     out[:, 3:] = unit_rows(out[:, 3:])
     return out
+
+
+def _smooth_within(w: np.ndarray, sid: np.ndarray, sigma: float) -> np.ndarray:
+    """Gaussian smoothing of ``w`` (σ in samples) that never mixes runs of equal ``sid``: a
+    normalised convolution (weights and a mask smoothed alike, zero-padded between runs)."""
+    from scipy.ndimage import gaussian_filter1d
+
+    if sigma <= 0 or len(w) < 2:
+        return w
+    pad = int(math.ceil(4 * sigma)) + 1
+    new_run = np.concatenate([[False], sid[1:] != sid[:-1]])
+    pos = np.arange(len(w)) + pad * np.cumsum(new_run)  # each run shifted past a zero gap
+    size = int(pos[-1]) + 1
+    num, den = np.zeros(size), np.zeros(size)
+    num[pos], den[pos] = w, 1.0
+    num = gaussian_filter1d(num, sigma, mode="constant", truncate=4.0)
+    den = gaussian_filter1d(den, sigma, mode="constant", truncate=4.0)
+    return num[pos] / den[pos]
 
 
 def _share(weights: np.ndarray, total: int) -> np.ndarray:
@@ -114,8 +136,6 @@ def pace_by_area(
     normals and areas. Strokes of one pose or of zero length are kept as they are; the result
     has the same strokes (ids), end poses and number of intervals as ``program``.
     """
-    from scipy.ndimage import gaussian_filter1d
-
     if not (math.isfinite(smooth_mm) and smooth_mm >= 0):
         raise InputError(f"area pacing: smooth_mm must be >= 0, got {smooth_mm!r}")
     for name, v in (("reach_mm", reach_mm), ("spacing_mm", spacing_mm)):
@@ -125,32 +145,56 @@ def pace_by_area(
         raise InputError(f"area pacing: max_speedup must be >= 1, got {max_speedup!r}")
     strokes = program.strokes()
     lengths = program.stroke_path_lengths_mm()
-    movable = [k for k, s in enumerate(strokes) if len(s) >= 2 and lengths[k] > 1e-9]
-    if not movable:
+    movable = np.flatnonzero((program.stroke_lengths >= 2) & (lengths > 1e-9))
+    if not len(movable):
         return program
-    arcs = [
-        np.linspace(0.0, lengths[k], int(np.ceil(lengths[k] / spacing_mm)) + 1) for k in movable
-    ]
-    fine = [_at_arc(strokes[k], a) for k, a in zip(movable, arcs, strict=True)]
-    weights = serving_weights(
-        np.concatenate(fine), points_mm, normals, np.asarray(areas_mm2, np.float64), reach_mm,
-        direction_weight_mm,
+    # All movable strokes at once on one arc axis: stroke k spans [offset_k, offset_k + L_k],
+    # the strokes a gap apart, so interpolation never mixes two strokes (every query lies
+    # inside one stroke's span) and the Python cost does not grow with the stroke count.
+    L = lengths[movable]
+    gap = float(L.max()) + 1.0
+    offset = np.concatenate([[0.0], np.cumsum(L + gap)[:-1]])
+    orig = [strokes[k] for k in movable]
+    orig_arc = np.concatenate(
+        [o + _arc(st) for o, st in zip(offset, orig, strict=True)]
     )  # fmt: skip
-    bounds = np.cumsum([0] + [len(f) for f in fine])
-    sigma = smooth_mm / spacing_mm
-    per_interval = []
-    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
-        w = gaussian_filter1d(weights[a:b], sigma, mode="nearest") if sigma > 0 else weights[a:b]
-        per_interval.append(0.5 * (w[1:] + w[:-1]))
-    mean = float(np.concatenate(per_interval).mean())
-    floor = mean / max_speedup if mean > 0 else 1.0
-    per_interval = [np.maximum(w, floor) for w in per_interval]
-    totals = np.array([w.sum() for w in per_interval])
-    counts = _share(totals, int(sum(len(strokes[k]) - 1 for k in movable)))
+    orig_poses = np.concatenate(orig)
+    keep = np.concatenate([[True], np.diff(orig_arc) > 0])  # standing still: one pose of a run
+    orig_arc, orig_poses = orig_arc[keep], orig_poses[keep]
+
+    m = np.ceil(L / spacing_mm).astype(np.int64) + 1  # fine poses per stroke
+    sid = np.repeat(np.arange(len(L)), m)
+    local = np.arange(int(m.sum())) - np.repeat(np.cumsum(m) - m, m)
+    fine_arc = offset[sid] + local / (m[sid] - 1) * L[sid]
+    fine = _interp_poses(fine_arc, orig_arc, orig_poses)
+    weights = serving_weights(
+        fine, points_mm, normals, np.asarray(areas_mm2, np.float64), reach_mm, direction_weight_mm
+    )
+    weights = _smooth_within(weights, sid, smooth_mm / spacing_mm)
+    inner = sid[1:] == sid[:-1]  # fine intervals inside a stroke
+    w_iv = 0.5 * (weights[1:] + weights[:-1])[inner]
+    iv_sid = sid[1:][inner]
+    mean = float(w_iv.mean())
+    w_iv = np.maximum(w_iv, mean / max_speedup if mean > 0 else 1.0)
+    totals = np.bincount(iv_sid, weights=w_iv, minlength=len(L))
+    counts = _share(totals, int((program.stroke_lengths[movable] - 1).sum()))
+    # cumulative weight at every fine pose, strokes one unit of weight apart
+    starts = np.cumsum(m) - m
+    cum = np.zeros(len(fine_arc))
+    cum[1:][inner] = w_iv
+    cum[starts[1:]] = 1.0
+    cum = np.cumsum(cum)
+    q_sid = np.repeat(np.arange(len(L)), counts + 1)
+    q_local = np.arange(int((counts + 1).sum())) - np.repeat(
+        np.cumsum(counts + 1) - counts - 1, counts + 1
+    )
+    c0 = cum[starts]
+    q_cum = c0[q_sid] + q_local / counts[q_sid] * totals[q_sid]
+    paced = _interp_poses(np.interp(q_cum, cum, fine_arc), orig_arc, orig_poses)
     out = list(strokes)
-    for j, k in enumerate(movable):
-        cum = np.concatenate([[0.0], np.cumsum(per_interval[j])])
-        arc = np.interp(np.linspace(0.0, cum[-1], int(counts[j]) + 1), cum, arcs[j])
-        out[k] = _at_arc(strokes[k], arc)
-        out[k][[0, -1]] = strokes[k][[0, -1]]
+    ends = np.cumsum(counts + 1)
+    for j, k in enumerate(movable.tolist()):
+        piece = paced[ends[j] - counts[j] - 1 : ends[j]]
+        piece[[0, -1]] = strokes[k][[0, -1]]
+        out[k] = piece
     return Program.from_strokes(out, [int(i) for i in program.stroke_ids])

@@ -8,7 +8,14 @@ import numpy as np
 import pytest
 
 from paintnet.errors import InputError
-from paintnet.postprocess.pace import pace_by_area, serving_weights
+from paintnet.postprocess.pace import (
+    DIRECTION_WEIGHT_MM,
+    MAX_SPEEDUP,
+    SMOOTH_MM,
+    SPACING_MM,
+    pace_by_area,
+    serving_weights,
+)
 from paintnet.program import Program
 
 
@@ -131,3 +138,66 @@ def test_bad_parameters_are_input_errors():
     # nothing movable: returned as is
     single = Program.from_strokes([_line(1)])
     assert pace_by_area(single, pts, normals, areas, reach_mm=10.0) is single
+
+
+def _slow_pace(program, pts, normals, areas, reach):
+    """The obvious per-stroke version of :func:`pace_by_area`: every step a loop over strokes."""
+    from scipy.ndimage import gaussian_filter1d
+
+    strokes = program.strokes()
+    movable = [k for k, st in enumerate(strokes) if len(st) >= 2]
+    fine, arcs = [], []
+    for k in movable:
+        st = strokes[k]
+        arc = np.concatenate([[0], np.cumsum(np.linalg.norm(np.diff(st[:, :3], axis=0), axis=1))])
+        q = np.linspace(0, arc[-1], int(np.ceil(arc[-1] / SPACING_MM)) + 1)
+        f = np.stack([np.interp(q, arc, st[:, i]) for i in range(6)], axis=1)
+        f[:, 3:] /= np.linalg.norm(f[:, 3:], axis=1, keepdims=True)
+        fine.append(f)
+        arcs.append((arc, q))
+    w_all = _slow_weights(np.concatenate(fine), pts, normals, areas, reach, DIRECTION_WEIGHT_MM)
+    sigma = SMOOTH_MM / SPACING_MM
+    per, at = [], 0
+    for f in fine:
+        w = w_all[at : at + len(f)]
+        at += len(f)
+        num = gaussian_filter1d(w, sigma, mode="constant", truncate=4.0)
+        den = gaussian_filter1d(np.ones(len(w)), sigma, mode="constant", truncate=4.0)
+        w = num / den
+        per.append(0.5 * (w[1:] + w[:-1]))
+    mean = np.concatenate(per).mean()
+    per = [np.maximum(w, mean / MAX_SPEEDUP) for w in per]
+    totals = np.array([w.sum() for w in per])
+    n = sum(len(strokes[k]) - 1 for k in movable)
+    quota = (n - len(movable)) * totals / totals.sum()
+    counts = 1 + np.floor(quota).astype(int)
+    for j in np.argsort(-(quota - np.floor(quota)), kind="stable")[: n - counts.sum()]:
+        counts[j] += 1
+    out = list(strokes)
+    for j, k in enumerate(movable):
+        (arc, q), cum = arcs[j], np.concatenate([[0], np.cumsum(per[j])])
+        a = np.interp(np.linspace(0, cum[-1], counts[j] + 1), cum, q)
+        st = strokes[k]
+        p = np.stack([np.interp(a, arc, st[:, i]) for i in range(6)], axis=1)
+        p[:, 3:] /= np.linalg.norm(p[:, 3:], axis=1, keepdims=True)
+        p[[0, -1]] = st[[0, -1]]
+        out[k] = p
+    return Program.from_strokes(out, list(program.stroke_ids))
+
+
+def test_pacing_equals_the_per_stroke_loop():
+    """The vectorised pacing (all strokes on one arc axis) against the obvious loop, on a
+    program of many short and a few long, bent strokes over a strip of uneven width."""
+    rng = np.random.default_rng(1)
+    pts, normals, areas = _strip((80, 220), step=15.0)
+    strokes = []
+    for _ in range(12):
+        n = int(rng.integers(2, 40))
+        st = _line(n, *sorted(rng.uniform(-100, 1100, 2)))
+        st[:, 1] = rng.uniform(-200, 200) + np.cumsum(rng.normal(0, 5, n))
+        strokes.append(st)
+    program = Program.from_strokes(strokes + [_line(1)])
+    fast = pace_by_area(program, pts, normals, areas, reach_mm=250.0)
+    slow = _slow_pace(program, pts, normals, areas, 250.0)
+    assert fast.stroke_lengths.tolist() == slow.stroke_lengths.tolist()
+    assert fast.poses == pytest.approx(slow.poses, abs=1e-6)
