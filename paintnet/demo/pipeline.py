@@ -478,7 +478,9 @@ def stage_report(
         ],
         notes=[
             "PC segments: each predicted segment sprayed as its own short stroke in random order, as in "
-            "the paper; PC joined: after intra-stroke concatenation; PC raster: the classical "
+            "the paper; PC joined: after intra-stroke concatenation and area pacing (the poses "
+            "re-spaced along each stroke by the surface each stretch serves, same spray time; "
+            "`paintnet predict --join`); PC raster: the classical "
             "plane-slicer baseline (paintnet plan-raster) on the same simulator.",
             "Timing rules (docs/TRAINING.md). per-pose: "
             + (

@@ -68,7 +68,7 @@ def serving_weights(
     w = float(direction_weight_mm)
     gun = np.concatenate([fine_poses[:, :3], w * unit_rows(fine_poses[:, 3:])], axis=1)
     surf = np.concatenate([points_mm, -w * np.asarray(normals, dtype=np.float64)], axis=1)
-    dist, idx = cKDTree(gun).query(surf, distance_upper_bound=reach_mm)
+    dist, idx = cKDTree(gun).query(surf, distance_upper_bound=reach_mm, workers=-1)
     served = np.isfinite(dist)
     return np.bincount(idx[served], weights=areas_mm2[served], minlength=len(fine_poses))
 
