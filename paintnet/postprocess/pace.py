@@ -12,10 +12,11 @@ under per-pose timing is unchanged — and moves the poses along each stroke so 
 spent on a stretch is proportional to the paintable area it serves:
 
 1. every stroke is sampled every ``spacing_mm`` of its length (the fine poses);
-2. every paintable surface vertex is served by its nearest fine pose in a 6-D distance
-   (deposit point, plus ``direction_weight_mm`` × the gap between the spray direction and the
-   vertex's inward normal, so a pose near an edge does not claim the face it does not face),
-   within ``reach_mm``; a pose's weight is the area of the vertices it serves;
+2. every surface sample (a point of the part with its outward normal and the area it stands
+   for; :func:`paintnet.predict.pace_surface` draws them) is served by its nearest fine pose in
+   a 6-D distance (deposit point, plus ``direction_weight_mm`` × the gap between the spray
+   direction and the sample's inward normal, so a pose near an edge does not claim the face it
+   does not face), within ``reach_mm``; a pose's weight is the area of the samples it serves;
 3. the weights are smoothed along the stroke (σ ``smooth_mm``); each interval's time weight is
    the mean of its two poses' weights, floored at the mean over
    ``max_speedup`` (a stretch that serves nothing — a pass running off the part — is crossed at
@@ -24,8 +25,8 @@ spent on a stretch is proportional to the paintable area it serves:
    at least one each), and each stroke's poses are placed at equal steps of its cumulative
    weight, on its own polyline (directions interpolated and re-normalised).
 
-It needs the part's surface (vertex positions, outward unit normals, areas), so it applies to
-predictions for meshes, not point clouds. Pure function: arrays in, a new Program out.
+It needs the part's surface (points, outward unit normals, areas), so it applies to predictions
+for meshes, not point clouds. Pure function: arrays in, a new Program out.
 """
 
 from __future__ import annotations
@@ -44,11 +45,12 @@ SPACING_MM = 10.0
 DIRECTION_WEIGHT_MM = 200.0
 MAX_SPEEDUP = 4.0
 SMOOTH_MM = 30.0
-"""σ of the Gaussian that smooths the weights along a stroke: a vertex goes to one fine pose,
-so unsmoothed weights flicker at the scale of the surface's vertex spacing (20 mm edges in the
-simulator), far below the spray footprint's that the film averages over."""
+"""σ of the Gaussian that smooths the weights along a stroke: a sample goes to one fine pose,
+so unsmoothed weights flicker at the scale of the samples' spacing (about 10 mm,
+``paintnet.predict.PACE_SAMPLE_MM2``), far below the spray footprint's (100 mm radius) that the
+film averages over."""
 REACH_FOOTPRINTS = 2.0
-"""``reach_mm`` in spray-footprint radii: a vertex farther than this from every pose is served
+"""``reach_mm`` in spray-footprint radii: a sample farther than this from every pose is served
 by none (the defaults were chosen on 8 cuboid test parts, docs/TRAINING.md)."""
 
 
@@ -60,7 +62,7 @@ def serving_weights(
     reach_mm: float,
     direction_weight_mm: float = DIRECTION_WEIGHT_MM,
 ) -> np.ndarray:
-    """``(P,)`` area (mm²) of the surface vertices each pose serves (nearest in 6-D, module doc)."""
+    """``(P,)`` area (mm²) of the surface samples each pose serves (nearest in 6-D, module doc)."""
     from scipy.spatial import cKDTree
 
     if len(fine_poses) == 0 or len(points_mm) == 0:
@@ -132,8 +134,8 @@ def pace_by_area(
 ) -> Program:
     """``program`` with its poses re-spaced along every stroke (module docstring).
 
-    ``points_mm``, ``normals``, ``areas_mm2``: the paintable surface vertices, their outward unit
-    normals and areas. Strokes of one pose or of zero length are kept as they are; the result
+    ``points_mm``, ``normals``, ``areas_mm2``: surface samples, their outward unit normals and
+    the area each stands for. Strokes of one pose or of zero length are kept as they are; the result
     has the same strokes (ids), end poses and number of intervals as ``program``.
     """
     if not (math.isfinite(smooth_mm) and smooth_mm >= 0):
