@@ -107,6 +107,12 @@ def _smooth_within(w: np.ndarray, sid: np.ndarray, sigma: float) -> np.ndarray:
     return num[pos] / den[pos]
 
 
+def _runs(sizes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For runs of ``sizes`` consecutive items: each item's run and its rank within the run."""
+    run = np.repeat(np.arange(len(sizes)), sizes)
+    return run, np.arange(int(sizes.sum())) - np.repeat(np.cumsum(sizes) - sizes, sizes)
+
+
 def _share(weights: np.ndarray, total: int) -> np.ndarray:
     """``total`` integer intervals shared in proportion to ``weights``, at least 1 each."""
     n = len(weights)
@@ -165,8 +171,7 @@ def pace_by_area(
     orig_arc, orig_poses = orig_arc[keep], orig_poses[keep]
 
     m = np.ceil(L / spacing_mm).astype(np.int64) + 1  # fine poses per stroke
-    sid = np.repeat(np.arange(len(L)), m)
-    local = np.arange(int(m.sum())) - np.repeat(np.cumsum(m) - m, m)
+    sid, local = _runs(m)
     fine_arc = offset[sid] + local / (m[sid] - 1) * L[sid]
     fine = _interp_poses(fine_arc, orig_arc, orig_poses)
     weights = serving_weights(
@@ -186,17 +191,12 @@ def pace_by_area(
     cum[1:][inner] = w_iv
     cum[starts[1:]] = 1.0
     cum = np.cumsum(cum)
-    q_sid = np.repeat(np.arange(len(L)), counts + 1)
-    q_local = np.arange(int((counts + 1).sum())) - np.repeat(
-        np.cumsum(counts + 1) - counts - 1, counts + 1
-    )
+    q_sid, q_local = _runs(counts + 1)
     c0 = cum[starts]
     q_cum = c0[q_sid] + q_local / counts[q_sid] * totals[q_sid]
     paced = _interp_poses(np.interp(q_cum, cum, fine_arc), orig_arc, orig_poses)
     out = list(strokes)
-    ends = np.cumsum(counts + 1)
-    for j, k in enumerate(movable.tolist()):
-        piece = paced[ends[j] - counts[j] - 1 : ends[j]]
+    for k, piece in zip(movable.tolist(), np.split(paced, np.cumsum(counts + 1)[:-1]), strict=True):
         piece[[0, -1]] = strokes[k][[0, -1]]
         out[k] = piece
     return Program.from_strokes(out, [int(i) for i in program.stroke_ids])
