@@ -1,11 +1,12 @@
-"""``paintnet plan``: a learned sketch made into a program that paints the whole part."""
+"""``paintnet plan``: a sketch (learned, or a ``trajectory.txt``) made into a program that paints
+the whole part."""
 
 from __future__ import annotations
 
 import argparse
 
 HELP = (
-    "plan a program that paints the whole part: learned sketch, surface-true strokes, "
+    "plan a program that paints the whole part: sketch (learned or given), surface-true strokes, "
     "coverage completion, order, timing, report"
 )
 
@@ -24,6 +25,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
     c, r, k = CompleteConfig(), RefineConfig(), ClearanceConfig()
     p.add_argument("--checkpoint", help="trained run folder or checkpoint file (the sketch)")
+    p.add_argument(
+        "--sketch",
+        metavar="TRAJECTORY.txt",
+        help="a PaintNet trajectory.txt of this part as the sketch instead of a model (an "
+        "expert's program, an earlier plan, a hand-edited one)",
+    )
     p.add_argument("--mesh", required=True, help="part mesh (OBJ, PLY, STL; mm unless --units)")
     add_units_argument(p)
     p.add_argument("--out", required=True, help="output folder")
@@ -108,16 +115,21 @@ def run(args: argparse.Namespace) -> int:
     from paintnet.plan.pipeline import PlanConfig, plan_part
     from paintnet.plan.refine import RefineConfig
     from paintnet.plan.report import write_plan
+    from paintnet.plan.sketch import check_sketch_near_part
     from paintnet.sim import SprayParams
 
-    if not args.checkpoint and not args.no_sketch:
-        raise InputError("give --checkpoint RUN (a trained model), or --no-sketch")
+    if args.sketch and args.checkpoint:
+        raise InputError("give --sketch TRAJECTORY.txt or --checkpoint RUN, not both")
+    if args.sketch and args.no_sketch:
+        raise InputError("--sketch and --no-sketch contradict each other; give one")
+    if not args.checkpoint and not args.sketch and not args.no_sketch:
+        raise InputError("give --checkpoint RUN, --sketch TRAJECTORY.txt, or --no-sketch")
     formats = tuple(f.strip() for f in args.format.split(",") if f.strip())
     bad = sorted(set(formats) - set(EXPORTERS))
     if bad:
         raise InputError(f"unknown export format(s) {bad}; use {sorted(EXPORTERS)}")
     out = Path(args.out)
-    inputs_given = [f for f in (args.mesh, args.reference, args.keep_out) if f]
+    inputs_given = [f for f in (args.mesh, args.reference, args.keep_out, args.sketch) if f]
     ensure_outside(out, inputs_given, writes=("trajectory.txt", "plan.json", "report.html"))
     cfg = PlanConfig(
         tau=args.tau,
@@ -144,7 +156,10 @@ def run(args: argparse.Namespace) -> int:
         if not args.no_progress:
             print(f"[{time.perf_counter() - t0:5.1f} s] {msg}", file=sys.stderr, flush=True)
 
+    sketch = read_trajectory(args.sketch) if args.sketch else None  # a bad file fails first
     mesh = load_mesh(args.mesh, **mesh_options(args))
+    if sketch is not None:
+        check_sketch_near_part(sketch, mesh, args.sketch)
     keepout = load_keepout(args.keep_out, len(mesh.faces)) if args.keep_out else None
     reference = read_trajectory(args.reference) if args.reference else None
     run_ = None
@@ -156,13 +171,22 @@ def run(args: argparse.Namespace) -> int:
         run_ = load_run(args.checkpoint, device=args.device)
     params = replace(SprayParams(), target_film_um=args.target_film_um)
     result = plan_part(
-        mesh, run_, Path(args.mesh).stem, cfg, params, keepout, reference, progress=say
+        mesh,
+        run_,
+        Path(args.mesh).stem,
+        cfg,
+        params,
+        keepout,
+        reference,
+        sketch=sketch,
+        progress=say,
     )
     inputs = {
         k: str(Path(v).resolve())
         for k, v in {
             "mesh": args.mesh,
             "checkpoint": args.checkpoint,
+            "sketch": args.sketch,
             "reference": args.reference,
             "keep_out": args.keep_out,
         }.items()

@@ -6,7 +6,8 @@
 baseline's (``raster``) when it ran, the strokes, the added passes, seconds per stage, the spray
 parameters and, under the top-level ``timing``, the program's :class:`~paintnet.program.Timing`
 (the sidecar contract), so ``paintnet simulate --trajectory DIR/trajectory.txt --timing-from
-DIR/plan.json`` replays it. ``report.html`` is one self-contained page (pictures inlined).
+DIR/plan.json`` replays it. ``style`` says how much of the plan is its sketch
+(:mod:`paintnet.plan.style`). ``report.html`` is one self-contained page (pictures inlined).
 """
 
 from __future__ import annotations
@@ -42,7 +43,38 @@ def _jsonable(x: Any) -> Any:
     return x
 
 
-def plan_json(result: Any, cfg: Any, params: Any, inputs: dict[str, str]) -> dict[str, Any]:
+def pose_origins(result: Any) -> np.ndarray:
+    """``(N,)`` bool per final pose: from the (edited) sketch. The result's own
+    ``pose_from_sketch`` where it has one, else every pose of a stroke not added by completion."""
+    own = getattr(result, "pose_from_sketch", None)
+    if own is not None:
+        return np.asarray(own, dtype=bool)
+    return ~np.asarray(result.added, dtype=bool)[result.program.stroke_index]
+
+
+def part_vertices(result: Any, mesh: Any = None) -> np.ndarray | None:
+    """The part's own vertices (the PCD's normalisation): the mesh's, or the evaluation
+    surface's first ``num_original`` (subdivision keeps the mesh's vertices first)."""
+    if mesh is not None:
+        return np.asarray(mesh.vertices, dtype=np.float64)
+    s = result.surface
+    return None if s is None else np.asarray(s.vertices[: s.num_original], dtype=np.float64)
+
+
+def style_block(result: Any, mesh: Any = None) -> dict[str, Any] | None:
+    """``plan.json`` ``style`` (:func:`paintnet.plan.style.style_figures`); None without the
+    part's vertices."""
+    from paintnet.plan.style import style_figures
+
+    v = part_vertices(result, mesh)
+    if v is None:
+        return None
+    return style_figures(result.program, result.timing, result.sketch, pose_origins(result), v)
+
+
+def plan_json(
+    result: Any, cfg: Any, params: Any, inputs: dict[str, str], mesh: Any = None
+) -> dict[str, Any]:
     """The ``plan.json`` payload of a :class:`~paintnet.plan.pipeline.PlanResult`."""
     prog = result.program
     lengths = prog.stroke_path_lengths_mm()
@@ -65,6 +97,7 @@ def plan_json(result: Any, cfg: Any, params: Any, inputs: dict[str, str]) -> dic
             "raster": result.metrics.get("raster"),
             "keep_out": result.metrics.get("keep_out"),
             "stages": result.metrics.get("stages"),
+            "style": style_block(result, mesh),
             "cycle_time_s": result.metrics["final"]["cycle_time_s"],
             "spray_time_s": result.timing.spray_time_s(prog),
             "air_time_s": result.timing.air_time_s(prog),
@@ -103,7 +136,9 @@ def write_plan(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     write_trajectory(out / "trajectory.txt", result.program)
-    payload = plan_json(result, cfg, replace(params, target_film_um=cfg.target_film_um), inputs)
+    payload = plan_json(
+        result, cfg, replace(params, target_film_um=cfg.target_film_um), inputs, mesh
+    )
     if formats:
         from paintnet.export import export_programs
 
@@ -149,6 +184,28 @@ ROWS = (
 )
 
 
+def _style_table(style: dict[str, Any] | None) -> str:
+    """The ``style`` block as a small table: how much of the plan is its sketch."""
+    if not style:
+        return ""
+    share = style.get("sketch_time_share")
+    st = style.get("strokes") or {}
+    rows = (
+        ("spray time on sketch strokes (%)", _fmt(None if share is None else 100 * share)),
+        (f"PCD to the sketch (×10⁴, L = {style.get('pcd_num_poses')})",
+         _fmt(style.get("pcd_to_sketch"), "{:.2f}")),
+        ("strokes from the sketch", _fmt(st.get("from_sketch"), "{:d}")),
+        ("strokes added", _fmt(st.get("added"), "{:d}")),
+        ("strokes in all", _fmt(st.get("total"), "{:d}")),
+    )  # fmt: skip
+    body = "".join(f"<tr><td>{html.escape(k)}</td><td>{v}</td></tr>" for k, v in rows)
+    rule = html.escape(str(style.get("pcd_rule", "")))
+    return (
+        "<table><caption style='caption-side:bottom;font-size:small;text-align:left;"
+        f"max-width:28em'>{rule}</caption><tr><th>style</th><th>plan</th></tr>{body}</table>"
+    )
+
+
 def write_html(path: Path, result: Any, payload: dict[str, Any], mesh: Any) -> None:
     """``report.html``: figures table, strokes before/after, film maps (raster beside)."""
     import tempfile
@@ -156,8 +213,9 @@ def write_html(path: Path, result: Any, payload: dict[str, Any], mesh: Any) -> N
     from paintnet.viz.film import FIGURE_FACES, render_film_png
     from paintnet.viz.png import DEFAULT_VIEWS, render_panels
 
+    given = (payload.get("inputs") or {}).get("sketch")
     cols = [
-        ("sketch (joined prediction)", "sketch"),
+        ("sketch (given program)" if given else "sketch (joined prediction)", "sketch"),
         ("plan", "final"),
         ("raster baseline", "raster"),
     ]
@@ -207,6 +265,7 @@ def write_html(path: Path, result: Any, payload: dict[str, Any], mesh: Any) -> N
         for c, b in images
     )
     counts = payload.get("counts") or {}
+    style = _style_table(payload.get("style"))
     page = f"""<!doctype html><html><head><meta charset="utf-8">
 <title>paintnet plan — {html.escape(str(payload.get("name")))}</title>
 <style>body{{font-family:sans-serif;max-width:1100px;margin:2em auto}}table{{border-collapse:collapse}}
@@ -214,10 +273,11 @@ td,th{{border:1px solid #ccc;padding:4px 8px;text-align:right}}td:first-child{{t
 img{{max-width:100%}}</style></head><body>
 <h1>paintnet plan — {html.escape(str(payload.get("name")))}</h1>
 <p>Target film {target:g} µm. The plan keeps {counts.get("kept_from_sketch", 0)} strokes from the
-learned sketch and adds {counts.get("added_passes", 0)} passes; every stroke has its own speed.
+sketch and adds {counts.get("added_passes", 0)} passes; every stroke has its own speed.
 All films come from paintnet's open spray simulator; "paintable" is its notion of the surface a
 gun can face at standoff.</p>
-<table><tr><th></th>{head}</tr>{body}</table>
+<div style="display:flex;gap:2em;align-items:flex-start">
+<table><tr><th></th>{head}</tr>{body}</table>{style}</div>
 {ko_line}<p>Seconds per stage: {html.escape(secs)}.</p>
 {imgs}
 <p>Replay: <code>paintnet simulate --mesh PART --trajectory trajectory.txt --timing-from plan.json

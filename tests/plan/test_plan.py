@@ -174,6 +174,9 @@ def test_plan_part_from_a_sketch_with_keepout_and_replay(box, tmp_path, rng):
     payload = write_plan(tmp_path / "out", res, cfg, params, {"mesh": "box"}, ("rapid",))
     plan = json.loads((tmp_path / "out" / "plan.json").read_text())
     assert plan["timing"] == res.timing.to_dict() and payload["files"]["exports"]
+    style = plan["style"]  # without the mesh: normalised by the surface's original vertices
+    assert 0.0 < style["sketch_time_share"] < 1.0 and style["pcd_to_sketch"] > 0.0
+    assert style["strokes"]["total"] == len(plan["strokes"]) == res.program.num_strokes
     # replay: the written trajectory under the plan's timing gives the same figures
     prog = read_trajectory(tmp_path / "out" / "trajectory.txt")
     timing = Timing.from_dict(plan["timing"])
