@@ -101,7 +101,13 @@ class Program:
         return Program(poses, self.stroke_index, self.stroke_ids)
 
 
-TIMING_RULES: tuple[str, ...] = ("constant-speed", "per-pose", "per-stroke-speed")
+TIMING_RULES: tuple[str, ...] = ("constant-speed", "per-pose", "per-stroke-speed", "per-pose-speed")
+_RULE_VALUE = {
+    "constant-speed": "gun_speed_mm_s",
+    "per-pose": "seconds_per_pose",
+    "per-stroke-speed": "stroke_speeds_mm_s",
+    "per-pose-speed": "pose_speeds_mm_s",
+}
 
 
 @dataclass(frozen=True)
@@ -115,8 +121,11 @@ class Timing:
         ``constant-speed``: the deposit point travels every stroke at ``gun_speed_mm_s``.
         ``per-pose``: consecutive poses of a stroke are ``seconds_per_pose`` apart, so the pose
             spacing carries the speed (PaintNet data is resampled uniformly in time).
-        ``per-stroke-speed``: stroke ``k`` is travelled at ``stroke_speeds_mm_s[k]`` (planned
-            programs, re-timed per stroke to level the film).
+        ``per-stroke-speed``: stroke ``k`` is travelled at ``stroke_speeds_mm_s[k]``.
+        ``per-pose-speed``: the interval from pose ``i`` to ``i + 1`` is travelled at
+            ``pose_speeds_mm_s[i]`` (one value per pose; a stroke's last pose carries the speed
+            it arrives at, so every value is a real speed and a subset of poses keeps its
+            speeds). Planned programs: a stroke's speed varies along it to level the film.
 
     Gun-off moves between strokes go straight from nozzle to nozzle at ``air_speed_mm_s``.
     """
@@ -126,28 +135,24 @@ class Timing:
     seconds_per_pose: float | None = None
     stroke_speeds_mm_s: tuple[float, ...] | None = None
     air_speed_mm_s: float = AIR_SPEED_MM_S
+    pose_speeds_mm_s: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.rule not in TIMING_RULES:
             raise ValueError(f"unknown timing rule {self.rule!r}; use one of {TIMING_RULES}")
-        needed = {
-            "constant-speed": "gun_speed_mm_s",
-            "per-pose": "seconds_per_pose",
-            "per-stroke-speed": "stroke_speeds_mm_s",
-        }[self.rule]
+        needed = _RULE_VALUE[self.rule]
         if getattr(self, needed) is None:
             raise ValueError(f"timing rule {self.rule!r} needs {needed}")
         # only the rule's own value is kept, so a saved timing cannot be read two ways
-        for name in ("gun_speed_mm_s", "seconds_per_pose", "stroke_speeds_mm_s"):
+        for name in _RULE_VALUE.values():
             if name != needed:
                 object.__setattr__(self, name, None)
-        if self.stroke_speeds_mm_s is not None:
-            object.__setattr__(
-                self, "stroke_speeds_mm_s", tuple(float(v) for v in self.stroke_speeds_mm_s)
-            )
+        for name in ("stroke_speeds_mm_s", "pose_speeds_mm_s"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
         values = [self.air_speed_mm_s]
         values += [v for v in (self.gun_speed_mm_s, self.seconds_per_pose) if v is not None]
-        values += list(self.stroke_speeds_mm_s or ())
+        values += list(self.stroke_speeds_mm_s or ()) + list(self.pose_speeds_mm_s or ())
         if not all(math.isfinite(v) and v > 0 for v in values):
             raise ValueError(f"timing values must be positive and finite: {self}")
 
@@ -177,6 +182,29 @@ class Timing:
             air_speed_mm_s=air_speed_mm_s,
         )
 
+    @classmethod
+    def per_pose_speed(
+        cls, pose_speeds_mm_s: Sequence[float], air_speed_mm_s: float = AIR_SPEED_MM_S
+    ) -> Timing:
+        return cls(
+            "per-pose-speed",
+            gun_speed_mm_s=None,
+            pose_speeds_mm_s=tuple(pose_speeds_mm_s),
+            air_speed_mm_s=air_speed_mm_s,
+        )
+
+    def per_stroke_view(self, program: Program) -> Timing:
+        """A per-stroke-speed timing with each stroke's spray time (its mean speed); the timing
+        itself for the other rules. For code that times strokes as wholes (base placement)."""
+        if self.rule != "per-pose-speed":
+            return self
+        dur = self.interval_durations_s(program)
+        t = np.bincount(program.stroke_index[:-1], dur, minlength=program.num_strokes)
+        length = program.stroke_path_lengths_mm()
+        first = np.asarray(self.pose_speeds_mm_s)[program.stroke_starts]
+        speeds = np.where((t > 0) & (length > 0), length / np.where(t > 0, t, 1.0), first)
+        return Timing.per_stroke_speed(speeds.tolist(), self.air_speed_mm_s)
+
     def interval_durations_s(self, program: Program) -> np.ndarray:
         """Seconds from pose ``i`` to pose ``i + 1``, ``(N - 1,)``; 0 across stroke boundaries."""
         si = program.stroke_index
@@ -186,6 +214,13 @@ class Timing:
             dur = np.full(len(step), float(self.seconds_per_pose or 0.0))
         elif self.rule == "constant-speed":
             dur = step / float(self.gun_speed_mm_s or 1.0)
+        elif self.rule == "per-pose-speed":
+            speeds = np.asarray(self.pose_speeds_mm_s, dtype=np.float64)
+            if len(speeds) != program.num_poses:
+                raise InputError(
+                    f"timing has {len(speeds)} pose speeds for {program.num_poses} poses"
+                )
+            dur = step / speeds[:-1]
         else:
             speeds = np.asarray(self.stroke_speeds_mm_s, dtype=np.float64)
             if len(speeds) != program.num_strokes:  # e.g. a plan.json beside another program
@@ -226,8 +261,11 @@ class Timing:
 
     def to_dict(self) -> dict[str, object]:
         d = asdict(self)
-        if self.stroke_speeds_mm_s is not None:
-            d["stroke_speeds_mm_s"] = list(self.stroke_speeds_mm_s)
+        if d["pose_speeds_mm_s"] is None:  # files written before the rule keep their keys
+            del d["pose_speeds_mm_s"]
+        for name in ("stroke_speeds_mm_s", "pose_speeds_mm_s"):
+            if d.get(name) is not None:
+                d[name] = list(d[name])
         return d
 
     @classmethod
@@ -243,11 +281,7 @@ class Timing:
 
     def describe(self) -> dict[str, object]:
         """The rule and its one value, as reports state them (``timing`` + the value's key)."""
-        key = {
-            "constant-speed": "gun_speed_mm_s",
-            "per-pose": "seconds_per_pose",
-            "per-stroke-speed": "stroke_speeds_mm_s",
-        }[self.rule]
+        key = _RULE_VALUE[self.rule]
         value = getattr(self, key)
         return {"timing": self.rule, key: list(value) if isinstance(value, tuple) else value}
 
@@ -267,6 +301,9 @@ class Timing:
             return f"per-pose ({self.seconds_per_pose:.4g} s/pose)"
         if self.rule == "constant-speed":
             return f"constant speed ({self.gun_speed_mm_s:.4g} mm/s)"
+        if self.rule == "per-pose-speed":
+            v = np.asarray(self.pose_speeds_mm_s)
+            return f"per-pose speed ({v.min():.4g}-{v.max():.4g} mm/s)"
         return f"per-stroke speed ({len(self.stroke_speeds_mm_s or ())} strokes)"
 
 
@@ -340,7 +377,7 @@ def _choose_timing(
         if v is None and f is not None and f.rule == "constant-speed":
             v = f.gun_speed_mm_s
         return Timing.constant_speed(v if v is not None else default_gun_speed_mm_s, air)
-    if rule == "per-stroke-speed" and f is not None and f.rule == rule:
+    if rule in ("per-stroke-speed", "per-pose-speed") and f is not None and f.rule == rule:
         return f
     raise InputError(f"timing {rule!r} can only come from a sidecar (--timing-from)")
 

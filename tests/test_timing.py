@@ -29,6 +29,8 @@ def _slow_pose_times(program: Program, timing: Timing, standoff_mm: float = 120.
                     t += timing.seconds_per_pose
                 elif timing.rule == "constant-speed":
                     t += step / timing.gun_speed_mm_s
+                elif timing.rule == "per-pose-speed":
+                    t += step / timing.pose_speeds_mm_s[i - 1]
                 else:
                     t += step / timing.stroke_speeds_mm_s[program.stroke_index[i]]
             else:
@@ -40,7 +42,12 @@ def _slow_pose_times(program: Program, timing: Timing, standoff_mm: float = 120.
 
 @pytest.mark.parametrize(
     "timing",
-    [Timing.constant_speed(250.0), Timing.per_pose(0.05), Timing.per_stroke_speed([100, 400])],
+    [
+        Timing.constant_speed(250.0),
+        Timing.per_pose(0.05),
+        Timing.per_stroke_speed([100, 400]),
+        Timing.per_pose_speed([100, 200, 200, 300, 50, 50]),
+    ],
 )
 def test_pose_times_match_a_pose_by_pose_sum(timing):
     prog = _program()
@@ -65,6 +72,7 @@ def test_round_trip_keeps_only_the_rules_value():
         Timing.constant_speed(321.0, 900.0),
         Timing.per_pose(0.0125),
         Timing.per_stroke_speed([1, 2]),
+        Timing.per_pose_speed([1, 2, 3]),
     ):
         d = json.loads(json.dumps(t.to_dict()))
         assert Timing.from_dict(d) == t
@@ -134,3 +142,15 @@ def test_carry_timing_keeps_per_pose_unless_a_stroke_is_resampled():
         assert dur[dense.stroke_index[1:] == k].sum() == pytest.approx(0.2)
     c = Timing.constant_speed(300.0)
     assert carry_timing(prog, dense, c) == c
+
+
+def test_per_pose_speed_needs_one_speed_per_pose_and_views_per_stroke():
+    prog = _program()
+    with pytest.raises(InputError, match="6 poses"):
+        Timing.per_pose_speed([1.0] * 5).interval_durations_s(prog)
+    t = Timing.per_pose_speed([10, 20, 20, 30, 30, 60])
+    view = t.per_stroke_view(prog)  # each stroke's spray time kept, as its mean speed
+    assert view.rule == "per-stroke-speed"
+    assert view.spray_time_s(prog) == pytest.approx(t.spray_time_s(prog))
+    np.testing.assert_allclose(view.stroke_speeds_mm_s, [70 / (30 / 10 + 40 / 20), 30.0])
+    assert Timing.per_pose(0.1).per_stroke_view(prog) == Timing.per_pose(0.1)

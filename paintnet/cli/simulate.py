@@ -113,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
         # per-stroke speeds exist only in a sidecar, so a planned program's reference runs per
         # pose at PaintNet's recording interval unless told otherwise.
         ref_rule = args.reference_timing or (
-            "per-pose" if timing.rule == "per-stroke-speed" else timing.rule
+            "per-pose" if timing.rule in ("per-stroke-speed", "per-pose-speed") else timing.rule
         )
         ref_dt = args.reference_seconds_per_pose
         if ref_rule == "per-pose" and ref_dt is None:

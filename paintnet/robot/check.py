@@ -448,7 +448,7 @@ class _Evaluation:
         sub = Program(self.program.poses[mask], local, np.arange(int(local.max()) + 1))
         strokes = np.zeros(sub.num_strokes, dtype=np.int64)
         strokes[local] = self.program.stroke_index[mask]
-        st_timing = sub_timing(self.timing, strokes)
+        st_timing = sub_timing(self.timing, strokes, np.flatnonzero(mask))
         return evaluate(self.model, sub, station.base, st_timing, self.collider, self.cfg)
 
     def run(self, run_station: np.ndarray, cut: set[int]):

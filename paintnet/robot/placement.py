@@ -212,6 +212,7 @@ def auto_stations(
     goes to the station that runs the largest share of it. Returns the bases, the station index
     of every stroke ``(S,)`` and the share of thinned poses passing every check.
     """
+    timing = timing.per_stroke_view(program)  # placement thins strokes; it times them whole
     d = program.poses[:, 3:6]
     nozzles = program.poses[:, :3] - cfg.standoff_mm * d
     pts = nozzles if mesh is None else np.vstack([nozzles, np.asarray(mesh.vertices)])
@@ -409,6 +410,7 @@ def auto_hanger(
     lowered (:func:`nozzle_height_mm`).
     Returns the base, the hanger states ``(angle_deg, lift_mm)``, the share of each run every
     state runs ``(A, R)`` (for :func:`assign_runs`) and the share of thinned poses run."""
+    timing = timing.per_stroke_view(program)  # placement thins strokes; it times them whole
     d = program.poses[:, 3:6]
     nozzles = program.poses[:, :3] - cfg.standoff_mm * d
     pts = nozzles if mesh is None else np.vstack([nozzles, np.asarray(mesh.vertices)])

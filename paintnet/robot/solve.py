@@ -330,8 +330,13 @@ def evaluate(
     return status.astype(str), q, extras
 
 
-def sub_timing(timing: Timing, strokes: np.ndarray) -> Timing:
-    """The timing of a subset of strokes (per-stroke speeds follow their strokes)."""
+def sub_timing(timing: Timing, strokes: np.ndarray, poses: np.ndarray | None = None) -> Timing:
+    """The timing of a subset of strokes (per-stroke speeds follow their strokes); ``poses``:
+    the indices of the subset's poses in the program (per-pose speeds follow their poses; None:
+    the same poses, regrouped)."""
+    if timing.rule == "per-pose-speed" and poses is not None:
+        speeds = np.asarray(timing.pose_speeds_mm_s)[np.asarray(poses)]
+        return Timing.per_pose_speed(speeds.tolist(), air_speed_mm_s=timing.air_speed_mm_s)
     if timing.rule != "per-stroke-speed" or timing.stroke_speeds_mm_s is None:
         return timing
     speeds = [timing.stroke_speeds_mm_s[int(k)] for k in strokes]
