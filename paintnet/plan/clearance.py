@@ -22,9 +22,10 @@ near surface, which swings the nozzle away from it (into an inside corner: the g
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -49,6 +50,16 @@ class ClearanceConfig(JsonConfig):
     """Default as the robot check's gun (``ReachConfig`` in :mod:`paintnet.robot.cell`). The
     body is off by default: angled gun heads leave it elsewhere, and ``paintnet reach`` checks
     the whole gun and arm."""
+    sketch_nozzle_clearance_mm: float = setting(
+        40.0,
+        "least nozzle distance from the part for the sketch's own poses (the gun's radius: "
+        "an expert reaching into a shelf cell keeps only its gun clear)",
+        low=0,
+    )
+    """A given program's pose is kept where the gun physically fits; the stricter
+    ``nozzle_clearance_mm`` (a bound on the deposition gain near the nozzle) is for the passes
+    the plan adds. At 60 mm 7 % of a held-out shelf expert's poses (seed 9091) failed and its
+    strokes were cut into pieces; at 40 mm all pass (docs/PLANNING.md)."""
 
 
 class PoseCheck:
@@ -75,6 +86,12 @@ class PoseCheck:
         self.standoff_mm = float(standoff_mm)
         self.dist = SurfaceDistance(surface.vertices, surface.faces)
         self.watertight = bool(getattr(mesh, "is_watertight", False))
+
+    def for_sketch(self) -> PoseCheck:
+        """The same check with the sketch's nozzle clearance (shares the distance structure)."""
+        other = copy.copy(self)
+        other.cfg = replace(self.cfg, nozzle_clearance_mm=self.cfg.sketch_nozzle_clearance_mm)
+        return other
 
     def segment_clear(self, points: np.ndarray, dirs: np.ndarray) -> np.ndarray:
         """``(n,)`` bool: the segment from 1 mm off each deposit point back to its nozzle is clear."""

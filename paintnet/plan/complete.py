@@ -34,12 +34,13 @@ import numpy as np
 from scipy import sparse
 
 from paintnet.config_keys import JsonConfig
-from paintnet.conventions import FOOTPRINT_RADIUS_MM, GUN_SPEED_MM_S
+from paintnet.conventions import AIR_SPEED_MM_S, FOOTPRINT_RADIUS_MM, GUN_SPEED_MM_S
 from paintnet.errors import InputError
 from paintnet.plan.clearance import PoseCheck
 from paintnet.plan.film import FilmOperator
 from paintnet.plan.level import LevelStats, level_speeds
 from paintnet.plan.passes import TravelHint, region_passes
+from paintnet.plan.pieces import cut_pieces, link_rows
 
 log = logging.getLogger(__name__)
 
@@ -83,11 +84,17 @@ class CompleteConfig(JsonConfig):
     docs/PLANNING.md: it lowers the film CV of a poor sketch on a flat panel but costs coverage
     on a box, so it is off."""
     excess_cap: float = 1.3
-    seed_passes: bool = True
-    """Round 0 also offers passes over the whole target area (along the learned direction), so
-    the programme replaces sketch strokes that overlap badly by level passes instead of laying
-    passes over them (film CV 0.415 -> 0.123 and cycle 186 -> 132 s on a held-out cuboid with
-    the 200-epoch quick model, docs/PLANNING.md)."""
+    seed_passes: bool = False
+    """Round 0 also offers passes over the whole target area, so the programme may replace
+    sketch strokes by level passes (film CV 0.415 -> 0.123 on a held-out cuboid with the
+    200-epoch quick model, docs/PLANNING.md). Off: the plan edits its sketch and adds passes
+    only where the edited sketch leaves film short; with seeding it kept 0-6 of a sketch's
+    strokes and replaced the rest, the expert's own program included (docs/PLANNING.md)."""
+    piece_mm: float = 100.0
+    """Strokes are cut into pieces of about this length, each with its own speed
+    (:mod:`paintnet.plan.pieces`)."""
+    speed_ratio: float = 1.2
+    """Neighbouring pieces of a stroke differ in speed by at most this factor."""
     lp_max_rows: int = 12000
     lp_polish: int = 2
     level_time_slack: float = 0.03
@@ -107,7 +114,9 @@ class CompleteConfig(JsonConfig):
             raise InputError("speed bounds need 0 < min_speed_mm_s < max_speed_mm_s")
         if self.max_added_passes < 0 or self.rounds < 0:
             raise InputError("max_added_passes and rounds must be >= 0")
-        for name in ("spacing_mm", "step_mm", "ref_speed_mm_s", "added_pass_weight"):
+        if not (math.isfinite(self.speed_ratio) and self.speed_ratio >= 1.0):
+            raise InputError(f"complete config: speed_ratio must be >= 1, got {self.speed_ratio!r}")
+        for name in ("spacing_mm", "step_mm", "ref_speed_mm_s", "added_pass_weight", "piece_mm"):
             if not getattr(self, name) > 0:
                 raise InputError(f"complete config: {name} must be positive")
         if not (math.isfinite(self.convex_edge_weight) and self.convex_edge_weight >= 0):
@@ -118,10 +127,11 @@ class CompleteConfig(JsonConfig):
 
 @dataclass
 class Completion:
-    """Strokes kept (``(n, 6)`` each), their speeds, and which were added by completion."""
+    """Strokes kept (``(n, 6)`` each), their per-pose speeds, and which were added."""
 
     strokes: list[np.ndarray]
-    speeds_mm_s: np.ndarray
+    pose_speeds_mm_s: list[np.ndarray]
+    """Per stroke, the speed leaving each pose (``Timing.per_pose_speed``'s convention)."""
     added: np.ndarray
     source_ids: np.ndarray
     """Sketch stroke id of each kept stroke (-1 for added passes)."""
@@ -132,6 +142,13 @@ class Completion:
     """What levelling did (None: not run)."""
     convex_edge: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     """Per kept stroke: an added pass along a convex sharp edge (``convex_edge_weight``)."""
+
+    def timing(self, air_speed_mm_s: float = AIR_SPEED_MM_S):
+        """The strokes' :class:`~paintnet.program.Timing`, in this order."""
+        from paintnet.program import Timing
+
+        v = np.concatenate(self.pose_speeds_mm_s) if self.strokes else np.zeros(0)
+        return Timing.per_pose_speed(v.tolist(), air_speed_mm_s)
 
 
 def _area_share(mask: np.ndarray, areas: np.ndarray, of: np.ndarray) -> float:
@@ -148,9 +165,17 @@ def solve_speeds(
     cfg: CompleteConfig,
     extra_cost: np.ndarray | None = None,
     fixed_off: np.ndarray | None = None,
+    links: np.ndarray | None = None,
+    groups: np.ndarray | None = None,
+    drop: bool = True,
 ) -> np.ndarray:
-    """Film multipliers ``u`` (0: stroke dropped) from the linear programme (module docstring).
+    """Film multipliers ``u`` (0: dropped) from the linear programme (module docstring), one
+    per column of ``A_t`` (a piece of a stroke, :mod:`paintnet.plan.pieces`).
 
+    ``links`` ``(M, 2)``: neighbouring pieces of one stroke, held within ``cfg.speed_ratio``
+    of each other's speed; ``groups`` ``(n,)``: the stroke of each piece — a stroke is dropped
+    (all its pieces) when the relaxation uses none of its pieces at half the minimum;
+    ``drop`` False: no stroke is dropped (every piece within the speed range).
     Large parts: the programme is solved on a seeded sample of ``cfg.lp_max_rows`` target
     vertices (films vary smoothly, so neighbours of sampled vertices follow), then every vertex
     left short is added and it is solved again (``cfg.lp_polish`` times at most).
@@ -179,6 +204,8 @@ def solve_speeds(
     row_w = np.zeros(n_t)
     row_w[rows] = row_scale
 
+    link = link_rows(links, n_s, cfg.speed_ratio)
+
     def lp(lo: np.ndarray, hi: np.ndarray, rows: np.ndarray) -> np.ndarray:
         n_r = len(rows)
         w_r = areas_t[rows] * row_w[rows] / (total_area * target_um)
@@ -191,6 +218,9 @@ def solve_speeds(
             blocks = [[-A_t[rows], -eye, zero], [A_t[rows], zero, -eye]]
             b.append(np.full(n_r, cfg.excess_cap * target_um))
             c.append(cfg.excess_weight * scale * w_r)
+        if link is not None:
+            blocks.append([link] + [None] * (len(c) - 1))
+            b.append(np.zeros(link.shape[0]))
         a = sparse.bmat(blocks, format="csr")
         slack = np.tile([0.0, np.inf], (n_r * (len(c) - 1), 1))
         bounds = np.concatenate([np.stack([lo, hi], 1), slack])
@@ -204,8 +234,14 @@ def solve_speeds(
     if len(rows) == 0:
         return np.zeros(n_s)
     hi = np.where(off, 0.0, u_max)
-    u = lp(np.zeros(n_s), hi, rows)
-    off |= u < 0.5 * u_min
+    u = lp(np.zeros(n_s), hi, rows) if drop else np.full(n_s, u_max)
+    if drop and groups is None:
+        off |= u < 0.5 * u_min
+    elif drop:  # a stroke stays when any of its pieces is used
+        g = np.asarray(groups)
+        used = np.zeros(int(g.max()) + 1 if len(g) else 0)
+        np.maximum.at(used, g, u)
+        off |= used[g] < 0.5 * u_min
     lo = np.where(off, 0.0, u_min)
     hi = np.where(off, 0.0, u_max)
     u = lp(lo, hi, rows)
@@ -234,6 +270,50 @@ def _dilate(surface, mask: np.ndarray, within: np.ndarray, radius_mm: float) -> 
     return out
 
 
+class _Candidates:
+    """Every stroke completion may use, cut into pieces, with their films at the reference
+    speed: ``A`` ``(V, P)`` one column per piece, piece lengths, owners and links."""
+
+    def __init__(self, operator: FilmOperator, cfg: CompleteConfig):
+        self.operator, self.cfg = operator, cfg
+        self.strokes: list[np.ndarray] = []
+        self.added = np.zeros(0, dtype=bool)
+        self.ids = np.zeros(0, dtype=np.int64)
+        self.edge = np.zeros(0, dtype=bool)
+        nv = operator.surface.num_vertices
+        self.A = sparse.csc_matrix((nv, 0))
+        self.lengths = np.zeros(0)
+        self.owner = np.zeros(0, dtype=np.int64)
+        self.start = np.zeros(0, dtype=np.int64)
+        self.stop = np.zeros(0, dtype=np.int64)
+        self.links = np.zeros((0, 2), dtype=np.int64)
+
+    def add(self, strokes: list[np.ndarray], added: bool, ids: np.ndarray, edge: np.ndarray):
+        strokes = [np.asarray(s) for s in strokes if len(s) >= 2]
+        if not strokes:
+            return
+        pc = cut_pieces(strokes, self.cfg.piece_mm)
+        sf = self.operator.stroke_films(_program(pc.poses(strokes)), self.cfg.ref_speed_mm_s)
+        base_s, base_p = len(self.strokes), len(self.owner)
+        self.strokes += strokes
+        self.added = np.concatenate([self.added, np.full(len(strokes), added)])
+        self.ids = np.concatenate([self.ids, np.asarray(ids, dtype=np.int64)])
+        self.edge = np.concatenate([self.edge, np.asarray(edge, dtype=bool)])
+        self.A = sparse.hstack([self.A, sf.matrix], format="csc")
+        self.lengths = np.concatenate([self.lengths, sf.lengths_mm])
+        self.owner = np.concatenate([self.owner, pc.stroke + base_s])
+        self.start = np.concatenate([self.start, pc.start])
+        self.stop = np.concatenate([self.stop, pc.stop])
+        self.links = np.concatenate([self.links, pc.links + base_p])
+
+    def weights(self) -> np.ndarray:
+        """Time weight of each piece: 1 on the sketch, more on added passes (module docstring)."""
+        cfg = self.cfg
+        w = np.where(self.added, cfg.added_pass_weight, 1.0)
+        w = np.where(self.edge, w * cfg.convex_edge_weight, w)
+        return w[self.owner]
+
+
 def complete_coverage(
     operator: FilmOperator,
     base_strokes: list[np.ndarray],
@@ -246,32 +326,35 @@ def complete_coverage(
     forbidden: Callable[[np.ndarray], np.ndarray] | None = None,
     progress: Callable[[str], None] | None = None,
     check: PoseCheck | None = None,
+    level_after: bool = True,
 ) -> Completion:
-    """Speeds for ``base_strokes`` plus added passes (module docstring).
+    """Speeds along ``base_strokes`` plus added passes (module docstring).
 
     ``targets``: ``(V,)`` bool evaluation vertices that must reach the target film (paintable,
     outside keep-out zones). ``keepout``: vertices that should get no paint; ``forbidden``: deposit
     points no added pass may aim at; ``check``: added passes keep the nozzle clear of the part
-    (:mod:`paintnet.plan.clearance`; None: only the standoff segment is checked).
+    (:mod:`paintnet.plan.clearance`; None: only the standoff segment is checked);
+    ``level_after`` False: no levelling (the plan re-times the joined strokes instead,
+    :func:`retime`).
     """
     surface = operator.surface
     areas = surface.vertex_areas
     tgt = np.flatnonzero(targets)
-    strokes = [np.asarray(s) for s in base_strokes]
-    added = np.zeros(len(strokes), dtype=bool)
-    ids = np.asarray(base_ids, dtype=np.int64)
-    sf = operator.stroke_films(_program(strokes), cfg.ref_speed_mm_s)
-    A, lengths = sf.matrix, sf.lengths_mm
+    cand = _Candidates(operator, cfg)
+    base = [np.asarray(s) for s in base_strokes]
+    keep_base = [len(s) >= 2 for s in base]
+    cand.add(
+        [s for s, k in zip(base, keep_base, strict=True) if k],
+        False,
+        np.asarray(base_ids, dtype=np.int64)[np.asarray(keep_base, dtype=bool)],
+        np.zeros(sum(keep_base), dtype=bool),
+    )
     rounds: list[dict] = []
-    u = np.zeros(len(strokes))
     offsets = (0.0, 0.5, 0.25, 0.75)
-    edge = np.zeros(len(strokes), dtype=bool)
 
-    def passes(region: np.ndarray, offset: float) -> tuple[list[np.ndarray], np.ndarray]:
-        """Added passes over ``region`` and which of them run along convex edges."""
+    def passes(region: np.ndarray, offset: float) -> None:
+        """Offer added passes over ``region`` (and along its convex edges)."""
         kinds = (False, True) if cfg.convex_edge_weight > 0 else (False,)
-        out: list[np.ndarray] = []
-        flags: list[bool] = []
         for convex in kinds:
             new = region_passes(
                 surface, region, axes, cfg.spacing_mm, cfg.step_mm, operator.params.standoff_mm,
@@ -279,34 +362,29 @@ def complete_coverage(
             )  # fmt: skip
             if forbidden is not None:
                 new = _drop_forbidden(new, forbidden)
-            out += new
-            flags += [convex] * len(new)
-        return out, np.array(flags, dtype=bool)
+            cand.add(new, True, np.full(len(new), -1), np.full(len(new), convex))
 
     if cfg.seed_passes and cfg.rounds > 0:
-        seed, seed_edge = passes(targets, 0.0)
-        if seed:
-            strokes, added, ids, A, lengths = _with_passes(
-                seed, operator, cfg, strokes, added, ids, A, lengths
-            )
-            edge = np.concatenate([edge, seed_edge])
-            offsets = (0.5, 0.25, 0.75, 0.0)  # later rounds fall between the seed's bands
+        passes(targets, 0.0)
+        offsets = (0.5, 0.25, 0.75, 0.0)  # later rounds fall between the seed's bands
+    u = np.zeros(cand.A.shape[1])
     for r in range(cfg.rounds + 1):
-        weights = np.where(added, cfg.added_pass_weight, 1.0)
-        weights = np.where(edge, weights * cfg.convex_edge_weight, weights)
-        extra = _keepout_cost(A, areas, keepout, lengths, weights, cfg)
+        weights = cand.weights()
+        extra = _keepout_cost(cand.A, areas, keepout, cand.lengths, weights, cfg)
         u = solve_speeds(
-            A[tgt].tocsr(), lengths, weights, areas[tgt], cfg.target_film_um, cfg, extra
-        )
-        u = _enforce_budget(u, A, added, areas, tgt, cfg, lengths, weights, extra)
-        film = np.asarray(A @ u).ravel()
+            cand.A[tgt].tocsr(), cand.lengths, weights, areas[tgt], cfg.target_film_um, cfg,
+            extra, links=cand.links, groups=cand.owner,
+        )  # fmt: skip
+        u = _enforce_budget(u, cand, areas, tgt, cfg, weights, extra)
+        film = np.asarray(cand.A @ u).ravel()
         short = targets & (film < cfg.target_film_um)
         coverage = 100.0 - _area_share(short, areas, targets)
+        on = _strokes_on(u, cand.owner, len(cand.strokes))
         info = {
             "round": r,
-            "strokes": int((u > 0).sum()),
-            "added_passes": int(((u > 0) & added).sum()),
-            "candidates": len(strokes),
+            "strokes": int(on.sum()),
+            "added_passes": int((on & cand.added).sum()),
+            "candidates": len(cand.strokes),
             "coverage_percent": coverage,
         }
         rounds.append(info)
@@ -317,66 +395,132 @@ def complete_coverage(
             )
         if coverage >= cfg.coverage_goal_percent or r == cfg.rounds:
             break
-        if int(((u > 0) & added).sum()) >= cfg.max_added_passes:
+        if int((on & cand.added).sum()) >= cfg.max_added_passes:
             break
         region = _dilate(surface, short, targets, cfg.margin_mm)
-        new, new_edge = passes(region, offsets[r % len(offsets)])
-        if not new:
+        before = len(cand.strokes)
+        passes(region, offsets[r % len(offsets)])
+        if len(cand.strokes) == before:
             break
-        strokes, added, ids, A, lengths = _with_passes(
-            new, operator, cfg, strokes, added, ids, A, lengths
-        )
-        edge = np.concatenate([edge, new_edge])
-    keep = u > 0
-    level = None
-    if keep.any():
-        u_kept, level = level_speeds(
-            A[:, keep], lengths[keep], u[keep], areas, targets, cfg.target_film_um,
-            (cfg.ref_speed_mm_s / cfg.max_speed_mm_s, cfg.ref_speed_mm_s / cfg.min_speed_mm_s),
-            cfg.ref_speed_mm_s, cfg.level_time_slack, cfg.level_iterations,
-            keepout if keepout is not None and keepout.any() else None, LP_MARGIN,
-        )  # fmt: skip
-        u = u.copy()
-        u[keep] = u_kept
-        if progress and level.applied:
-            progress(
-                f"level: film CV {level.film_cv_before:.3f} -> {level.film_cv_after:.3f} for "
-                f"{100.0 * (level.spray_time_ratio - 1.0):.1f} % more spray time"
-            )
-    film = np.asarray(A @ u).ravel()
-    speeds = cfg.ref_speed_mm_s / u[keep]
+        u = np.concatenate([u, np.zeros(cand.A.shape[1] - len(u))])
+    u = _trim_ends(u, cand, targets, cfg)
+    u, level = _level(cand, u, areas, targets, keepout, cfg, progress) if level_after else (u, None)
+    film = np.asarray(cand.A @ u).ravel()
+    strokes, speeds, kept = _assemble(cand, u, cfg.ref_speed_mm_s)
     return Completion(
-        [s for s, k in zip(strokes, keep, strict=True) if k],
-        speeds,
-        added[keep],
-        ids[keep],
-        film,
-        rounds,
-        level,
-        edge[keep],
+        strokes, speeds, cand.added[kept], cand.ids[kept], film, rounds, level, cand.edge[kept]
     )
 
 
-def _with_passes(
-    new: list[np.ndarray],
+def retime(
     operator: FilmOperator,
-    cfg: CompleteConfig,
     strokes: list[np.ndarray],
-    added: np.ndarray,
-    ids: np.ndarray,
-    A: sparse.csc_matrix,
-    lengths: np.ndarray,
-) -> tuple[list[np.ndarray], np.ndarray, np.ndarray, sparse.csc_matrix, np.ndarray]:
-    """The candidates (strokes, added flags, stroke ids, film matrix, lengths) with the passes
-    ``new`` appended: added, without a stroke id, their films at the reference speed."""
-    nf = operator.stroke_films(_program(new), cfg.ref_speed_mm_s)
-    return (
-        strokes + new,
-        np.concatenate([added, np.ones(len(new), dtype=bool)]),
-        np.concatenate([ids, np.full(len(new), -1)]),
-        sparse.hstack([A, nf.matrix], format="csc"),
-        np.concatenate([lengths, nf.lengths_mm]),
-    )
+    targets: np.ndarray,
+    cfg: CompleteConfig,
+    keepout: np.ndarray | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> tuple[list[np.ndarray], np.ndarray, LevelStats | None]:
+    """Per-pose speeds for final strokes (joined: their turns paint too), none dropped or cut:
+    the speed LP over their pieces, then levelling. Returns the speeds per stroke, the film
+    the operator predicts and what levelling did."""
+    cand = _Candidates(operator, cfg)
+    cand.add(strokes, False, np.arange(len(strokes)), np.zeros(len(strokes), dtype=bool))
+    areas = operator.surface.vertex_areas
+    tgt = np.flatnonzero(targets)
+    weights = np.ones(cand.A.shape[1])
+    extra = _keepout_cost(cand.A, areas, keepout, cand.lengths, weights, cfg)
+    u = solve_speeds(
+        cand.A[tgt].tocsr(), cand.lengths, weights, areas[tgt], cfg.target_film_um, cfg, extra,
+        links=cand.links, groups=cand.owner, drop=False,
+    )  # fmt: skip
+    u, level = _level(cand, u, areas, targets, keepout, cfg, progress)
+    _, speeds, _ = _assemble(cand, u, cfg.ref_speed_mm_s)
+    return speeds, np.asarray(cand.A @ u).ravel(), level
+
+
+def _level(cand, u, areas, targets, keepout, cfg, progress):
+    """Levelling (:mod:`paintnet.plan.level`) of the pieces in use, links kept."""
+    keep = u > 0
+    if not keep.any():
+        return u, None
+    local = np.full(len(u), -1)
+    local[keep] = np.arange(int(keep.sum()))
+    li = cand.links[keep[cand.links].all(axis=1)]
+    u_kept, level = level_speeds(
+        cand.A[:, keep], cand.lengths[keep], u[keep], areas, targets, cfg.target_film_um,
+        (cfg.ref_speed_mm_s / cfg.max_speed_mm_s, cfg.ref_speed_mm_s / cfg.min_speed_mm_s),
+        cfg.ref_speed_mm_s, cfg.level_time_slack, cfg.level_iterations,
+        keepout if keepout is not None and keepout.any() else None, LP_MARGIN,
+        links=local[li], ratio=cfg.speed_ratio,
+    )  # fmt: skip
+    u = u.copy()
+    u[keep] = u_kept
+    if progress and level.applied:
+        progress(
+            f"level: film CV {level.film_cv_before:.3f} -> {level.film_cv_after:.3f} for "
+            f"{100.0 * (level.spray_time_ratio - 1.0):.1f} % more spray time"
+        )
+    return u, level
+
+
+def _strokes_on(u: np.ndarray, owner: np.ndarray, n: int) -> np.ndarray:
+    """``(S,)`` bool: the stroke has a piece in use."""
+    return np.bincount(owner[u > 0], minlength=n) > 0
+
+
+def _trim_ends(u: np.ndarray, cand: _Candidates, targets: np.ndarray, cfg: CompleteConfig):
+    """Drop end pieces of added passes already at the fastest speed whose paint no target
+    vertex needs (every vertex they reach stays at the target without them): a stretch that
+    only over-paints is cut off instead of the pass being dropped or slowed everywhere. The
+    sketch's strokes are only sped up there, never cut: the plan gives a given program back
+    pose for pose (trimming 420 of a held-out container expert's 79 275 poses took its PCD at
+    L = 1000 by index from 0 to 22.7, docs/PLANNING.md)."""
+    u = u.copy()
+    u_min = cfg.ref_speed_mm_s / cfg.max_speed_mm_s
+    A = cand.A
+    film = np.asarray(A @ u).ravel()
+    need = cfg.target_film_um * (1.0 + 0.5 * LP_MARGIN)
+    order = np.lexsort((cand.start, cand.owner))  # pieces in stroke order
+    owner = cand.owner[order]
+    bounds = np.flatnonzero(np.diff(owner)) + 1
+    for run in np.split(order, bounds):
+        if not cand.added[cand.owner[run[0]]]:
+            continue
+        live = [p for p in run.tolist() if u[p] > 0]
+        for side in (live, live[::-1]):
+            for p in side:
+                if u[p] <= 0:
+                    break
+                if u[p] > u_min * (1.0 + 1e-6):
+                    break
+                col = A[:, p]
+                rows, vals = col.indices, col.data * u[p]
+                t = targets[rows]
+                if (film[rows[t]] - vals[t] < need).any():
+                    break
+                film[rows] -= vals
+                u[p] = 0.0
+    return u
+
+
+def _assemble(cand: _Candidates, u: np.ndarray, ref_speed_mm_s: float):
+    """The kept strokes (each cut to its span of pieces in use: only ends are trimmed, so the
+    span is whole), their per-pose speeds (``Timing.per_pose_speed``'s convention) and the
+    candidate index of each."""
+    strokes, speeds, kept = [], [], []
+    use = u > 0
+    for k in np.unique(cand.owner[use]).tolist():
+        mine = np.flatnonzero((cand.owner == k) & use)
+        mine = mine[np.argsort(cand.start[mine])]
+        a, b = int(cand.start[mine[0]]), int(cand.stop[mine[-1]])
+        v = np.zeros(b + 1)
+        for p in mine:
+            v[cand.start[p] : cand.stop[p]] = ref_speed_mm_s / u[p]
+        v[b] = ref_speed_mm_s / u[mine[-1]]
+        strokes.append(cand.strokes[k][a : b + 1])
+        speeds.append(v[a:])
+        kept.append(k)
+    return strokes, speeds, np.asarray(kept, dtype=np.int64)
 
 
 def _program(strokes: list[np.ndarray]):
@@ -419,24 +563,23 @@ def _keepout_cost(
 
 def _enforce_budget(
     u: np.ndarray,
-    A: sparse.csc_matrix,
-    added: np.ndarray,
+    cand: _Candidates,
     areas: np.ndarray,
     tgt: np.ndarray,
     cfg: CompleteConfig,
-    lengths: np.ndarray,
     weights: np.ndarray,
     extra: np.ndarray | None,
 ) -> np.ndarray:
     """At most ``max_added_passes`` added passes: keep those laying the most paint on targets."""
-    used = np.flatnonzero((u > 0) & added)
+    on = _strokes_on(u, cand.owner, len(cand.strokes))
+    used = np.flatnonzero(on & cand.added)
     if len(used) <= cfg.max_added_passes:
         return u
-    contrib = np.asarray(A[tgt][:, used].T @ areas[tgt]).ravel() * u[used]
+    per_piece = np.asarray(cand.A[tgt].T @ areas[tgt]).ravel() * u
+    contrib = np.bincount(cand.owner, per_piece, minlength=len(cand.strokes))[used]
     drop = used[np.argsort(-contrib)[cfg.max_added_passes :]]
-    off = np.zeros(len(u), dtype=bool)
-    off[drop] = True
-    off |= u <= 0
+    off = np.isin(cand.owner, drop) | (u <= 0)
     return solve_speeds(
-        A[tgt].tocsr(), lengths, weights, areas[tgt], cfg.target_film_um, cfg, extra, off
-    )
+        cand.A[tgt].tocsr(), cand.lengths, weights, areas[tgt], cfg.target_film_um, cfg, extra,
+        off, links=cand.links, groups=cand.owner,
+    )  # fmt: skip

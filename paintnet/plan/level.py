@@ -33,6 +33,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import sparse
 
+from paintnet.plan.pieces import link_rows
+
 log = logging.getLogger(__name__)
 
 FLOOR_AIM = 1.01
@@ -41,6 +43,9 @@ for the repair LP."""
 FLOOR_PENALTY = 1e5
 """Weight of the (relative, area-weighted) squared shortfall below the floor against CV²."""
 BUDGET_PENALTY = 1e3
+LINK_PENALTY = 10.0
+"""Weight of the squared excess of neighbouring pieces' log speed ratio: soft, so L-BFGS-B can
+move along a stroke; the repair LP restores the ratio exactly."""
 """Weight of the squared relative excess over the time (and keep-out paint) allowance."""
 
 
@@ -98,7 +103,11 @@ class LevelObjective:
         time_max: float,
         ko_w: np.ndarray | None = None,
         ko_max: float = 0.0,
+        links: np.ndarray | None = None,
+        log_ratio: float = 0.0,
     ):
+        self.links = links if links is not None and len(links) else None
+        self.log_ratio = log_ratio
         self.A = sparse.csr_matrix(A)
         self.AT = self.A.T.tocsr()
         self.c = time_per_u
@@ -125,7 +134,15 @@ class LevelObjective:
             over_ko = max(0.0, float(self.ko_w @ f) / self.ko_max - 1.0)
             value += BUDGET_PENALTY * over_ko**2
             g_x = g_x + self.AT @ ((BUDGET_PENALTY * 2.0 * over_ko / self.ko_max) * self.ko_w)
-        return value, g_x * x
+        g_y = g_x * x
+        if self.links is not None:  # neighbouring pieces within the speed ratio
+            i, j = self.links[:, 0], self.links[:, 1]
+            d = y[j] - y[i]
+            ex = np.sign(d) * np.maximum(0.0, np.abs(d) - self.log_ratio)
+            value += LINK_PENALTY * float((ex**2).sum())
+            np.add.at(g_y, j, LINK_PENALTY * 2.0 * ex)
+            np.add.at(g_y, i, -LINK_PENALTY * 2.0 * ex)
+        return value, g_y
 
 
 def level_speeds(
@@ -141,14 +158,19 @@ def level_speeds(
     max_iterations: int = 400,
     keepout: np.ndarray | None = None,
     floor_margin: float = 1e-3,
+    links: np.ndarray | None = None,
+    ratio: float = 1.0,
 ) -> tuple[np.ndarray, LevelStats]:
     """Levelled film multipliers for the strokes (columns of ``A``) the LP kept at ``u`` > 0.
 
     ``A``: ``(V, S)`` film of each stroke at ``ref_speed_mm_s`` on every evaluation vertex;
     ``targets``: the vertices that must reach ``target_um``; ``u_bounds``: ``(u_min, u_max)``
     from the speed range. The floor is ``target_um · (1 + floor_margin)`` (the LP's margin).
+    ``links`` ``(M, 2)``: column pairs (neighbouring pieces of a stroke) whose speeds stay
+    within ``ratio`` of each other, as the LP holds them.
     Returns the LP's ``u`` unchanged when levelling does not help or cannot keep the floor.
     """
+
     from scipy.optimize import linprog, minimize
 
     u = np.asarray(u, dtype=np.float64)
@@ -172,8 +194,9 @@ def level_speeds(
     ko_w = None if keepout is None or not keepout.any() else np.where(keepout, areas, 0.0)
     ko_max = float(ko_w @ f0) if ko_w is not None else 0.0
     obj = LevelObjective(
-        A, c, w, fw, FLOOR_AIM * floor, target_um, (1.0 + time_slack) * t0, ko_w, ko_max
-    )
+        A, c, w, fw, FLOOR_AIM * floor, target_um, (1.0 + time_slack) * t0, ko_w, ko_max,
+        links, 0.999 * math.log(ratio) if ratio > 1 else 0.0,
+    )  # fmt: skip
     lo, hi = math.log(u_min), math.log(u_max)
     y0 = np.log(np.clip(u, u_min, u_max))
     res = minimize(
@@ -183,11 +206,20 @@ def level_speeds(
     x = np.clip(np.exp(res.x), u_min, u_max)
     f = np.asarray(A @ x).ravel()
     short = np.flatnonzero(held & (f < floor))
-    if len(short):  # repair: slow strokes down (u up) only, on the rows still short
+    off_ratio = False
+    if links is not None and len(links):
+        r = x[links[:, 1]] / x[links[:, 0]]
+        off_ratio = bool((np.maximum(r, 1.0 / r) > ratio).any())
+    if len(short) or off_ratio:  # repair: slow strokes down (u up) only, on the rows still short
         # the floor, or the LP's own film where that is lower (always feasible: the LP's u is
         # within the bounds): a vertex may stay below the floor even with every stroke at u_max
+        a_ub, b_ub = -A[short], -np.minimum(floor, f0[short])
+        link = link_rows(links, len(x), ratio) if links is not None else None
+        if link is not None:
+            a_ub = sparse.vstack([a_ub, link], format="csr")
+            b_ub = np.concatenate([b_ub, np.zeros(link.shape[0])])
         rep = linprog(
-            c, A_ub=-A[short], b_ub=-np.minimum(floor, f0[short]),
+            c, A_ub=a_ub, b_ub=b_ub,
             bounds=np.stack([x, np.full(len(x), u_max)], axis=1), method="highs",
         )  # fmt: skip
         if rep.status != 0 or rep.x is None:
@@ -196,6 +228,10 @@ def level_speeds(
         f = np.asarray(A @ x).ravel()
     if (held & (f < target_um)).any():
         return keep("floor not kept", int(res.nit))
+    if links is not None and len(links):
+        r = x[links[:, 1]] / x[links[:, 0]]
+        if (np.maximum(r, 1.0 / r) > ratio * (1.0 + 1e-3)).any():
+            return keep("speed ratio not kept", int(res.nit))
     cv1 = film_cv(f, areas, counted)
     if not cv1 < cv0:
         return keep("no gain", int(res.nit))

@@ -83,3 +83,39 @@ def order_tour(
         if not improved:
             break
     return order_a.tolist(), [bool(f) for f in flip_a]
+
+
+def insert_tour(
+    strokes: list[np.ndarray], fixed: int, standoff_mm: float = STANDOFF_MM
+) -> tuple[list[int], list[bool]]:
+    """``(order, flipped)``: the first ``fixed`` strokes (a given program's) in their own order
+    and direction, every other stroke inserted where it lengthens the air moves least, either
+    way round — the plan keeps the sequence it was given (its style) and only places what it
+    added. Strokes are inserted nearest-first to the tour built so far."""
+    n = len(strokes)
+    if fixed <= 0 or fixed >= n:
+        return order_tour(strokes, standoff_mm) if fixed <= 0 else (list(range(n)), [False] * n)
+    heads, tails = _ends(strokes, standoff_mm)
+    entry = np.stack([heads, tails])  # (2, n, 3): forwards, backwards
+    exit_ = np.stack([tails, heads])
+    order, flip = list(range(fixed)), [False] * fixed
+    todo = list(range(fixed, n))
+    while todo:
+        ex = np.array([exit_[int(f), k] for k, f in zip(order, flip, strict=True)])  # (m, 3)
+        en = np.array([entry[int(f), k] for k, f in zip(order, flip, strict=True)])
+        cand = np.array(todo)
+        # per candidate, orientation and gap g (before tour[g]; g = m: after the last)
+        d_in = np.linalg.norm(entry[:, cand, None, :] - ex[None, None, :, :], axis=3)  # after g-1
+        d_out = np.linalg.norm(en[None, None, :, :] - exit_[:, cand, None, :], axis=3)  # to g
+        m = len(order)
+        cost = np.full((2, len(cand), m + 1), np.inf)
+        cost[:, :, 0] = d_out[:, :, 0]
+        cost[:, :, m] = d_in[:, :, m - 1]
+        if m > 1:
+            link = np.linalg.norm(en[1:] - ex[:-1], axis=1)  # (m-1,)
+            cost[:, :, 1:m] = d_in[:, :, :-1] + d_out[:, :, 1:] - link
+        f, c, g = np.unravel_index(int(np.argmin(cost)), cost.shape)
+        order.insert(int(g), int(cand[c]))
+        flip.insert(int(g), bool(f))
+        todo.remove(int(cand[c]))
+    return order, flip

@@ -9,8 +9,10 @@ Stages (each can be switched off for ablations, :class:`PlanConfig`):
 1. *sketch*: the run's segments joined into strokes by τ (:func:`paintnet.predict.joined_program`);
 2. *refine*: surface-true strokes (:mod:`paintnet.plan.refine`);
 3. *complete*: added passes and per-stroke speeds (:mod:`paintnet.plan.complete`);
-4. *order*: stroke order and running directions (:mod:`paintnet.plan.order`);
-5. *timing*: ``Timing.per_stroke_speed`` with air moves at ``air_speed_mm_s``.
+4. *order*: the sketch's strokes in its own order, added passes inserted where they cost the
+   least air time (:func:`paintnet.plan.order.insert_tour`; no sketch: a short tour);
+5. *timing*: ``Timing.per_pose_speed`` (speeds vary along a stroke) with air moves at
+   ``air_speed_mm_s``.
 
 The final figures are computed on the program as read back from its ``trajectory.txt`` text, so
 ``paintnet simulate`` on the written files reproduces them.
@@ -34,10 +36,11 @@ from paintnet.conventions import AIR_SPEED_MM_S
 from paintnet.errors import InputError
 from paintnet.geometry.poses import unit_rows
 from paintnet.plan.clearance import ClearanceConfig, PoseCheck
-from paintnet.plan.complete import CompleteConfig, Completion, complete_coverage
+from paintnet.plan.complete import CompleteConfig, Completion, complete_coverage, retime
 from paintnet.plan.film import FilmOperator
+from paintnet.plan.join import Chain, join_strokes
 from paintnet.plan.keepout import KeepOut
-from paintnet.plan.order import order_tour
+from paintnet.plan.order import insert_tour
 from paintnet.plan.refine import RefineConfig, refine_program
 from paintnet.program import Program, Timing
 
@@ -65,6 +68,11 @@ class PlanConfig(JsonConfig):
     do_refine: bool = True
     do_complete: bool = True
     do_order: bool = True
+    do_join: bool = True
+    """Join added passes into serpentines and onto the sketch strokes they continue
+    (:mod:`paintnet.plan.join`)."""
+    join_gap_factor: float = 1.5
+    """Largest gap joined, in added-pass band spacings."""
     baseline: bool = True
     reach: bool = False
     """Check the final program on a robot (:func:`paintnet.robot.check_program`, default robot
@@ -90,7 +98,10 @@ class PlanResult:
     added: np.ndarray
     """``(S,)`` bool per final stroke: added by completion."""
     source_ids: np.ndarray
-    """``(S,)`` sketch stroke id each final stroke came from (-1: added pass)."""
+    """``(S,)`` sketch stroke id each final stroke came from (-1: added passes only)."""
+    pose_from_sketch: np.ndarray
+    """``(N,)`` bool per final pose: a pose of the (edited) sketch, not of an added pass or a
+    joining turn."""
     metrics: dict[str, Any]
     """``sketch``, ``final`` (simulator metrics), ``raster`` (when run), ``stages`` (ablation)."""
     seconds: dict[str, float]
@@ -279,8 +290,9 @@ def plan_part(
     # 2. surface-true strokes
     if cfg.do_refine and sketch.num_strokes:
         refined, rstats, learned = refine_program(
-            sketch, mesh, surface, paintable, params.standoff_mm, cfg.refine, forbidden, check
-        )
+            sketch, mesh, surface, paintable, params.standoff_mm, cfg.refine, forbidden,
+            check.for_sketch(),
+        )  # fmt: skip
         info["refine"] = rstats
         say(
             f"refine: {sketch.num_strokes} sketch strokes -> {refined.num_strokes} surface-true "
@@ -299,6 +311,7 @@ def plan_part(
         if refined.num_strokes
         else None
     )
+    join = cfg.do_join and cfg.do_complete
     comp: Completion = complete_coverage(
         operator,
         refined.strokes(),
@@ -311,6 +324,7 @@ def plan_part(
         forbidden,
         say,
         check=check,
+        level_after=not join,
     )
     if not comp.strokes:
         raise InputError("the planner found no stroke that paints this part")
@@ -322,16 +336,46 @@ def plan_part(
     }
     lap("complete")
 
-    # 4. order and link
-    strokes, speeds, added, src = comp.strokes, comp.speeds_mm_s, comp.added, comp.source_ids
+    # 4. join, order and link
+    chains = [
+        Chain(np.asarray(st), np.asarray(v), np.full(len(st), not a), k)
+        for k, (st, v, a) in enumerate(
+            zip(comp.strokes, comp.pose_speeds_mm_s, comp.added, strict=True)
+        )
+    ]
+    if join:
+        if len(chains) > 1:
+            chains = join_strokes(
+                comp.strokes, comp.pose_speeds_mm_s, comp.added, check.clear,
+                cfg.join_gap_factor * cfg.complete.spacing_mm, cfg.complete.step_mm,
+                cfg.complete.max_speed_mm_s,
+            )  # fmt: skip
+            say(f"join: {len(comp.strokes)} strokes -> {len(chains)} (serpentines, continuations)")
+        # the joined strokes re-timed as they run (their turns paint too), then levelled
+        speeds, _, level = retime(
+            operator, [c.poses for c in chains], targets, ccfg, ko if ko.any() else None, say
+        )
+        for c, v in zip(chains, speeds, strict=True):
+            c.speeds = v
+        info["complete"]["level"] = level.to_dict() if level is not None else None
+    lap("join")
     if cfg.do_order:
-        order, flip = order_tour(strokes, params.standoff_mm)
-        strokes = [
-            strokes[k][::-1].copy() if f else strokes[k] for k, f in zip(order, flip, strict=True)
+        fixed = sum(c.has_sketch for c in chains)
+        order, flip = insert_tour([c.poses for c in chains], fixed, params.standoff_mm)
+        chains = [
+            chains[k].reversed() if f else chains[k] for k, f in zip(order, flip, strict=True)
         ]
-        speeds, added, src = speeds[order], added[order], src[order]
+    strokes = [c.poses for c in chains]
+    speeds = [c.speeds for c in chains]
+    added = np.array([not c.has_sketch for c in chains], dtype=bool)
+    src = np.array(
+        [comp.source_ids[c.first] if c.has_sketch else -1 for c in chains], dtype=np.int64
+    )
+    pose_from_sketch = (
+        np.concatenate([c.from_sketch for c in chains]) if chains else np.zeros(0, dtype=bool)
+    )
     program = _round_trip(Program.from_strokes(strokes))  # ids 0..S-1, as written
-    timing = Timing.per_stroke_speed(speeds.tolist(), cfg.air_speed_mm_s)
+    timing = Timing.per_pose_speed(np.concatenate(speeds).tolist(), cfg.air_speed_mm_s)
     say(
         f"order: {program.num_strokes} strokes, air moves {timing.air_time_s(program):.1f} s, "
         f"cycle {timing.cycle_time_s(program):.1f} s"
@@ -393,10 +437,11 @@ def plan_part(
         "final": program.num_strokes,
         "kept_from_sketch": int((~added).sum()),
         "added_passes": int(added.sum()),
+        "added_passes_before_join": int(comp.added.sum()),
     }
     return PlanResult(
-        program, timing, sketch, refined, added, src, metrics, seconds, info, surface, films,
-        baseline,
+        program, timing, sketch, refined, added, src, pose_from_sketch, metrics, seconds, info,
+        surface, films, baseline,
     )  # fmt: skip
 
 

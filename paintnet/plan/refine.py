@@ -1,23 +1,27 @@
 """Surface-true strokes: the learned sketch's strokes put back on the part.
 
 The network's poses float: deposit points hover off or sink into the part, directions wander,
-strokes jitter. Each stroke is resampled at a fixed spacing and smoothed, then every pose is put
-back on the part:
+strokes jitter. Each stroke is densified (poses inserted where they are more than
+``spacing_mm`` apart; its own poses kept, never thinned) and smoothed over
+``smooth_sigma_poses``, then every pose is put back on the part:
 
 * deposit point: the first hit of the ray from the nozzle along the predicted direction, if it
   lands within ``max_snap_mm`` of the predicted point on a face turned towards the gun; else the
   nearest paintable evaluation vertex within ``max_snap_mm``; else the pose is dropped;
-* direction: pulled towards the local inward normal until it is within ``max_tilt_deg`` of it
-  (the learned tilt is kept when it is within that cone);
+* direction: the sketch's own, up to ``keep_tilt_deg`` from the local inward normal (an
+  expert tilts the gun on reveals and edges); beyond that it is pulled to that angle;
 * nozzle: the segment from the deposit point back to the nozzle (``standoff_mm``) must be clear
   of the part, and (with a :class:`~paintnet.plan.clearance.PoseCheck`) the nozzle itself clear
-  of every surface; if not, the direction becomes the inward normal, then (clearance) the
-  normal tilted away from the near surface; if none is clear, the pose is dropped.
+  of every surface; if not, the direction is pulled in only as far as clearance needs (to
+  ``max_tilt_deg``, half of it, the inward normal), then (clearance) the normal tilted away
+  from the near surface; if none is clear, the pose is dropped.
 
-Strokes are then split where poses were dropped, where consecutive deposit points jump, at
-corners (surface normal turning by more than ``corner_deg`` between poses) and at reversals
-(the path turning by more than ``reversal_deg``: jitter), and pieces shorter than
-``min_length_mm`` are dropped. Stroke order and running direction are the sketch's.
+Strokes are then cut only where poses were dropped (the stroke leaves the part or cannot be
+made clear) and where consecutive deposit points jump, and pieces shorter than
+``min_length_mm`` are dropped: an expert's serpentine stays one stroke. ``split_corners`` also
+cuts at corners (surface normal turning by more than ``corner_deg`` between poses) and
+reversals (the path turning by more than ``reversal_deg``: jitter). Stroke order and running
+direction are the sketch's.
 """
 
 from __future__ import annotations
@@ -32,7 +36,6 @@ from paintnet.config_keys import JsonConfig
 from paintnet.errors import InputError
 from paintnet.geometry.poses import unit_rows
 from paintnet.plan.clearance import PoseCheck
-from paintnet.postprocess.modifiers import resample_stroke
 from paintnet.program import Program
 
 
@@ -50,13 +53,21 @@ class RefineConfig(JsonConfig):
     reversal_deg: float = 100.0
     jump_factor: float = 3.0
     min_length_mm: float = 50.0
+    keep_tilt_deg: float = 60.0
+    """A sketch pose's own direction is kept up to this angle from the inward normal, and
+    pulled in only as far as clearance needs (to ``max_tilt_deg``, then the normal): an
+    expert tilts the gun on reveals and edges (45° on a window's frame), and the plan keeps
+    the program it is given. Beyond it the direction is taken to the cone's edge first."""
+    split_corners: bool = False
+    """Also cut strokes at corners and reversals (off: a stroke is cut only where it leaves
+    the part, jumps or cannot be made clear, so an expert's serpentine stays one stroke)."""
 
     def __post_init__(self) -> None:
         for name in ("spacing_mm", "max_snap_mm", "min_length_mm", "jump_factor"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise InputError(f"refine config: {name} must be positive, got {v!r}")
-        for name in ("max_tilt_deg", "corner_deg", "reversal_deg"):
+        for name in ("max_tilt_deg", "corner_deg", "reversal_deg", "keep_tilt_deg"):
             if not 0 < getattr(self, name) <= 180:
                 raise InputError(f"refine config: {name} must be in (0, 180]")
 
@@ -156,12 +167,38 @@ def split_runs(keep: np.ndarray, breaks: np.ndarray) -> list[slice]:
     return runs
 
 
+def densify(stroke: np.ndarray, spacing_mm: float) -> np.ndarray:
+    """The stroke with poses inserted (linearly) into every interval longer than
+    ``spacing_mm``; its own poses all kept, so a dense sketch (an expert's program) comes back
+    pose for pose."""
+    if len(stroke) < 2:
+        return stroke.copy()
+    step = np.linalg.norm(np.diff(stroke[:, :3], axis=0), axis=1)
+    extra = np.maximum(np.ceil(step / spacing_mm - 1e-9).astype(np.int64), 1)
+    if (extra == 1).all():
+        return stroke.copy()
+    parts = [stroke[:1]]
+    for i, k in enumerate(extra.tolist()):
+        t = (np.arange(1, k + 1) / k)[:, None]
+        parts.append(stroke[i] + t * (stroke[i + 1] - stroke[i]))
+    out = np.concatenate(parts)
+    out[:, 3:] = unit_rows(out[:, 3:])
+    return out
+
+
 def _smooth(stroke: np.ndarray, sigma: float) -> np.ndarray:
+    """Gaussian smoothing along the stroke (σ in poses), padded by point reflection about
+    each end so that a straight, evenly spaced stretch comes back unchanged up to its ends
+    (edge replication would pull the end poses together)."""
     from scipy.ndimage import gaussian_filter1d
 
     if sigma <= 0 or len(stroke) < 3:
         return stroke
-    out = gaussian_filter1d(stroke, sigma, axis=0, mode="nearest")
+    k = min(int(math.ceil(4.0 * sigma)), len(stroke) - 1)
+    head = 2.0 * stroke[0] - stroke[k:0:-1]
+    tail = 2.0 * stroke[-1] - stroke[-2 : -k - 2 : -1]
+    padded = np.concatenate([head, stroke, tail])
+    out = gaussian_filter1d(padded, sigma, axis=0, mode="nearest")[k : k + len(stroke)]
     out[[0, -1], :3] = stroke[[0, -1], :3]
     out[:, 3:] = unit_rows(out[:, 3:])
     return out
@@ -175,6 +212,8 @@ def _turn_breaks(pts: np.ndarray, normals: np.ndarray, cfg: RefineConfig) -> np.
         return br
     step = np.linalg.norm(np.diff(pts, axis=0), axis=1)
     br[1:] |= step > cfg.jump_factor * cfg.spacing_mm
+    if not cfg.split_corners:
+        return br
     cos_n = np.einsum("ij,ij->i", normals[1:], normals[:-1])
     br[1:] |= cos_n < math.cos(math.radians(cfg.corner_deg))
     if n >= 3:
@@ -210,33 +249,42 @@ def refine_program(
     idx = np.flatnonzero(paintable)
     tree = cKDTree(surface.vertices[idx]) if len(idx) else None
     max_tilt = math.radians(cfg.max_tilt_deg)
+    keep_tilt = math.radians(max(cfg.keep_tilt_deg, cfg.max_tilt_deg))
     pieces: list[np.ndarray] = []
     learned_parts: list[np.ndarray] = []
     ids: list[int] = []
     stats = {"poses_in": 0, "by_ray": 0, "by_nearest": 0, "dropped": 0, "tilt_limited": 0}
     for sid, stroke in zip(sketch.stroke_ids.tolist(), sketch.strokes(), strict=True):
-        s = _smooth(resample_stroke(stroke, cfg.spacing_mm), cfg.smooth_sigma_poses)
+        s = _smooth(densify(stroke, cfg.spacing_mm), cfg.smooth_sigma_poses)
         stats["poses_in"] += len(s)
         snap = snap_to_surface(
             mesh, surface, tree, idx, s, standoff_mm, cfg.max_snap_mm
         )  # fmt: skip
-        inward = -snap.normals
-        d = limit_tilt(s[:, 3:], np.where(snap.ok[:, None], inward, s[:, 3:]), max_tilt)
-        in_cone = np.einsum("ij,ij->i", unit_rows(s[:, 3:]), inward) >= math.cos(max_tilt)
+        inward = np.where(snap.ok[:, None], -snap.normals, s[:, 3:])
+        d = limit_tilt(s[:, 3:], inward, keep_tilt)
+        in_cone = np.einsum("ij,ij->i", unit_rows(s[:, 3:]), inward) >= math.cos(keep_tilt)
         stats["tilt_limited"] += int((snap.ok & ~in_cone).sum())
         d_learned = d.copy()
+        # blocked: pulled in only as far as clearance needs (the cone's edge, halfway, the
+        # inward normal), then (clearance) the normal tilted away from the near surface
+        steps = [a for a in (max_tilt, 0.5 * max_tilt) if a < keep_tilt]
+        fallbacks = [limit_tilt(d, inward, a) for a in steps] + [inward]
         if check is None:
             clear = snap.ok & nozzle_clear(surface.occluder, snap.points, d, standoff_mm)
-            retry = snap.ok & ~clear
-            if retry.any():
-                d[retry] = inward[retry]
+            for alt in fallbacks:
+                retry = snap.ok & ~clear
+                if not retry.any():
+                    break
+                d[retry] = alt[retry]
                 clear[retry] = nozzle_clear(
                     surface.occluder, snap.points[retry], d[retry], standoff_mm
                 )
-        else:  # the nozzle clear of the part too: the inward normal, then tilted away
+        else:  # the nozzle clear of the part too
             on = np.flatnonzero(snap.ok)
             clear = np.zeros(len(s), dtype=bool)
-            d[on], clear[on] = check.first_clear(snap.points[on], d[on], [inward[on]], inward[on])
+            d[on], clear[on] = check.first_clear(
+                snap.points[on], d[on], [f[on] for f in fallbacks], inward[on]
+            )
         keep = clear
         learned = in_cone & np.all(d == d_learned, axis=1)  # no fallback direction
         if forbidden is not None and keep.any():

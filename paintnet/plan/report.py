@@ -78,12 +78,16 @@ def plan_json(
     """The ``plan.json`` payload of a :class:`~paintnet.plan.pipeline.PlanResult`."""
     prog = result.program
     lengths = prog.stroke_path_lengths_mm()
+    speeds = np.split(
+        np.asarray(result.timing.pose_speeds_mm_s, dtype=np.float64),
+        np.cumsum(prog.stroke_lengths)[:-1],
+    )
     strokes = [
         {
             "stroke": k,
             "poses": int(n),
             "length_mm": float(lengths[k]),
-            "speed_mm_s": float(result.timing.stroke_speeds_mm_s[k]),
+            **_speed_range(speeds[k]),
             "added": bool(result.added[k]),
             "sketch_stroke": int(result.source_ids[k]),
         }
@@ -285,3 +289,12 @@ gun can face at standoff.</p>
 </body></html>
 """
     atomic_write_text(path, page)
+
+
+def _speed_range(v: np.ndarray) -> dict[str, float]:
+    """A stroke's speeds (its timing varies along it): slowest, mean over its poses, fastest."""
+    return {
+        "min_speed_mm_s": float(v.min()),
+        "mean_speed_mm_s": float(v.mean()),
+        "max_speed_mm_s": float(v.max()),
+    }

@@ -8,6 +8,7 @@ import trimesh
 from scipy import sparse
 
 from paintnet.plan.level import LevelObjective, film_cv, level_speeds
+from paintnet.program import Program
 from paintnet.sim import SprayParams, paintable_mask, prepare_surface
 
 
@@ -104,10 +105,12 @@ def test_completion_levels_the_box_film_without_losing_coverage():
     assert film_cv(on.film_um, a) < film_cv(off.film_um, a)
     held = targets & (off.film_um >= t)
     assert (on.film_um[held] >= t).all()
-    assert cfg.min_speed_mm_s - 1e-6 <= on.speeds_mm_s.min()
-    assert on.speeds_mm_s.max() <= cfg.max_speed_mm_s + 1e-6
-    time = [sum(np.linalg.norm(np.diff(s[:, :3], axis=0), axis=1).sum() / v
-                for s, v in zip(c.strokes, c.speeds_mm_s, strict=True)) for c in (off, on)]  # fmt: skip
+    v = np.concatenate(on.pose_speeds_mm_s)
+    assert cfg.min_speed_mm_s - 1e-6 <= v.min() and v.max() <= cfg.max_speed_mm_s + 1e-6
+    for sv in on.pose_speeds_mm_s:  # levelling keeps the speed ratio along strokes
+        r = sv[1:] / sv[:-1]
+        assert np.maximum(r, 1 / r).max() <= cfg.speed_ratio * (1 + 2e-3)
+    time = [c.timing().spray_time_s(Program.from_strokes(c.strokes)) for c in (off, on)]
     assert time[1] == pytest.approx(on.level.spray_time_ratio * time[0], rel=1e-6)
     assert on.level.spray_time_ratio <= 1.0 + cfg.level_time_slack + 0.01
 

@@ -172,11 +172,11 @@ def test_refine_marks_directions_pulled_to_the_cone_as_not_learned(box, surface)
 
     params = SprayParams()
     paintable = paintable_mask(surface, params.standoff_mm)
-    t10, t60 = math.radians(10.0), math.radians(60.0)
+    t10, t70 = math.radians(10.0), math.radians(70.0)
     sketch = Program.from_strokes(
         [
             _stroke(-200, 200, -60, 130, [0.0, math.sin(t10), -math.cos(t10)]),  # in the cone
-            _stroke(-200, 200, 60, 130, [0.0, math.sin(t60), -math.cos(t60)]),  # outside it
+            _stroke(-200, 200, 60, 130, [0.0, math.sin(t70), -math.cos(t70)]),  # outside it
         ]
     )
     refined, stats, learned = refine_program(
@@ -187,7 +187,8 @@ def test_refine_marks_directions_pulled_to_the_cone_as_not_learned(box, surface)
     ids = refined.stroke_ids[refined.stroke_index]
     assert learned[ids == 0].all() and not learned[ids == 1].any()
     tilt = np.degrees(np.arccos(np.clip(-refined.poses[ids == 1, 5], -1, 1)))
-    np.testing.assert_allclose(tilt, 30.0, atol=0.5)  # the cone's edge, not the learned 60°
+    cfg = RefineConfig()
+    np.testing.assert_allclose(tilt, cfg.keep_tilt_deg, atol=0.5)  # the edge, not the learned 70°
 
 
 def test_hint_aims_with_learned_directions_only():

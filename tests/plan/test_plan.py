@@ -70,9 +70,70 @@ def test_refine_puts_poses_on_the_part_with_a_clear_nozzle(box, surface, rng):
     assert dist.max() < 1.0  # deposit points on the surface
     assert nozzle_clear(surface.occluder, p, d, params.standoff_mm).all()
     tilt = np.degrees(np.arccos(np.clip(-d[:, 2], -1, 1)))  # all on the +z face
-    assert tilt.max() <= cfg.max_tilt_deg + 2.0  # + the light direction smoothing
+    assert tilt.max() <= cfg.keep_tilt_deg + 2.0  # + the light direction smoothing
     assert (refined.stroke_path_lengths_mm() >= cfg.min_length_mm).all()
     assert set(refined.stroke_ids.tolist()) <= set(sketch.stroke_ids.tolist())
+
+
+def test_refine_gives_back_a_surface_true_program_pose_for_pose(box, surface):
+    """A dense sketch already on the part and clear (an expert's) comes back unchanged: its
+    poses, its tilt (45°, outside the 30° cone of added passes) and one stroke per stroke."""
+    from paintnet.plan.refine import RefineConfig, refine_program
+
+    params = SprayParams()
+    paintable = paintable_mask(surface, params.standoff_mm)
+    x = np.arange(-200.0, 200.0, 2.0)
+    s45 = math.sqrt(0.5)
+    strokes = []
+    for y in (-100.0, 0.0, 100.0):
+        p = np.stack([x, np.full_like(x, y), np.full_like(x, 120.0)], 1)
+        d = np.tile([s45, 0.0, -s45], (len(x), 1))
+        strokes.append(np.concatenate([p, d], 1))
+    # a serpentine: the second pass runs back after a turn 2 mm a pose (one stroke, a reversal)
+    turn = np.tile(strokes[0][-1], (49, 1))
+    turn[:, 1] = np.arange(-98.0, 0.0, 2.0)
+    serp = np.concatenate([strokes[0], turn, strokes[1][::-1]])
+    sketch = Program.from_strokes([serp, strokes[2]])
+    refined, stats, learned = refine_program(
+        sketch, box, surface, paintable, params.standoff_mm, RefineConfig()
+    )
+    assert refined.num_strokes == 2 and stats["dropped"] == 0
+    assert refined.num_poses == sketch.num_poses
+    # the square corners of the turn are rounded by the smoothing (sigma 1.5 poses: 3 mm)
+    np.testing.assert_allclose(refined.poses[:, :3], sketch.poses[:, :3], atol=1.5)
+    straight = np.abs(refined.poses[:, 1] - np.round(refined.poses[:, 1] / 100) * 100) < 1e-9
+    np.testing.assert_allclose(refined.poses[straight], sketch.poses[straight], atol=1e-6)
+    assert learned.all()
+
+
+def test_refine_pulls_a_blocked_tilt_in_only_as_far_as_needed():
+    """A tilt whose nozzle would sit inside a wall is pulled towards the normal, to the first
+    clear step (not straight onto the normal)."""
+    from paintnet.plan.refine import RefineConfig, refine_program
+    from paintnet.sim import prepare_surface
+
+    floor = trimesh.creation.box((800.0, 800.0, 20.0))
+    wall = trimesh.creation.box((20.0, 800.0, 400.0))
+    wall.apply_translation([130.0, 0.0, 210.0])
+    part = trimesh.util.concatenate([floor, wall])
+    params = SprayParams()
+    surf = prepare_surface(part, params)
+    paintable = paintable_mask(surf, params.standoff_mm)
+    x = np.linspace(-40.0, 40.0, 41)
+    p = np.stack([x, np.zeros_like(x), np.full_like(x, 10.0)], 1)
+    tilt = math.radians(55.0)  # nozzle 98 mm towards +x: inside the wall at x = 120..140
+    d = np.tile([-math.sin(tilt), 0.0, -math.cos(tilt)], (len(x), 1))
+    refined, _, learned = refine_program(
+        Program.from_strokes([np.concatenate([p, d], 1)]), part, surf, paintable,
+        params.standoff_mm, RefineConfig(),
+    )  # fmt: skip
+    got = np.degrees(np.arccos(np.clip(-refined.poses[:, 5], -1, 1)))
+    x_out = refined.poses[:, 0]
+    assert refined.num_poses == 41
+    free, blocked = x_out < 10.0, x_out > 30.0  # nozzle short of the wall / in it
+    assert learned[free].all() and np.allclose(got[free], 55.0, atol=0.5)
+    assert not learned[blocked].any()
+    assert (got[blocked] > 1.0).all() and (got[blocked] <= 30.0 + 0.5).all()  # still tilted
 
 
 def test_completion_covers_the_box_within_speed_bounds_and_budget(box, surface):
@@ -88,12 +149,17 @@ def test_completion_covers_the_box_within_speed_bounds_and_budget(box, surface):
     comp = complete_coverage(op, [], np.zeros(0, int), targets, axes, cfg)
     a = surface.vertex_areas
     assert comp.added.all() and len(comp.strokes) > 0
-    assert cfg.min_speed_mm_s - 1e-6 <= comp.speeds_mm_s.min()
-    assert comp.speeds_mm_s.max() <= cfg.max_speed_mm_s + 1e-6
-    # the simulator agrees with the operator, and the goal is met
+    v = np.concatenate(comp.pose_speeds_mm_s)
+    assert cfg.min_speed_mm_s - 1e-6 <= v.min() and v.max() <= cfg.max_speed_mm_s + 1e-6
+    for s, sv in zip(comp.strokes, comp.pose_speeds_mm_s, strict=True):  # ratio along strokes
+        assert len(sv) == len(s)
+        r = sv[1:] / sv[:-1]
+        assert np.maximum(r, 1 / r).max() <= cfg.speed_ratio * (1 + 1e-6)
+    # the simulator agrees with the operator (pieces are sampled on their own: a little
+    # rounding at piece joints), and the goal is met
     prog = Program.from_strokes(comp.strokes)
-    film = simulate_thickness(surface, prog, params, Timing.per_stroke_speed(comp.speeds_mm_s))
-    np.testing.assert_allclose(film, comp.film_um, atol=1e-8)
+    film = simulate_thickness(surface, prog, params, comp.timing())
+    assert np.abs(film - comp.film_um).max() <= 0.02 * cfg.target_film_um
     share = 100 * a[targets & (film >= cfg.target_film_um)].sum() / a[targets].sum()
     assert share >= cfg.coverage_goal_percent
     small = complete_coverage(
@@ -286,7 +352,7 @@ def test_simulate_plan_against_a_reference_runs_the_reference_per_pose(tmp_path,
             "--no-png", "--out", str(sim)]  # fmt: skip
     assert main(argv) == 0
     report = json.loads((sim / "report.json").read_text())
-    assert report["timing"] == "per-stroke-speed"
+    assert report["timing"] == "per-pose-speed"
     assert report["metrics"]["pc_percent"] is not None
     ref = report["metrics"]["reference"]
     assert ref["timing"] == "per-pose"
