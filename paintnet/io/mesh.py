@@ -126,6 +126,15 @@ def load_mesh(
     if not isinstance(mesh, trimesh.Trimesh):
         raise InputError("file holds no triangle mesh", path)
     validate_mesh(mesh, path)
+    file_vertices = len(mesh.vertices)
+    if suffix == ".stl" or is_soup(mesh.faces):
+        mesh = merge_coincident_vertices(mesh)
+        if len(mesh.vertices) < file_vertices:
+            log.info(
+                "%s: the file stores every triangle's corners apart: %d corners merged into %d "
+                "vertices (per-vertex outputs follow the merged vertices, in order of first use)",
+                path, file_vertices, len(mesh.vertices),
+            )  # fmt: skip
     if units != "step":
         vertices, units = to_millimetres(mesh.vertices, units, path)
         if units != "mm":
@@ -137,8 +146,39 @@ def load_mesh(
         log.warning("%s: %s; %s", path, check.describe(), check.remedy())
     if check_scale:
         check_scale_mm(mesh.vertices, path)
-    mesh.metadata["paintnet"] = {"units": units, "mesh_check": check}
+    mesh.metadata["paintnet"] = {
+        "units": units,
+        "mesh_check": check,
+        "file_vertices": file_vertices,
+    }
     return mesh
+
+
+def is_soup(faces: np.ndarray) -> bool:
+    """Whether no two faces share a vertex (a triangle soup: every corner stored apart)."""
+    f = np.asarray(faces)
+    return len(f) > 1 and len(np.unique(f)) == f.size
+
+
+def merge_coincident_vertices(mesh):  # mesh: trimesh.Trimesh -> trimesh.Trimesh
+    """The mesh with bit-identical vertex positions merged, in order of first appearance.
+
+    STL (and any triangle soup) stores each triangle's corners apart, so without this every
+    face is its own body: no neighbour to agree on a winding with, no smooth vertex normals,
+    and one completion patch per triangle (the issue-25 parts of 25 k-107 k faces ran out of
+    memory that way).
+    """
+    import trimesh
+
+    v = np.ascontiguousarray(np.asarray(mesh.vertices, dtype=np.float64) + 0.0)  # -0.0 -> 0.0
+    keys = v.view(np.dtype((np.void, 24))).ravel()
+    _, first, inv = np.unique(keys, return_index=True, return_inverse=True)
+    if len(first) == len(v):
+        return mesh
+    rank = np.empty(len(first), dtype=np.int64)
+    rank[np.argsort(first)] = np.arange(len(first))
+    faces = rank[inv.ravel()][np.asarray(mesh.faces, dtype=np.int64)]
+    return trimesh.Trimesh(v[np.sort(first)], faces, process=False)
 
 
 def _load_step(path: Path):  # -> trimesh.Trimesh
@@ -286,7 +326,7 @@ def repair_mesh(mesh) -> MeshCheck:  # mesh: trimesh.Trimesh, changed in place
     keep = unique & ~degenerate
     f = f[keep]
     a, b, same, interior, non_manifold = _manifold_pairs(f)  # winding-independent but `same`
-    flip, inconsistent, labels = _orientation(len(f), a, b, same)
+    flip, inconsistent, labels = _orientation(len(f), a, b, same, double_area[keep])
     f = np.where(flip[:, None], f[:, ::-1], f)
     flipped = int(flip.sum())
     outward = _outward_flips(v, f, labels, interior)
@@ -320,34 +360,50 @@ def _manifold_pairs(f: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, 
 
 
 def _orientation(
-    n: int, a: np.ndarray, b: np.ndarray, same: np.ndarray
+    n: int, a: np.ndarray, b: np.ndarray, same: np.ndarray, weights: np.ndarray
 ) -> tuple[np.ndarray, int, np.ndarray]:
     """Which of ``n`` faces to flip so that neighbours agree, the count of disagreeing edges,
-    and the body (connected component over shared edges) of each face."""
+    and the body (connected component over shared edges) of each face.
+
+    One breadth-first tree spans every body at once (a virtual root joined to one face per
+    body), and each tree edge's parity is looked up in the sorted edge keys: no per-body loop
+    (a scan has thousands of loose fragments) and no sparse fancy indexing, whose return type
+    changed across scipy versions (1.17 returns a sparse array for a one-face body). A body's
+    faces are then flipped so that the larger share of its area (``weights``) keeps its winding.
+    """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import breadth_first_order, connected_components
 
     inconsistent = int(same.sum())
-    _, first = np.unique(np.minimum(a, b) * n + np.maximum(a, b), return_index=True)
-    a, b, same = a[first], b[first], same[first]  # two faces sharing two edges: count once
-    graph = coo_matrix((same.astype(np.int8) + 1, (a, b)), shape=(n, n)).tocsr()
-    graph = graph.maximum(graph.T)
-    _, labels = connected_components(graph, directed=False)
+    key = np.minimum(a, b) * (n + 1) + np.maximum(a, b)
+    key, first = np.unique(key, return_index=True)  # two faces sharing two edges: count once
+    a, b, same = a[first], b[first], same[first]
+    ones = np.ones(len(a), dtype=np.int8)
+    graph = coo_matrix((ones, (a, b)), shape=(n, n)).tocsr()
+    n_bodies, labels = connected_components(graph, directed=False)
     if inconsistent == 0:
         return np.zeros(n, dtype=bool), 0, labels
-    parity = np.zeros(n, dtype=np.int8)  # 1: winds the other way from its tree parent
-    parent = np.arange(n)
-    for root in np.unique(labels, return_index=True)[1]:  # one tree per body, root kept
-        order, pred = breadth_first_order(graph, int(root), directed=False)
-        child = order[1:]
-        parent[child] = pred[child]
-        parity[child] = np.asarray(graph[pred[child], child]).ravel() - 1
+    roots = np.unique(labels, return_index=True)[1]
+    rows = np.concatenate([a, np.full(len(roots), n)])
+    cols = np.concatenate([b, roots])
+    tree = coo_matrix((np.ones(len(rows), np.int8), (rows, cols)), shape=(n + 1, n + 1)).tocsr()
+    order, pred = breadth_first_order(tree, n, directed=False)
+    child = order[1:]
+    parent = np.asarray(pred, dtype=np.int64)[:n].copy()
+    parent[roots] = roots
+    parity = np.zeros(n, dtype=bool)  # True: winds the other way from its tree parent
+    inner = child[parent[child] != child]
+    k = np.minimum(inner, parent[inner]) * (n + 1) + np.maximum(inner, parent[inner])
+    parity[inner] = same[np.searchsorted(key, k)]
     # flip = xor of the parities on the way up to the root: pointer jumping, log(depth) steps
     acc, up = parity.copy(), parent.copy()
     while not np.array_equal(up, up[up]):
         acc = acc ^ acc[up]
         up = up[up]
-    return acc.astype(bool), inconsistent, labels
+    flipped_area = np.bincount(labels, weights=weights * acc, minlength=n_bodies)
+    total_area = np.bincount(labels, weights=weights, minlength=n_bodies)
+    acc ^= (flipped_area > 0.5 * total_area)[labels]  # keep the majority's winding
+    return acc, inconsistent, labels
 
 
 def _outward_flips(
