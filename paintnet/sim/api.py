@@ -25,8 +25,9 @@ log = logging.getLogger(__name__)
 class SimulationResult:
     """Films on one part's evaluation surface and the metrics derived from them.
 
-    ``film_um`` / ``reference_film_um`` are per evaluation vertex; the part's own vertices (file
-    order) are the first ``surface.num_original`` entries (:meth:`film_at_mesh_vertices`).
+    ``film_um`` / ``reference_film_um`` are per evaluation vertex; :meth:`film_at_mesh_vertices`
+    gives the film at the part's own vertices in file order (the first
+    ``surface.num_original`` entries, or their cells' on a clustered surface).
     """
 
     surface: Surface
@@ -37,7 +38,7 @@ class SimulationResult:
     extra: dict[str, Any] = field(default_factory=dict)
 
     def film_at_mesh_vertices(self) -> np.ndarray:
-        return self.film_um[: self.surface.num_original]
+        return self.surface.at_mesh_vertices(self.film_um)
 
 
 def _surface(mesh: Any, params: SprayParams) -> Surface:

@@ -46,6 +46,9 @@ class SprayParams(JsonConfig):
             deeper points get nothing. Bounds the work per gun position.
         max_edge_mm: the part is subdivided until no edge is longer than this before the film is
             evaluated (original vertices keep their indices).
+        eval_cell_mm: a mesh with more than 4 vertices per ``eval_cell_mm²`` (a scan, fine CAD)
+            is evaluated on one vertex per cubic cell of this size and facing instead
+            (:mod:`paintnet.sim.surface`), so cost follows the part's area (0: never).
         ray_eps_mm: occlusion segments stop this short of the surface point, so a point's own
             triangles never shadow it.
         occlusion: ray-cast visibility from the nozzle (turn off only for experiments).
@@ -69,6 +72,9 @@ class SprayParams(JsonConfig):
     step_mm: float = setting(0.1 * FOOTPRINT_RADIUS_MM, low=0, low_open=True)
     reach_mm: float = setting(100.0, low=0)
     max_edge_mm: float = setting(20.0, low=0, low_open=True)
+    eval_cell_mm: float = setting(
+        10.0, "evaluate meshes finer than this on one vertex per cell (0: on every vertex)", low=0
+    )
     ray_eps_mm: float = setting(1.0, low=0, cli=False)
     occlusion: bool = setting(True, cli=False)
     two_sided: bool = setting(
@@ -92,7 +98,9 @@ class SprayParams(JsonConfig):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise InputError(f"spray parameter {name} must be positive and finite, got {v}")
-        for name in ("peak_rate_um_s", "dwell_s", "reach_mm", "ray_eps_mm", "target_film_um"):
+        nonneg = ("peak_rate_um_s", "dwell_s", "reach_mm", "ray_eps_mm", "target_film_um",
+                  "eval_cell_mm")  # fmt: skip
+        for name in nonneg:
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise InputError(f"spray parameter {name} must be >= 0 and finite, got {v}")

@@ -4,11 +4,13 @@
   with (``timing`` = its rule, ``seconds_per_pose`` or ``gun_speed_mm_s``, ``spray_time_s``,
   ``cycle_time_s``; the reference's under ``metrics.reference``), the :class:`SprayParams` used,
   the surface resolution and the inputs; NaN is written as ``null``.
-* ``thickness.npy``: film (µm, float64) per vertex of the mesh *as stored in its file*, i.e. the
-  first ``num_original`` evaluation vertices; ``thickness_eval.npy`` holds every evaluation vertex
-  (``reference_thickness*.npy`` likewise when a reference was simulated).
-* ``coverage.ply``: the evaluation mesh (its first vertices are the file's) with a float vertex
-  property ``thickness_um`` and an RGB colour: grey = no paint, green (thin) → yellow (thick).
+* ``thickness.npy``: film (µm, float64) per vertex of the mesh *as stored in its file*: the
+  first ``num_original`` evaluation vertices, or on a clustered surface (a scan, fine CAD:
+  ``surface.resolution``) the film of each vertex's cell; ``thickness_eval.npy`` holds every
+  evaluation vertex (``reference_thickness*.npy`` likewise when a reference was simulated).
+* ``coverage.ply``: the evaluation mesh (its first vertices are the file's unless clustered)
+  with a float vertex property ``thickness_um`` and an RGB colour: grey = no paint, green
+  (thin) → yellow (thick).
 * ``coverage.png``: the part from four views in the same colours
   (:func:`paintnet.viz.film.render_film_png`; matplotlib, lazily).
 
@@ -120,13 +122,7 @@ def write_report(
             )
         },
         "params": result.params.to_dict(),
-        "surface": {
-            "mesh_vertices": s.num_original,
-            "eval_vertices": s.num_vertices,
-            "eval_faces": len(s.faces),
-            "max_edge_mm": s.max_edge_mm,
-            "area_mm2": s.area_mm2,
-        },
+        "surface": s.describe(),
         "timing_s": result.extra,
         "inputs": inputs or {},
         "files": {
@@ -140,7 +136,9 @@ def write_report(
     atomic_save_npy(out / "thickness.npy", result.film_at_mesh_vertices())
     atomic_save_npy(out / "thickness_eval.npy", result.film_um)
     if result.reference_film_um is not None:
-        atomic_save_npy(out / "reference_thickness.npy", result.reference_film_um[: s.num_original])
+        atomic_save_npy(
+            out / "reference_thickness.npy", s.at_mesh_vertices(result.reference_film_um)
+        )
         atomic_save_npy(out / "reference_thickness_eval.npy", result.reference_film_um)
     vmax = film_scale_um(result.film_um)
     atomic_write_bytes(out / "coverage.ply", ply_bytes(s.vertices, s.faces, result.film_um, vmax))
@@ -168,8 +166,15 @@ def _plot_mesh(surface: Any, film_um: np.ndarray) -> tuple[np.ndarray, np.ndarra
     faces = surface.faces
     if len(faces) <= REPORT_FACES:
         return surface.vertices, faces, film_um
-    n0 = surface.num_original
-    v0, f0 = surface.vertices[:n0], surface.original_faces
+    if surface.cell_mm is not None:  # clustered: cluster its vertices again, coarser
+        from paintnet.sim.surface import cluster_surface
+
+        cell = surface.cell_mm * np.sqrt(len(faces) / REPORT_FACES)
+        v, f, _, _, cid = cluster_surface(
+            surface.vertices, faces, surface.normals, surface.vertex_areas, cell
+        )
+        return v, f, np.bincount(cid, weights=film_um) / np.bincount(cid)
+    v0, f0 = surface.mesh_vertices, surface.original_faces
     factor = 2.0 ** np.ceil(np.log2(np.sqrt(len(faces) / REPORT_FACES)))
     while True:
         v, f = trimesh.remesh.subdivide_to_size(v0, f0, surface.max_edge_mm * factor, max_iter=40)

@@ -18,7 +18,7 @@ BIG = 1e6  # no subdivision: the plates' own grids are the evaluation vertices
 
 
 def _film(mesh, program, **kw):
-    params = SprayParams(max_edge_mm=BIG, **kw)
+    params = SprayParams(max_edge_mm=BIG, eval_cell_mm=0.0, **kw)  # the grids, however fine
     return simulate_thickness(prepare_surface(mesh, params), program, params), params
 
 
