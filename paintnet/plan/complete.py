@@ -105,7 +105,7 @@ class CompleteConfig(JsonConfig):
     16 held-out windows just over 1.2 x the expert's spray time (1.207, 1.201); 3 % keeps them
     at 1.185 / 1.180 for film CV 0.180 / 0.182 instead of 0.169 / 0.172 (raster 0.406 / 0.430;
     docs/PLANNING.md)."""
-    level_iterations: int = 400
+    level_iterations: int = 1000
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.target_film_um) and self.target_film_um > 0):
@@ -327,6 +327,7 @@ def complete_coverage(
     progress: Callable[[str], None] | None = None,
     check: PoseCheck | None = None,
     level_after: bool = True,
+    time_allowance_s: float = 0.0,
 ) -> Completion:
     """Speeds along ``base_strokes`` plus added passes (module docstring).
 
@@ -335,7 +336,7 @@ def complete_coverage(
     points no added pass may aim at; ``check``: added passes keep the nozzle clear of the part
     (:mod:`paintnet.plan.clearance`; None: only the standoff segment is checked);
     ``level_after`` False: no levelling (the plan re-times the joined strokes instead,
-    :func:`retime`).
+    :func:`retime`); ``time_allowance_s``: levelling may spend up to this much spray time.
     """
     surface = operator.surface
     areas = surface.vertex_areas
@@ -404,7 +405,11 @@ def complete_coverage(
             break
         u = np.concatenate([u, np.zeros(cand.A.shape[1] - len(u))])
     u = _trim_ends(u, cand, targets, cfg)
-    u, level = _level(cand, u, areas, targets, keepout, cfg, progress) if level_after else (u, None)
+    u, level = (
+        _level(cand, u, areas, targets, keepout, cfg, progress, time_allowance_s)
+        if level_after
+        else (u, None)
+    )
     film = np.asarray(cand.A @ u).ravel()
     strokes, speeds, kept = _assemble(cand, u, cfg.ref_speed_mm_s)
     return Completion(
@@ -419,10 +424,12 @@ def retime(
     cfg: CompleteConfig,
     keepout: np.ndarray | None = None,
     progress: Callable[[str], None] | None = None,
+    time_allowance_s: float = 0.0,
 ) -> tuple[list[np.ndarray], np.ndarray, LevelStats | None]:
     """Per-pose speeds for final strokes (joined: their turns paint too), none dropped or cut:
     the speed LP over their pieces, then levelling. Returns the speeds per stroke, the film
-    the operator predicts and what levelling did."""
+    the operator predicts and what levelling did. ``time_allowance_s``: levelling may spend up
+    to this much spray time (:func:`paintnet.plan.level.level_speeds`)."""
     cand = _Candidates(operator, cfg)
     cand.add(strokes, False, np.arange(len(strokes)), np.zeros(len(strokes), dtype=bool))
     areas = operator.surface.vertex_areas
@@ -433,12 +440,12 @@ def retime(
         cand.A[tgt].tocsr(), cand.lengths, weights, areas[tgt], cfg.target_film_um, cfg, extra,
         links=cand.links, groups=cand.owner, drop=False,
     )  # fmt: skip
-    u, level = _level(cand, u, areas, targets, keepout, cfg, progress)
+    u, level = _level(cand, u, areas, targets, keepout, cfg, progress, time_allowance_s)
     _, speeds, _ = _assemble(cand, u, cfg.ref_speed_mm_s)
     return speeds, np.asarray(cand.A @ u).ravel(), level
 
 
-def _level(cand, u, areas, targets, keepout, cfg, progress):
+def _level(cand, u, areas, targets, keepout, cfg, progress, allowance_s=0.0):
     """Levelling (:mod:`paintnet.plan.level`) of the pieces in use, links kept."""
     keep = u > 0
     if not keep.any():
@@ -451,7 +458,7 @@ def _level(cand, u, areas, targets, keepout, cfg, progress):
         (cfg.ref_speed_mm_s / cfg.max_speed_mm_s, cfg.ref_speed_mm_s / cfg.min_speed_mm_s),
         cfg.ref_speed_mm_s, cfg.level_time_slack, cfg.level_iterations,
         keepout if keepout is not None and keepout.any() else None, LP_MARGIN,
-        links=local[li], ratio=cfg.speed_ratio,
+        links=local[li], ratio=cfg.speed_ratio, time_allowance_s=allowance_s,
     )  # fmt: skip
     u = u.copy()
     u[keep] = u_kept

@@ -9,7 +9,7 @@ even film on the same strokes:
 
     minimise   CV²(A u)  over the painted vertices (film > 0; keep-out vertices not counted)
     subject to (A u)_v ≥ target  on every target vertex the LP had at target,
-               Σ_k L_k u_k / v_ref ≤ (1 + time_slack) · the LP's spray time,
+               Σ_k L_k u_k / v_ref ≤ max((1 + time_slack) · the LP's spray time, allowance),
                keep-out paint ≤ the LP's,   u_min ≤ u_k ≤ u_max  (the robot's speed range),
 
 with ``u_k = v_ref / v_k`` as in the LP. CV² is smooth, so this is solved with L-BFGS-B in
@@ -160,6 +160,7 @@ def level_speeds(
     floor_margin: float = 1e-3,
     links: np.ndarray | None = None,
     ratio: float = 1.0,
+    time_allowance_s: float = 0.0,
 ) -> tuple[np.ndarray, LevelStats]:
     """Levelled film multipliers for the strokes (columns of ``A``) the LP kept at ``u`` > 0.
 
@@ -167,7 +168,9 @@ def level_speeds(
     ``targets``: the vertices that must reach ``target_um``; ``u_bounds``: ``(u_min, u_max)``
     from the speed range. The floor is ``target_um · (1 + floor_margin)`` (the LP's margin).
     ``links`` ``(M, 2)``: column pairs (neighbouring pieces of a stroke) whose speeds stay
-    within ``ratio`` of each other, as the LP holds them.
+    within ``ratio`` of each other, as the LP holds them. ``time_allowance_s``: levelling may
+    also spend up to this much spray time in all (the plan passes its sketch's own time at the
+    reference speed: a given program's film is levelled within the time it took itself).
     Returns the LP's ``u`` unchanged when levelling does not help or cannot keep the floor.
     """
 
@@ -194,7 +197,8 @@ def level_speeds(
     ko_w = None if keepout is None or not keepout.any() else np.where(keepout, areas, 0.0)
     ko_max = float(ko_w @ f0) if ko_w is not None else 0.0
     obj = LevelObjective(
-        A, c, w, fw, FLOOR_AIM * floor, target_um, (1.0 + time_slack) * t0, ko_w, ko_max,
+        A, c, w, fw, FLOOR_AIM * floor, target_um,
+        max((1.0 + time_slack) * t0, time_allowance_s), ko_w, ko_max,
         links, 0.999 * math.log(ratio) if ratio > 1 else 0.0,
     )  # fmt: skip
     lo, hi = math.log(u_min), math.log(u_max)

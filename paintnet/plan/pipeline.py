@@ -312,6 +312,9 @@ def plan_part(
         else None
     )
     join = cfg.do_join and cfg.do_complete
+    # levelling may spend the time the edited sketch itself takes at the reference speed (an
+    # expert's own spray time): the film of a given program is levelled within its own time
+    allowance = float(refined.stroke_path_lengths_mm().sum()) / ccfg.ref_speed_mm_s
     comp: Completion = complete_coverage(
         operator,
         refined.strokes(),
@@ -325,6 +328,7 @@ def plan_part(
         say,
         check=check,
         level_after=not join,
+        time_allowance_s=allowance,
     )
     if not comp.strokes:
         raise InputError("the planner found no stroke that paints this part")
@@ -353,8 +357,9 @@ def plan_part(
             say(f"join: {len(comp.strokes)} strokes -> {len(chains)} (serpentines, continuations)")
         # the joined strokes re-timed as they run (their turns paint too), then levelled
         speeds, _, level = retime(
-            operator, [c.poses for c in chains], targets, ccfg, ko if ko.any() else None, say
-        )
+            operator, [c.poses for c in chains], targets, ccfg, ko if ko.any() else None, say,
+            allowance,
+        )  # fmt: skip
         for c, v in zip(chains, speeds, strict=True):
             c.speeds = v
         info["complete"]["level"] = level.to_dict() if level is not None else None

@@ -7,8 +7,9 @@ strokes jitter. Each stroke is densified (poses inserted where they are more tha
 
 * deposit point: the first hit of the ray from the nozzle along the predicted direction, if it
   lands within ``max_snap_mm`` of the predicted point on a face turned towards the gun; else the
-  nearest paintable evaluation vertex within ``max_snap_mm``; else the pose is dropped;
-* direction: the sketch's own, up to ``keep_tilt_deg`` from the local inward normal (an
+  nearest paintable evaluation vertex within ``max_snap_mm``; else, if the deposit point is on
+  the part already (within ``ON_PART_MM``), the pose as it is; else the pose is dropped;
+* direction: the sketch's own, up to ``keep_tilt_deg`` (85°) from the local inward normal (an
   expert tilts the gun on reveals and edges); beyond that it is pulled to that angle;
 * nozzle: the segment from the deposit point back to the nozzle (``standoff_mm``) must be clear
   of the part, and (with a :class:`~paintnet.plan.clearance.PoseCheck`) the nozzle itself clear
@@ -53,11 +54,13 @@ class RefineConfig(JsonConfig):
     reversal_deg: float = 100.0
     jump_factor: float = 3.0
     min_length_mm: float = 50.0
-    keep_tilt_deg: float = 60.0
-    """A sketch pose's own direction is kept up to this angle from the inward normal, and
-    pulled in only as far as clearance needs (to ``max_tilt_deg``, then the normal): an
-    expert tilts the gun on reveals and edges (45° on a window's frame), and the plan keeps
-    the program it is given. Beyond it the direction is taken to the cone's edge first."""
+    keep_tilt_deg: float = 85.0
+    """A sketch pose's own direction is kept up to this angle from the inward normal (any
+    direction that still sprays at the surface) and pulled in only as far as clearance needs (to
+    ``max_tilt_deg``, then the normal): an expert tilts the gun on reveals and edges (45° on a
+    window's frame) and leans out of shelf cells (up to 57° from the normal the ray meets there:
+    with a 60° limit 15 414 of a held-out shelf expert's 167 395 poses were turned and 306 of
+    them no longer cleared the part). Beyond it the direction is taken to this angle first."""
     split_corners: bool = False
     """Also cut strokes at corners and reversals (off: a stroke is cut only where it leaves
     the part, jumps or cannot be made clear, so an expert's serpentine stays one stroke)."""
@@ -148,6 +151,29 @@ def snap_to_surface(
         r, v = rest[hit], paintable_idx[j[hit]]
         out_p[r], out_n[r], ok[r] = surface.vertices[v], surface.normals[v], True
     return Snap(out_p, out_n, ok, by_ray)
+
+
+ON_PART_MM = 1.0
+"""A deposit point this close to the part is on it."""
+
+
+def _keep_on_part(mesh, snap: Snap, poses: np.ndarray) -> Snap:
+    """Poses the snap lost whose deposit point is already on the part (an expert aiming past a
+    panel's edge, or at a spot where no gun fits square to the surface) are kept where they
+    are: a pose on the part has not left it."""
+    lost = np.flatnonzero(~snap.ok)
+    if len(lost) == 0:
+        return snap
+    import trimesh
+
+    _, dist, tri = trimesh.proximity.closest_point(mesh, poses[lost, :3])
+    on = dist <= ON_PART_MM
+    r = lost[on]
+    points, normals, ok = snap.points.copy(), snap.normals.copy(), snap.ok.copy()
+    points[r] = poses[r, :3]
+    normals[r] = np.asarray(mesh.face_normals)[tri[on]]
+    ok[r] = True
+    return Snap(points, normals, ok, snap.by_ray)
 
 
 def split_runs(keep: np.ndarray, breaks: np.ndarray) -> list[slice]:
@@ -257,9 +283,9 @@ def refine_program(
     for sid, stroke in zip(sketch.stroke_ids.tolist(), sketch.strokes(), strict=True):
         s = _smooth(densify(stroke, cfg.spacing_mm), cfg.smooth_sigma_poses)
         stats["poses_in"] += len(s)
-        snap = snap_to_surface(
-            mesh, surface, tree, idx, s, standoff_mm, cfg.max_snap_mm
-        )  # fmt: skip
+        snap = _keep_on_part(
+            mesh, snap_to_surface(mesh, surface, tree, idx, s, standoff_mm, cfg.max_snap_mm), s
+        )
         inward = np.where(snap.ok[:, None], -snap.normals, s[:, 3:])
         d = limit_tilt(s[:, 3:], inward, keep_tilt)
         in_cone = np.einsum("ij,ij->i", unit_rows(s[:, 3:]), inward) >= math.cos(keep_tilt)

@@ -8,7 +8,7 @@ import trimesh
 from scipy import sparse
 
 from paintnet.plan.level import LevelObjective, film_cv, level_speeds
-from paintnet.program import Program
+from paintnet.program import Program, Timing
 from paintnet.sim import SprayParams, paintable_mask, prepare_surface
 
 
@@ -134,3 +134,31 @@ def test_repair_holds_the_lp_film_where_the_floor_is_out_of_reach(rng):
     held = targets2 & (A2 @ u2 >= 1.0)
     assert held[-1] and (f[held] >= 1.0).all()
     assert x[-1] == pytest.approx(4.0)
+
+
+def test_retime_levels_within_the_allowance_and_keeps_every_stroke():
+    """``retime`` keeps every stroke whole (no drop, no cut) and may level within a given
+    spray-time allowance beyond the slack (the plan passes its sketch's own time)."""
+    from paintnet.plan.complete import CompleteConfig, retime
+    from paintnet.plan.film import FilmOperator
+    from paintnet.planners import RasterConfig, plan_raster
+
+    box = trimesh.creation.box((300.0, 240.0, 120.0))
+    params = SprayParams()
+    surface = prepare_surface(box, params)
+    targets = paintable_mask(surface, params.standoff_mm)
+    op = FilmOperator(surface, params)
+    strokes = plan_raster(box, RasterConfig(link_passes=False)).strokes()
+    cfg = CompleteConfig()
+    speeds, film, level = retime(op, strokes, targets, cfg)
+    assert len(speeds) == len(strokes)
+    assert all(len(v) == len(s) for v, s in zip(speeds, strokes, strict=True))
+    assert level is not None and level.spray_time_ratio <= 1.0 + cfg.level_time_slack + 0.01
+    prog = Program.from_strokes(strokes)
+    t_lp = Timing.per_pose_speed(np.concatenate(speeds).tolist()).spray_time_s(prog)
+    t_lp /= level.spray_time_ratio if level.applied else 1.0
+    more, film2, level2 = retime(op, strokes, targets, cfg, time_allowance_s=1.3 * t_lp)
+    assert level2 is not None and level2.applied
+    assert 1.0 + cfg.level_time_slack + 0.01 < level2.spray_time_ratio <= 1.3 + 0.01
+    a = surface.vertex_areas
+    assert film_cv(film2, a) < film_cv(film, a)

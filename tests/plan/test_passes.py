@@ -179,15 +179,15 @@ def test_refine_marks_directions_pulled_to_the_cone_as_not_learned(box, surface)
             _stroke(-200, 200, 60, 130, [0.0, math.sin(t70), -math.cos(t70)]),  # outside it
         ]
     )
+    cfg = RefineConfig(keep_tilt_deg=60.0)
     refined, stats, learned = refine_program(
-        sketch, box, surface, paintable, params.standoff_mm, RefineConfig()
+        sketch, box, surface, paintable, params.standoff_mm, cfg
     )
     assert learned.shape == (refined.num_poses,)
     assert stats["learned_direction_poses"] == int(learned.sum())
     ids = refined.stroke_ids[refined.stroke_index]
     assert learned[ids == 0].all() and not learned[ids == 1].any()
     tilt = np.degrees(np.arccos(np.clip(-refined.poses[ids == 1, 5], -1, 1)))
-    cfg = RefineConfig()
     np.testing.assert_allclose(tilt, cfg.keep_tilt_deg, atol=0.5)  # the edge, not the learned 70°
 
 
