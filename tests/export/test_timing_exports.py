@@ -32,7 +32,12 @@ def program() -> Program:
     return Program.from_strokes([a, b], [4, 9])
 
 
-TIMINGS = [Timing.per_pose(0.05, air_speed_mm_s=800.0), Timing.constant_speed(250.0)]
+TIMINGS = [
+    Timing.per_pose(0.05, air_speed_mm_s=800.0),
+    Timing.constant_speed(250.0),
+    # a planned program's speeds vary along its strokes (one per pose)
+    Timing.per_pose_speed([100, 200, 300, 300, 150, 150, 400, 250, 250], air_speed_mm_s=900.0),
+]
 
 
 def _paint_intervals(program: Program, timing: Timing) -> np.ndarray:
