@@ -5,8 +5,9 @@ is an approach, a retract and an air move. An expert runs neighbouring bands as 
 stroke, turning beyond the part's edge, and carries a stroke on where it left off. After the
 speeds are chosen, the kept strokes are joined greedily, nearest ends first, when
 
-* at least one of the two is an added pass (the given program's own strokes are never joined
-  to each other: the plan keeps its sketch's stroke structure and order),
+* at least one of the two is an added pass, or both are consecutive pieces of one sketch
+  stroke that refine cut where poses dropped (the given program's strokes are never joined to
+  each other: the plan keeps its sketch's stroke structure and order),
 * the gap between the end of one and the start of the other is at most ``max_gap_mm``, both
   spray within ``max_turn_deg`` of each other there,
 * and every pose of the connection (the gun sweeping on, directions interpolated) passes the
@@ -100,12 +101,17 @@ def join_strokes(
     turn_speed_mm_s: float,
     max_turn_deg: float = 30.0,
     turn_out_mm: float = 50.0,
+    source_ids: np.ndarray | None = None,
 ) -> list[Chain]:
     """Joined strokes (module docstring): the chains holding sketch poses first, in the order
     of their earliest stroke, then the chains of added passes only.
 
-    ``clear(points, dirs) -> (n,) bool``: the plan's pose check for the connection poses.
+    ``clear(points, dirs) -> (n,) bool``: the plan's pose check for the connection poses;
+    ``source_ids``: the sketch stroke each input stroke came from (-1: added) — two sketch
+    pieces are joined only when they are consecutive pieces of one sketch stroke (refine cut
+    it where poses dropped), run on in its direction.
     """
+    src = np.full(len(strokes), -1) if source_ids is None else np.asarray(source_ids)
     chains = [
         Chain(np.asarray(s), np.asarray(v, dtype=np.float64), np.full(len(s), not a), k, (k, k))
         for k, (s, v, a) in enumerate(zip(strokes, speeds, added, strict=True))
@@ -125,7 +131,15 @@ def join_strokes(
         cos = np.einsum("aixk,bjyk->abij", exit_[:, :, None, 3:], entry[:, :, None, 3:])
         ok = (gap <= max_gap_mm) & (cos >= cos_turn)
         ok &= ~np.eye(n, dtype=bool)[None, None]
-        ok &= ~(sk[:, None] & sk[None, :])[None, None]  # never two sketch chains
+        # two sketch chains only as consecutive pieces of one sketch stroke, forwards
+        tails = np.array([c.ends[1] for c in chains])
+        heads = np.array([c.ends[0] for c in chains])
+        again = (src[tails][:, None] == src[heads][None, :]) & (src[tails][:, None] >= 0)
+        again &= heads[None, :] == tails[:, None] + 1
+        both = sk[:, None] & sk[None, :]
+        ok[0, 0] &= ~both | again
+        ok[1] &= ~both[None]
+        ok[:, 1] &= ~both[None]
         ok[1][:, sk] = False  # a chain with sketch poses keeps its direction
         ok[:, 1][:, :, sk] = False
         for key in refused:

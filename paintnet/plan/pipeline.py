@@ -352,7 +352,7 @@ def plan_part(
             chains = join_strokes(
                 comp.strokes, comp.pose_speeds_mm_s, comp.added, check.clear,
                 cfg.join_gap_factor * cfg.complete.spacing_mm, cfg.complete.step_mm,
-                cfg.complete.max_speed_mm_s,
+                cfg.complete.max_speed_mm_s, source_ids=comp.source_ids,
             )  # fmt: skip
             say(f"join: {len(comp.strokes)} strokes -> {len(chains)} (serpentines, continuations)")
         # the joined strokes re-timed as they run (their turns paint too), then levelled

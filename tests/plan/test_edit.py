@@ -108,6 +108,15 @@ def test_join_makes_serpentines_of_bands_and_never_joins_two_sketch_strokes():
     mixed = join_strokes(bands[:3], speeds[:3], np.array([False, True, False]), always,
                          105.0, 20.0, 1000.0)  # fmt: skip
     assert len(mixed) == 2 and sum(c.has_sketch for c in mixed) == 2
+    # pieces of one sketch stroke (cut where refine dropped poses) join up again, forwards
+    a, b = _line(-300, -20, 0), _line(20, 300, 0)
+    sv = [np.full(len(a), 400.0), np.full(len(b), 400.0)]
+    one = join_strokes([a, b], sv, np.zeros(2, bool), always, 105.0, 20.0, 1000.0,
+                       source_ids=np.array([3, 3]))  # fmt: skip
+    assert len(one) == 1 and one[0].from_sketch.sum() == len(a) + len(b)
+    two = join_strokes([a, b], sv, np.zeros(2, bool), always, 105.0, 20.0, 1000.0,
+                       source_ids=np.array([3, 4]))  # fmt: skip
+    assert len(two) == 2
     # a connection that is not clear is not made
     never = lambda p, d: np.zeros(len(p), dtype=bool)  # noqa: E731
     assert len(join_strokes(bands, speeds, np.ones(5, bool), never, 105.0, 20.0, 1000.0)) == 5
