@@ -85,9 +85,14 @@ class FilmOperator:
                 )
                 rate = np.where(blocked, 0.0, rate)
             pos = pairs.position + lo
-            rows.append(pairs.vertex)
-            cols.append(who[pos])
-            vals.append(rate * dt[pos])
+            # one entry per (stroke, vertex) in the chunk: the pairs are ~30x the matrix's
+            # non-zeros (every gun position of a stroke paints the same vertices), so keeping
+            # them all until the end made memory follow the pairs, not the matrix
+            key = who[pos] * nv + pairs.vertex
+            uniq, inv = np.unique(key, return_inverse=True)
+            rows.append(uniq % nv)
+            cols.append(uniq // nv)
+            vals.append(np.bincount(inv, rate * dt[pos], minlength=len(uniq)))
         m = sparse.coo_matrix(
             (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(nv, ns)
         ).tocsc()

@@ -269,6 +269,7 @@ def plan_part(
         pred = predict_loaded_mesh(run, mesh, name)
         sketch = joined_program(pred, run, cfg.tau)
         info["predicted_segments"] = int(pred.segments.shape[0])
+        info["pcd_num_poses"] = int(run.config.data.traj_points)  # the run's L, for `style`
         say(
             f"predict: {info['predicted_segments']} segments joined into {sketch.num_strokes} strokes"
         )

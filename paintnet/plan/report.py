@@ -54,22 +54,25 @@ def pose_origins(result: Any) -> np.ndarray:
 
 def part_vertices(result: Any, mesh: Any = None) -> np.ndarray | None:
     """The part's own vertices (the PCD's normalisation): the mesh's, or the evaluation
-    surface's first ``num_original`` (subdivision keeps the mesh's vertices first)."""
+    surface's record of them (``Surface.mesh_vertices``: also a reduced surface's)."""
     if mesh is not None:
         return np.asarray(mesh.vertices, dtype=np.float64)
     s = result.surface
-    return None if s is None else np.asarray(s.vertices[: s.num_original], dtype=np.float64)
+    return None if s is None else np.asarray(s.mesh_vertices, dtype=np.float64)
 
 
 def style_block(result: Any, mesh: Any = None) -> dict[str, Any] | None:
-    """``plan.json`` ``style`` (:func:`paintnet.plan.style.style_figures`); None without the
-    part's vertices."""
-    from paintnet.plan.style import style_figures
+    """``plan.json`` ``style`` (:func:`paintnet.plan.style.style_figures`) at the run's L (its
+    ``traj_points``; 1000 for a given sketch); None without the part's vertices."""
+    from paintnet.plan.style import PCD_NUM_POSES, style_figures
 
     v = part_vertices(result, mesh)
     if v is None:
         return None
-    return style_figures(result.program, result.timing, result.sketch, pose_origins(result), v)
+    n = int(result.info.get("pcd_num_poses") or PCD_NUM_POSES)
+    return style_figures(
+        result.program, result.timing, result.sketch, pose_origins(result), v, num_poses=n
+    )
 
 
 def plan_json(
@@ -102,6 +105,7 @@ def plan_json(
             "keep_out": result.metrics.get("keep_out"),
             "stages": result.metrics.get("stages"),
             "style": style_block(result, mesh),
+            "surface": result.surface.describe() if result.surface is not None else None,
             "cycle_time_s": result.metrics["final"]["cycle_time_s"],
             "spray_time_s": result.timing.spray_time_s(prog),
             "air_time_s": result.timing.air_time_s(prog),
