@@ -91,6 +91,29 @@ def _connection(a: np.ndarray, b: np.ndarray, step_mm: float, out_mm: float) -> 
     return np.concatenate(parts)[:-1]  # without p1 itself
 
 
+def _chain(seq, strokes, speeds, sketch, turn_speed_mm_s) -> Chain:
+    """The chain of strokes ``seq`` (stroke, run forwards, connection to the next)."""
+    poses, v, origin = [], [], []
+    for i, (k, fwd, conn) in enumerate(seq):
+        s = np.asarray(strokes[k]) if fwd else np.asarray(strokes[k])[::-1]
+        sv = np.asarray(speeds[k], dtype=np.float64)
+        sv = sv if fwd else reverse_pose_speeds(sv)
+        last = i == len(seq) - 1
+        poses.append(s)
+        origin.append(np.full(len(s), bool(sketch[k])))
+        if last:
+            v.append(sv)
+            break
+        c = conn if conn is not None else np.zeros((0, 6))
+        v.append(np.concatenate([sv[:-1], np.full(len(c) + 1, turn_speed_mm_s)]))
+        poses.append(c)
+        origin.append(np.zeros(len(c), dtype=bool))
+    ks = [k for k, _, _ in seq]
+    return Chain(
+        np.concatenate(poses), np.concatenate(v), np.concatenate(origin), min(ks), (ks[0], ks[-1])
+    )
+
+
 def join_strokes(
     strokes: list[np.ndarray],
     speeds: list[np.ndarray],
@@ -111,66 +134,87 @@ def join_strokes(
     pieces are joined only when they are consecutive pieces of one sketch stroke (refine cut
     it where poses dropped), run on in its direction.
     """
-    src = np.full(len(strokes), -1) if source_ids is None else np.asarray(source_ids)
-    chains = [
-        Chain(np.asarray(s), np.asarray(v, dtype=np.float64), np.full(len(s), not a), k, (k, k))
-        for k, (s, v, a) in enumerate(zip(strokes, speeds, added, strict=True))
-    ]
-    cos_turn = math.cos(math.radians(max_turn_deg))
-    refused: set[tuple[int, int, int, int]] = set()
-    while len(chains) > 1:
-        # ends of every chain run forwards (0) or backwards (1): exit and entry poses
-        heads = np.array([c.poses[0] for c in chains])
-        tails = np.array([c.poses[-1] for c in chains])
-        exit_ = np.stack([tails, heads])  # (2, n, 6)
-        entry = np.stack([heads, tails])
-        sk = np.array([c.has_sketch for c in chains])
-        n = len(chains)
-        # gap[fa, fb, i, j]: chain i (orientation fa) then chain j (orientation fb)
-        gap = np.linalg.norm(exit_[:, None, :, None, :3] - entry[None, :, None, :, :3], axis=4)
-        cos = np.einsum("aixk,bjyk->abij", exit_[:, :, None, 3:], entry[:, :, None, 3:])
-        ok = (gap <= max_gap_mm) & (cos >= cos_turn)
-        ok &= ~np.eye(n, dtype=bool)[None, None]
-        # two sketch chains only as consecutive pieces of one sketch stroke, forwards
-        tails = np.array([c.ends[1] for c in chains])
-        heads = np.array([c.ends[0] for c in chains])
-        again = (src[tails][:, None] == src[heads][None, :]) & (src[tails][:, None] >= 0)
-        again &= heads[None, :] == tails[:, None] + 1
-        both = sk[:, None] & sk[None, :]
-        ok[0, 0] &= ~both | again
-        ok[1] &= ~both[None]
-        ok[:, 1] &= ~both[None]
-        ok[1][:, sk] = False  # a chain with sketch poses keeps its direction
-        ok[:, 1][:, :, sk] = False
-        for key in refused:
-            fa, fb, i, j = key
-            if i < n and j < n:
-                ok[fa, fb, i, j] = False
-        if not ok.any():
-            break
-        # ties (bands at one spacing) go to neighbours in the input order, earliest first, so
-        # the bands of a patch (laid in offset order) join in sequence: a serpentine that is
-        # started at both ends at once can dead-end with both of its ends on one side
-        tail_id = np.array([[c.ends[1] for c in chains], [c.ends[0] for c in chains]])
-        head_id = np.array([[c.ends[0] for c in chains], [c.ends[1] for c in chains]])
-        skip = np.abs(tail_id[:, None, :, None] - head_id[None, :, None, :])
-        tie = 1e-3 * np.minimum(skip, 1000) + 1e-7 * tail_id[:, None, :, None]
-        g = np.where(ok, gap + tie, np.inf)
-        fa, fb, i, j = (int(x) for x in np.unravel_index(int(np.argmin(g)), g.shape))
-        a = chains[i].reversed() if fa else chains[i]
-        b = chains[j].reversed() if fb else chains[j]
-        link = _connection(a.poses, b.poses, step_mm, turn_out_mm)
-        if len(link) and not clear(link[:, :3], link[:, 3:]).all():
-            refused.add((fa, fb, i, j))
+    from scipy.spatial import cKDTree
+
+    n = len(strokes)
+    src = np.full(n, -1) if source_ids is None else np.asarray(source_ids)
+    sketch = ~np.asarray(added, dtype=bool)
+    # end 2k: the head of stroke k, 2k + 1: its tail
+    ends = np.array([[s[0], s[-1]] for s in strokes]).reshape(-1, 6) if n else np.zeros((0, 6))
+    pairs = cKDTree(ends[:, :3]).query_pairs(max_gap_mm, output_type="ndarray") if n else []
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    a, b = pairs[:, 0] // 2, pairs[:, 1] // 2
+    cos = np.einsum("ij,ij->i", unit_rows(ends[pairs[:, 0], 3:]), unit_rows(ends[pairs[:, 1], 3:]))
+    keep = (a != b) & (cos >= math.cos(math.radians(max_turn_deg)))
+    # two sketch strokes only as consecutive pieces of one sketch stroke: tail k -> head k + 1
+    both = sketch[a] & sketch[b]
+    lo_end = np.minimum(pairs[:, 0], pairs[:, 1])
+    hi_end = np.maximum(pairs[:, 0], pairs[:, 1])
+    again = (hi_end == lo_end + 1) & (lo_end % 2 == 1) & (src[a] == src[b]) & (src[a] >= 0)
+    keep &= ~both | again
+    pairs, a, b = pairs[keep], a[keep], b[keep]
+    gap = np.linalg.norm(ends[pairs[:, 0], :3] - ends[pairs[:, 1], :3], axis=1)
+    # ties (bands at one spacing) go to neighbours in the input order, earliest first, so the
+    # bands of a patch (laid in offset order) join in sequence: a serpentine started at both
+    # ends at once can dead-end with both of its ends on one side
+    cost = gap + 1e-3 * np.minimum(np.abs(a - b), 1000) + 1e-7 * np.minimum(a, b)
+    parent = list(range(n))
+    # per component: the sketch stroke its sketch pieces come from (-2: none; a sketch stroke
+    # of unknown origin is its own)
+    comp_src = [(int(src[k]) if src[k] >= 0 else -3 - k) if sketch[k] else -2 for k in range(n)]
+
+    def root(k: int) -> int:
+        while parent[k] != k:
+            parent[k] = parent[parent[k]]
+            k = parent[k]
+        return k
+
+    def oriented(k: int, end: int, leaving: bool) -> np.ndarray:
+        """Stroke k run so that it leaves (or enters) by ``end`` (0 head, 1 tail)."""
+        s = np.asarray(strokes[k])
+        return s if (end == 1) == leaving else s[::-1]
+
+    link: dict[int, tuple[int, np.ndarray]] = {}  # end -> (other end, connection from it)
+    for e1, e2 in pairs[np.argsort(cost, kind="stable")].tolist():
+        if e1 in link or e2 in link:
             continue
-        merged = Chain(
-            np.concatenate([a.poses, link, b.poses]),
-            np.concatenate([a.speeds[:-1], np.full(len(link) + 1, turn_speed_mm_s), b.speeds]),
-            np.concatenate([a.from_sketch, np.zeros(len(link), dtype=bool), b.from_sketch]),
-            min(a.first, b.first),
-            (a.ends[0], b.ends[1]),
-        )
-        chains = [c for k, c in enumerate(chains) if k not in (i, j)] + [merged]
-        refused = set()  # indices moved
+        k1, k2 = e1 // 2, e2 // 2
+        r1, r2 = root(k1), root(k2)
+        if r1 == r2:
+            continue  # a cycle
+        s1, s2 = comp_src[r1], comp_src[r2]
+        if s1 != -2 and s2 != -2 and s1 != s2:
+            continue  # one chain holds the strokes of one sketch stroke at most
+        if sketch[k1] and sketch[k2] and not (e1 % 2 == 1 and e2 == e1 + 1):
+            continue
+        conn = _connection(oriented(k1, e1 % 2, True), oriented(k2, e2 % 2, False), step_mm,
+                           turn_out_mm)  # fmt: skip
+        if len(conn) and not clear(conn[:, :3], conn[:, 3:]).all():
+            continue
+        link[e1], link[e2] = (e2, conn), (e1, conn[::-1])
+        parent[r2] = r1
+        comp_src[r1] = s1 if s1 != -2 else s2
+    chains = []
+    seen = np.zeros(n, dtype=bool)
+    starts = [e for e in range(2 * n) if e not in link] + list(range(2 * n))  # cycles: none
+    for e in starts:
+        k = e // 2
+        if seen[k]:
+            continue
+        seq = []  # (stroke, entered by its head) and the connection leaving it
+        end = e
+        while True:
+            k = end // 2
+            seen[k] = True
+            out_end = end ^ 1
+            nxt = link.get(out_end)
+            seq.append((k, end % 2 == 0, nxt[1] if nxt else None))
+            if nxt is None or seen[nxt[0] // 2]:
+                break
+            end = nxt[0]
+        chain = _chain(seq, strokes, speeds, sketch, turn_speed_mm_s)
+        if chain.has_sketch and any(sketch[k] and not fwd for k, fwd, _ in seq):
+            chain = chain.reversed()  # walked against the sketch's direction
+        chains.append(chain)
     chains.sort(key=lambda c: (not c.has_sketch, c.first))
     return chains
