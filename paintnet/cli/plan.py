@@ -83,6 +83,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--gun-radius-mm", type=pos, default=k.gun_radius_mm, help="its radius")
     p.add_argument("--tau", type=pos, default=0.15, help="segment joining threshold τ")
     p.add_argument(
+        "--seed-passes",
+        action="store_true",
+        help="also offer level passes over the whole part in the first round, so the speed LP "
+        "may replace sketch strokes where they are cheaper (off: the sketch is edited, not "
+        "replaced; on for a poor sketch: the demo's film CV 0.30 -> 0.21, docs/PLANNING.md)",
+    )
+    p.add_argument(
         "--no-sketch", action="store_true", help="ignore the model: completion plans everything"
     )
     p.add_argument("--no-baseline", action="store_true", help="skip the raster baseline")
@@ -140,6 +147,7 @@ def run(args: argparse.Namespace) -> int:
             min_speed_mm_s=args.min_speed_mm_s,
             max_speed_mm_s=args.max_speed_mm_s,
             level_time_slack=args.level_time_slack,
+            seed_passes=args.seed_passes,
         ),
         clearance=ClearanceConfig(
             nozzle_clearance_mm=args.nozzle_clearance_mm,

@@ -38,14 +38,27 @@ def test_plan_from_an_expert_trajectory(tmp_path, part, capsys):
     assert plan["inputs"]["sketch"] == str(sketch.resolve())
     assert plan["sketch"]["strokes"] == expert.num_strokes  # the file's program is the sketch
     assert plan["final"]["paintable_above_target_percent"] >= 95.0
-    style = plan["style"]
-    assert 0.0 < style["sketch_time_share"] <= 1.0 and style["pcd_to_sketch"] > 0.0
+    style = plan["style"]  # the expert is given back: its poses, strokes and time
+    assert 0.9 <= style["sketch_time_share"] <= 1.0 and 0.0 <= style["pcd_to_sketch"] < 5.0
     assert style["strokes"]["total"] == len(plan["strokes"])
-    assert style["strokes"]["from_sketch"] >= 1
+    assert style["strokes"]["from_sketch"] == expert.num_strokes
     assert (out / "trajectory.txt").is_file() and "plan:" in capsys.readouterr().out
     if available("matplotlib"):
         page = (out / "report.html").read_text()
         assert "sketch (given program)" in page and "spray time on sketch strokes" in page
+
+
+def test_seed_passes_flag_reaches_the_plan(tmp_path, part):
+    from paintnet.cli import main
+
+    mesh, sketch, _ = part
+    out = tmp_path / "seeded"
+    argv = ["plan", "--mesh", str(mesh), "--sketch", str(sketch), "--out", str(out),
+            "--no-baseline", "--no-progress", "--no-report", "--seed-passes"]  # fmt: skip
+    assert main(argv) == 0
+    plan = json.loads((out / "plan.json").read_text())
+    assert plan["config"]["complete"]["seed_passes"] is True
+    assert plan["final"]["paintable_above_target_percent"] >= 95.0
 
 
 def _problems(capsys) -> list[str]:
