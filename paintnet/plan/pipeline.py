@@ -71,8 +71,11 @@ class PlanConfig(JsonConfig):
     do_join: bool = True
     """Join added passes into serpentines and onto the sketch strokes they continue
     (:mod:`paintnet.plan.join`)."""
-    join_gap_factor: float = 1.5
-    """Largest gap joined, in added-pass band spacings."""
+    join_gap_factor: float = 3.0
+    """Largest gap joined, in added-pass band spacings (210 mm): on a held-out window with the
+    30-minute windows model 3.0 gave 55 strokes where 1.5 gave 73, at film CV 0.199 vs 0.204
+    (docs/PLANNING.md); the joined strokes are re-timed, so a longer connection's paint is
+    counted."""
     baseline: bool = True
     reach: bool = False
     """Check the final program on a robot (:func:`paintnet.robot.check_program`, default robot
