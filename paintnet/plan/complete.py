@@ -1,26 +1,29 @@
-"""Coverage completion: added passes where the film falls short, and speeds that level it.
+"""Coverage completion: speeds along the edited sketch, and passes only where it falls short.
 
-Film is linear in the inverse stroke speeds (:mod:`paintnet.plan.film`), so choosing speeds is
-a linear programme: with ``u_k = v_ref / v_k`` (stroke ``k``'s film multiplier)
+Film is linear in the inverse speeds (:mod:`paintnet.plan.film`), so choosing speeds is a
+linear programme. Every candidate stroke is cut into pieces of ~``piece_mm``
+(:mod:`paintnet.plan.pieces`), each with its own film multiplier ``u_p = v_ref / v_p``:
 
-    minimise   Σ_k w_k L_k u_k / v_ref  +  bare cost · Σ_v a_v s_v  +  keep-out cost · film there
-    subject to Σ_k A[v, k] u_k + s_v ≥ target   for every target vertex v,   s_v ≥ 0,
-               u_k = 0 (stroke dropped)  or  v_ref / v_max ≤ u_k ≤ v_ref / v_min,
+    minimise   Σ_p w_p L_p u_p / v_ref  +  bare cost · Σ_v a_v s_v  +  keep-out cost · film there
+    subject to Σ_p A[v, p] u_p + s_v ≥ target   for every target vertex v,   s_v ≥ 0,
+               u_j ≤ r · u_i and u_i ≤ r · u_j  for neighbouring pieces i, j of a stroke,
+               a stroke dropped whole (all u_p = 0)  or  v_ref / v_max ≤ u_p ≤ v_ref / v_min,
 
 i.e. the shortest spray time that lays the target film everywhere it can (``s_v`` is the
-shortfall, priced so that covering is always preferred; ``w_k`` > 1 for added passes, so the
-learned strokes are kept wherever they do the job as well). The
-either-or bound is handled by solving the relaxation ``0 ≤ u_k ≤ u_max``, dropping strokes
-below half the minimum, then re-solving with the rest held within the robot's speed range.
+shortfall, priced so that covering is always preferred; ``w_p`` > 1 on added passes, so the
+sketch's strokes are kept wherever they do the job as well), with a stroke's speed changing
+along it by at most ``speed_ratio`` per piece. The either-or bound is handled by solving the
+relaxation ``0 ≤ u_p ≤ u_max``, dropping the strokes none of whose pieces reach half the
+minimum, then re-solving with the rest held within the robot's speed range.
 
-Round 0 offers the sketch's strokes *and* passes over the whole target area (``seed_passes``),
-so where learned strokes overlap or wander the programme takes the level passes instead of
-adding passes on top of them, and keeps a learned stroke wherever it paints as much for at most
-``added_pass_weight`` times less time. Rounds: solve with the current strokes; find the target
+Round 0 offers the edited sketch alone (``seed_passes``: also passes over the whole target
+area, so the programme may replace sketch strokes by them). Rounds: solve; find the target
 vertices still below the target; lay added passes over them and a margin around them
-(:func:`paintnet.plan.passes.region_passes`, along the learned strokes' direction there); solve again with everything; repeat until the
-coverage goal is met, the rounds are spent or the added-pass budget is reached. Passes the
-solution does not use are dropped.
+(:func:`paintnet.plan.passes.region_passes`, along the sketch's direction there); solve again
+with everything; repeat until the coverage goal is met, the rounds are spent or the added-pass
+budget is reached. Passes the solution does not use are dropped; added passes that only
+over-paint at their ends are trimmed there (the sketch's strokes are never cut). The plan then
+joins and re-times the kept strokes (:func:`retime`).
 """
 
 from __future__ import annotations
