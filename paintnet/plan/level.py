@@ -1,4 +1,4 @@
-"""Levelling: per-stroke speeds that even out the film, for a little more spray time.
+"""Levelling: speeds (per piece of a stroke) that even out the film, for a little more time.
 
 The speed LP (:mod:`paintnet.plan.complete`) finds the *shortest* spray time that lays the
 target film everywhere it can. Its solution sits on a vertex of the feasible set: many
