@@ -43,7 +43,7 @@ from paintnet.plan.clearance import PoseCheck
 from paintnet.plan.film import FilmOperator
 from paintnet.plan.level import LevelStats, level_speeds
 from paintnet.plan.passes import TravelHint, region_passes
-from paintnet.plan.pieces import cut_pieces, link_rows
+from paintnet.plan.pieces import cut_pieces, link_rows, span_speeds
 
 log = logging.getLogger(__name__)
 
@@ -518,17 +518,13 @@ def _assemble(cand: _Candidates, u: np.ndarray, ref_speed_mm_s: float):
     span is whole), their per-pose speeds (``Timing.per_pose_speed``'s convention) and the
     candidate index of each."""
     strokes, speeds, kept = [], [], []
-    use = u > 0
-    for k in np.unique(cand.owner[use]).tolist():
-        mine = np.flatnonzero((cand.owner == k) & use)
-        mine = mine[np.argsort(cand.start[mine])]
+    use = np.flatnonzero(u > 0)
+    use = use[np.lexsort((cand.start[use], cand.owner[use]))]  # by stroke, then along it
+    for mine in np.split(use, np.flatnonzero(np.diff(cand.owner[use])) + 1) if len(use) else []:
+        k = int(cand.owner[mine[0]])
         a, b = int(cand.start[mine[0]]), int(cand.stop[mine[-1]])
-        v = np.zeros(b + 1)
-        for p in mine:
-            v[cand.start[p] : cand.stop[p]] = ref_speed_mm_s / u[p]
-        v[b] = ref_speed_mm_s / u[mine[-1]]
         strokes.append(cand.strokes[k][a : b + 1])
-        speeds.append(v[a:])
+        speeds.append(span_speeds(cand.start[mine], cand.stop[mine], ref_speed_mm_s / u[mine]))
         kept.append(k)
     return strokes, speeds, np.asarray(kept, dtype=np.int64)
 

@@ -46,11 +46,24 @@ class Pieces:
     def pose_speeds(self, strokes: list[np.ndarray], piece_speeds: np.ndarray) -> list[np.ndarray]:
         """Per stroke, the speed of the interval leaving each pose (the last pose: the speed it
         arrives at), from one speed per piece."""
-        out = [np.zeros(len(s)) for s in strokes]
-        for k, a, b, v in zip(self.stroke, self.start, self.stop, piece_speeds, strict=True):
-            out[int(k)][a:b] = v
-            out[int(k)][b] = v  # overwritten by the next piece's first interval, if any
-        return out
+        v = np.asarray(piece_speeds, dtype=np.float64)
+        return [
+            span_speeds(self.start[mine], self.stop[mine], v[mine])
+            for mine in (np.flatnonzero(self.stroke == k) for k in range(len(strokes)))
+        ]
+
+
+def span_speeds(start: np.ndarray, stop: np.ndarray, speeds: np.ndarray) -> np.ndarray:
+    """Per-pose speeds (``Timing.per_pose_speed``'s convention) of consecutive pieces of one
+    stroke, ``start[0] … stop[-1]`` (pieces in order, each sharing its first pose with the
+    previous one's last): each piece's speed on its intervals, the last pose arriving at the
+    last piece's."""
+    a = int(start[0])
+    v = np.empty(int(stop[-1]) - a + 1)
+    for lo, hi, s in zip(start.tolist(), stop.tolist(), speeds.tolist(), strict=True):
+        v[lo - a : hi - a] = s
+    v[-1] = speeds[-1]
+    return v
 
 
 def cut_pieces(strokes: list[np.ndarray], piece_mm: float) -> Pieces:
