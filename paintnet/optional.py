@@ -14,7 +14,7 @@ from paintnet.errors import InputError
 
 log = logging.getLogger(__name__)
 
-EXTRAS = {"matplotlib": "viz", "tensorboard": "track", "cascadio": "cad"}
+EXTRAS = {"matplotlib": "viz", "tensorboard": "track", "cascadio": "cad", "ray": "cluster"}
 """Module -> the paintnet extra (``pip install 'paintnet[<extra>]'``) that installs it."""
 
 

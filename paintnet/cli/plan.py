@@ -17,6 +17,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         float_in,
         non_negative_float,
         non_negative_int,
+        positive_int,
     )
     from paintnet.cli.options import positive_float as pos
     from paintnet.plan.clearance import ClearanceConfig
@@ -31,9 +32,31 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="a PaintNet trajectory.txt of this part as the sketch instead of a model (an "
         "expert's program, an earlier plan, a hand-edited one)",
     )
-    p.add_argument("--mesh", required=True, help="part mesh (OBJ, PLY, STL; mm unless --units)")
+    p.add_argument(
+        "--mesh",
+        required=True,
+        nargs="+",
+        metavar="MESH",
+        help="part mesh (OBJ, PLY, STL, STEP; mm unless --units); several files, a folder (its "
+        "mesh files) or a quoted glob ('parts/**/*.stl') plan a catalogue: OUT/<part>/ per part "
+        "plus OUT/summary.csv and summary.md, one row per part; a part that fails is a row with "
+        "its error and the others go on; exit status 1 when any part failed",
+    )
     add_units_argument(p)
     p.add_argument("--out", required=True, help="output folder")
+    p.add_argument(
+        "--workers",
+        type=positive_int,
+        default=None,
+        help="catalogue: plan this many parts at a time in local processes (default 1; with "
+        "--ray local: the local Ray instance's CPUs, default all cores); same files as one",
+    )
+    p.add_argument(
+        "--ray",
+        metavar="ADDRESS|local",
+        help="catalogue: plan the parts as Ray tasks, on a Ray instance started here (local) or "
+        "on the cluster at ADDRESS (its nodes must read the mesh paths); the cluster extra",
+    )
     p.add_argument("--reference", help="expert trajectory.txt of the part: adds PC figures")
     p.add_argument(
         "--target-film-um", type=pos, default=c.target_film_um, help="film to reach (µm)"
@@ -105,6 +128,35 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from paintnet.errors import InputError
+    from paintnet.export import EXPORTERS
+    from paintnet.plan.batch import is_catalogue
+
+    if args.sketch and args.checkpoint:
+        raise InputError("give --sketch TRAJECTORY.txt or --checkpoint RUN, not both")
+    if args.sketch and args.no_sketch:
+        raise InputError("--sketch and --no-sketch contradict each other; give one")
+    if not args.checkpoint and not args.sketch and not args.no_sketch:
+        raise InputError("give --checkpoint RUN, --sketch TRAJECTORY.txt, or --no-sketch")
+    formats = tuple(f.strip() for f in args.format.split(",") if f.strip())
+    bad = sorted(set(formats) - set(EXPORTERS))
+    if bad:
+        raise InputError(f"unknown export format(s) {bad}; use {sorted(EXPORTERS)}")
+    meshes = args.mesh if isinstance(args.mesh, list) else [args.mesh]
+    if is_catalogue(meshes):
+        return _run_catalogue(args, meshes)
+    if args.ray:
+        raise InputError("--ray plans a catalogue: give several meshes, a folder or a glob")
+    args.mesh = meshes[0]
+    _plan_one(args, formats)
+    return 0
+
+
+def _plan_one(
+    args: argparse.Namespace, formats: tuple[str, ...], catalogue: bool = False
+) -> tuple[dict, dict]:
+    """Plan the part ``args.mesh`` into ``args.out``; returns plan.json and seconds per stage.
+    ``catalogue``: quiet, and no wall-clock seconds in the part's files."""
     import sys
     import time
     from dataclasses import replace
@@ -112,7 +164,6 @@ def run(args: argparse.Namespace) -> int:
 
     from paintnet.cli.options import mesh_options
     from paintnet.errors import InputError
-    from paintnet.export import EXPORTERS
     from paintnet.io.atomic import ensure_outside
     from paintnet.io.mesh import load_mesh
     from paintnet.io.trajectory import read_trajectory
@@ -125,16 +176,6 @@ def run(args: argparse.Namespace) -> int:
     from paintnet.plan.sketch import check_sketch_near_part
     from paintnet.sim import SprayParams
 
-    if args.sketch and args.checkpoint:
-        raise InputError("give --sketch TRAJECTORY.txt or --checkpoint RUN, not both")
-    if args.sketch and args.no_sketch:
-        raise InputError("--sketch and --no-sketch contradict each other; give one")
-    if not args.checkpoint and not args.sketch and not args.no_sketch:
-        raise InputError("give --checkpoint RUN, --sketch TRAJECTORY.txt, or --no-sketch")
-    formats = tuple(f.strip() for f in args.format.split(",") if f.strip())
-    bad = sorted(set(formats) - set(EXPORTERS))
-    if bad:
-        raise InputError(f"unknown export format(s) {bad}; use {sorted(EXPORTERS)}")
     out = Path(args.out)
     inputs_given = [f for f in (args.mesh, args.reference, args.keep_out, args.sketch) if f]
     ensure_outside(out, inputs_given, writes=("trajectory.txt", "plan.json", "report.html"))
@@ -161,7 +202,7 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
 
     def say(msg: str) -> None:
-        if not args.no_progress:
+        if not (args.no_progress or catalogue):
             print(f"[{time.perf_counter() - t0:5.1f} s] {msg}", file=sys.stderr, flush=True)
 
     sketch = read_trajectory(args.sketch) if args.sketch else None  # a bad file fails first
@@ -203,8 +244,18 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_report:
         say("report: drawing pictures")
     payload = write_plan(
-        out, result, cfg, params, inputs, formats, report=not args.no_report, mesh=mesh
+        out,
+        result,
+        cfg,
+        params,
+        inputs,
+        formats,
+        report=not args.no_report,
+        mesh=mesh,
+        seconds=not catalogue,
     )
+    if catalogue:
+        return payload, result.seconds
     f = payload["final"]
     print(
         f"plan: {f['strokes']} strokes ({payload['added_passes']} added), "
@@ -212,4 +263,60 @@ def run(args: argparse.Namespace) -> int:
         f"{args.target_film_um:g} µm, film CV {f['film_cv']:.3f}, cycle {f['cycle_time_s']:.1f} s "
         f"-> {out}"
     )
-    return 0
+    return payload, result.seconds
+
+
+def _plan_part(
+    args: argparse.Namespace, formats: tuple[str, ...], mesh: str, out: object
+) -> tuple[dict, dict]:
+    """One part of a catalogue (a task of :func:`paintnet.plan.batch.plan_catalogue`)."""
+    from copy import copy
+
+    one = copy(args)
+    one.mesh, one.out = mesh, str(out)
+    return _plan_one(one, formats, catalogue=True)
+
+
+def _run_catalogue(args: argparse.Namespace, meshes: list[str]) -> int:
+    """Several parts: one folder each under ``--out``, ``summary.csv`` and ``summary.md``."""
+    import logging
+    import sys
+    from functools import partial
+    from pathlib import Path
+
+    from paintnet.errors import InputError
+    from paintnet.io.atomic import ensure_outside
+    from paintnet.parallel import Backend
+    from paintnet.plan.batch import SUMMARY_FILES, expand_meshes, part_names, plan_catalogue
+
+    for flag, value in (("--sketch", args.sketch), ("--reference", args.reference)):
+        if value:
+            raise InputError(f"{flag} is one part's program; a catalogue of parts cannot take it")
+    backend = Backend(workers=args.workers, ray=args.ray)
+    parts = expand_meshes(meshes)
+    out = Path(args.out)
+    inputs = [*parts, *(f for f in (args.keep_out, args.checkpoint) if f)]
+    ensure_outside(out, inputs, writes=SUMMARY_FILES)
+    for name in part_names(parts):
+        ensure_outside(out / name, inputs, writes=("trajectory.txt", "plan.json", "report.html"))
+    formats = tuple(f.strip() for f in args.format.split(",") if f.strip())
+
+    def say(msg: str) -> None:
+        if not args.no_progress:
+            print(msg, file=sys.stderr, flush=True)
+
+    say(f"plan: {len(parts)} parts on {backend.describe()}")
+    pn = logging.getLogger("paintnet")
+    level = pn.level
+    if not getattr(args, "verbose", 0) and pn.getEffectiveLevel() < logging.WARNING:
+        pn.setLevel(logging.WARNING)  # one progress line per part, not each part's info lines
+    try:
+        rows = plan_catalogue(parts, out, partial(_plan_part, args, formats), backend, say)
+    finally:
+        pn.setLevel(level)
+    failed = sum(not r.ok for r in rows)
+    print(
+        f"plan: {len(rows) - failed} of {len(rows)} parts planned, {failed} failed -> "
+        f"{out / 'summary.csv'}, {out / 'summary.md'}"
+    )
+    return 1 if failed else 0

@@ -76,9 +76,15 @@ def style_block(result: Any, mesh: Any = None) -> dict[str, Any] | None:
 
 
 def plan_json(
-    result: Any, cfg: Any, params: Any, inputs: dict[str, str], mesh: Any = None
+    result: Any,
+    cfg: Any,
+    params: Any,
+    inputs: dict[str, str],
+    mesh: Any = None,
+    seconds: bool = True,
 ) -> dict[str, Any]:
-    """The ``plan.json`` payload of a :class:`~paintnet.plan.pipeline.PlanResult`."""
+    """The ``plan.json`` payload of a :class:`~paintnet.plan.pipeline.PlanResult`; ``seconds``
+    False: ``"seconds": null`` (a catalogue's part files do not depend on the run)."""
     prog = result.program
     lengths = prog.stroke_path_lengths_mm()
     speeds = np.split(
@@ -115,7 +121,7 @@ def plan_json(
             "refine": result.info.get("refine"),
             "complete": result.info.get("complete"),
             "reach": result.info.get("reach"),
-            "seconds": result.seconds,
+            "seconds": result.seconds if seconds else None,
             "config": cfg.to_dict(),
             "params": params.to_dict(),
             "inputs": inputs,
@@ -135,8 +141,11 @@ def write_plan(
     export_options: dict[str, Any] | None = None,
     report: bool = True,
     mesh: Any = None,
+    seconds: bool = True,
 ) -> dict[str, Any]:
-    """Write every output of a plan into ``out_dir``; returns the ``plan.json`` dict."""
+    """Write every output of a plan into ``out_dir``; returns the ``plan.json`` dict.
+    ``seconds`` False leaves the wall-clock seconds per stage out of ``plan.json`` and
+    ``report.html`` (:mod:`paintnet.plan.batch`)."""
     from dataclasses import replace
 
     from paintnet.io.trajectory import write_trajectory
@@ -145,7 +154,7 @@ def write_plan(
     out.mkdir(parents=True, exist_ok=True)
     write_trajectory(out / "trajectory.txt", result.program)
     payload = plan_json(
-        result, cfg, replace(params, target_film_um=cfg.target_film_um), inputs, mesh
+        result, cfg, replace(params, target_film_um=cfg.target_film_um), inputs, mesh, seconds
     )
     if formats:
         from paintnet.export import export_programs
@@ -266,7 +275,8 @@ def write_html(path: Path, result: Any, payload: dict[str, Any], mesh: Any) -> N
         if ko
         else ""
     )
-    secs = ", ".join(f"{k} {v:.1f} s" for k, v in payload["seconds"].items())
+    secs = ", ".join(f"{k} {v:.1f} s" for k, v in (payload["seconds"] or {}).items())
+    secs_line = f"<p>Seconds per stage: {html.escape(secs)}.</p>" if secs else ""
     imgs = "".join(
         f"<figure><img src='data:image/png;base64,{b}' alt='{html.escape(c)}'>"
         f"<figcaption>{html.escape(c)}</figcaption></figure>"
@@ -286,7 +296,7 @@ All films come from paintnet's open spray simulator; "paintable" is its notion o
 gun can face at standoff.</p>
 <div style="display:flex;gap:2em;align-items:flex-start">
 <table><tr><th></th>{head}</tr>{body}</table>{style}</div>
-{ko_line}<p>Seconds per stage: {html.escape(secs)}.</p>
+{ko_line}{secs_line}
 {imgs}
 <p>Replay: <code>paintnet simulate --mesh PART --trajectory trajectory.txt --timing-from plan.json
 --target-film-um {target:g} --out SIM</code></p>
