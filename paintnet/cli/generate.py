@@ -46,8 +46,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--workers",
         type=positive_int,
-        default=1,
-        help="processes building and writing samples (same bytes as with 1)",
+        default=None,
+        help="processes building samples (default 1; with --ray local: the local Ray "
+        "instance's CPUs, default all cores); same bytes as with 1",
+    )
+    p.add_argument(
+        "--ray",
+        metavar="ADDRESS|local",
+        help="build the samples as Ray tasks on a Ray instance started here (local) or on the "
+        "cluster at ADDRESS; this process writes them (same bytes; the cluster extra)",
     )
     p.add_argument(
         "--overwrite", action="store_true", help="replace an existing non-empty category folder"
@@ -55,27 +62,37 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import contextlib
+
+    from paintnet.parallel import ray_session
+
+    cats = list(CATEGORIES) if args.category == "all" else [args.category]
+    all_stats = []
+    with contextlib.ExitStack() as stack:
+        if args.ray:  # one Ray instance or connection for every category
+            stack.enter_context(ray_session(args.ray, args.workers))
+        for c in cats:
+            all_stats.append(_generate(args, c))
+    for s in all_stats:
+        print(s.summary())
+    return 0
+
+
+def _generate(args: argparse.Namespace, category: str):  # -> CategoryStats
     from tqdm import tqdm
 
     from paintnet.synth.generate import DEFAULT_COUNTS, generate_dataset
 
-    cats = list(CATEGORIES) if args.category == "all" else [args.category]
-    all_stats = []
-    for c in cats:
-        n = DEFAULT_COUNTS[c] if args.num_samples is None else args.num_samples
-        with tqdm(total=n, desc=c, unit="sample") as bar:
-            all_stats.append(
-                generate_dataset(
-                    args.out,
-                    c,
-                    n,
-                    seed=args.seed,
-                    dt_s=args.dt_s,
-                    overwrite=args.overwrite,
-                    progress=bar.update,
-                    workers=args.workers,
-                )
-            )
-    for s in all_stats:
-        print(s.summary())
-    return 0
+    n = DEFAULT_COUNTS[category] if args.num_samples is None else args.num_samples
+    with tqdm(total=n, desc=category, unit="sample") as bar:
+        return generate_dataset(
+            args.out,
+            category,
+            n,
+            seed=args.seed,
+            dt_s=args.dt_s,
+            overwrite=args.overwrite,
+            progress=bar.update,
+            workers=args.workers if args.ray else (args.workers or 1),
+            ray=args.ray,
+        )

@@ -173,10 +173,15 @@ class CategoryStats:
 
 def write_sample(cat_dir: Path, name: str, mesh, program: Program) -> int:
     """Write one sample folder atomically (temp folder + rename); returns bytes written."""
+    obj = format_obj(mesh).encode()
+    traj = format_trajectory(program).encode()
+    return write_sample_files(cat_dir, name, obj, traj)
+
+
+def write_sample_files(cat_dir: Path, name: str, obj: bytes, traj: bytes) -> int:
+    """:func:`write_sample` of the files' bytes (``<name>.obj``, ``trajectory.txt``)."""
     tmp = Path(tempfile.mkdtemp(prefix=f".{name}.", suffix=".tmp", dir=cat_dir))
     try:
-        obj = format_obj(mesh).encode()
-        traj = format_trajectory(program).encode()
         (tmp / f"{name}.obj").write_bytes(obj)
         (tmp / "trajectory.txt").write_bytes(traj)
         final = cat_dir / name
@@ -194,13 +199,15 @@ def write_sample(cat_dir: Path, name: str, mesh, program: Program) -> int:
         raise
 
 
-def _write_one(job: tuple[str, str, int, int, float]) -> tuple[str, int, int, int, int, float]:
-    """Build and write sample ``index`` (a process-pool task): its name, bytes and stats."""
-    cat_dir, category, seed, index, dt_s = job
+def _build_one(job: tuple[str, int, int, float]) -> tuple[str, bytes, bytes, int, int, int, float]:
+    """Build sample ``index`` (a task of any backend): its name, its OBJ and trajectory.txt
+    bytes, strokes, poses, faces and largest vertex distance; the caller writes it."""
+    category, seed, index, dt_s = job
     mesh, program, name = generate_sample(category, seed, index, dt_s)
-    nbytes = write_sample(Path(cat_dir), name, mesh, program)
+    obj = format_obj(mesh).encode()
+    traj = format_trajectory(program).encode()
     dist = max_vertex_distance_mm(mesh.vertices)
-    return name, nbytes, program.num_strokes, program.num_poses, len(mesh.faces), dist
+    return name, obj, traj, program.num_strokes, program.num_poses, len(mesh.faces), dist
 
 
 def prepare_category_dir(out_root: Path, category: str, overwrite: bool) -> Path:
@@ -237,14 +244,17 @@ def generate_dataset(
     dt_s: float = SAMPLE_DT_S,
     overwrite: bool = False,
     progress: Callable[[int], None] | None = None,
-    workers: int = 1,
+    workers: int | None = 1,
+    ray: str | None = None,
 ) -> CategoryStats:
     """Generate ``num_samples`` (default: the paper's count) samples of ``category`` into
     ``out_root/<category>/`` in the PaintNet layout. ``progress(1)`` is called per sample.
 
-    ``workers > 1`` builds and writes samples in that many processes; the files are the same
-    bytes as with one (each sample depends on ``(category, seed, index)`` only, and the split
-    files and statistics are assembled in index order)."""
+    ``workers > 1`` builds samples in that many processes, ``ray`` (``"local"``: a Ray instance
+    of ``workers`` CPUs, None: all cores; or a cluster address) as Ray tasks
+    (:mod:`paintnet.parallel`); this process writes each sample as it comes back. The files are
+    the same bytes as with one worker (each sample depends on ``(category, seed, index)`` only,
+    and the split files and statistics are assembled in index order)."""
     check_category(category)
     sample_rng(category, seed, 0)  # validates the seed before anything is written
     n = DEFAULT_COUNTS[category] if num_samples is None else int(num_samples)
@@ -252,25 +262,21 @@ def generate_dataset(
         raise InputError(f"--num-samples must be at least 1, got {n}")
     if not dt_s > 0:
         raise InputError(f"--dt-s must be positive, got {dt_s}")
-    if int(workers) < 1:
-        raise InputError(f"--workers must be at least 1, got {workers}")
+    from paintnet.parallel import Backend, run_tasks
+
+    backend = Backend(workers=workers, ray=ray)  # validates --workers and --ray
     check_generate_dt(out_root, category, dt_s)
     cat_dir = prepare_category_dir(Path(out_root), category, overwrite)
-    jobs = [(str(cat_dir), category, seed, i, dt_s) for i in range(n)]
-    rows: list[tuple] = []
-    if int(workers) == 1:
-        for job in jobs:
-            rows.append(_write_one(job))
-            if progress is not None:
-                progress(1)
-    else:
-        import multiprocessing as mp
-
-        with mp.get_context("spawn").Pool(int(workers)) as pool:
-            for row in pool.imap(_write_one, jobs, chunksize=4):
-                rows.append(row)
-                if progress is not None:
-                    progress(1)
+    jobs = [(category, seed, i, dt_s) for i in range(n)]
+    found: list[tuple | None] = [None] * n
+    for i, built, error in run_tasks(_build_one, jobs, backend):
+        if error is not None:
+            raise RuntimeError(f"generating sample {i} of {category} failed: {error}")
+        name, obj, traj, *figures = built
+        found[i] = (name, write_sample_files(cat_dir, name, obj, traj), *figures)
+        if progress is not None:
+            progress(1)
+    rows = [r for r in found if r is not None]
     names = [r[0] for r in rows]
     nbytes = sum(r[1] for r in rows)
     strokes, poses, faces, dist = ([r[k] for r in rows] for k in range(2, 6))
