@@ -1,6 +1,7 @@
 """Inference: a trained run + a part (mesh or point cloud) -> segments in mm in the part's frame.
 
-The part is normalised exactly as the run's training data was: centred on its own mesh-vertex
+Runs are read by :func:`load_run` (:mod:`paintnet.model.runs`, the one model loader, re-exported
+here). The part is normalised exactly as the run's training data was: centred on its own mesh-vertex
 mean and divided by the run's per-dataset scale (computed on the run's train split and stored in
 its config). A point cloud has no vertices, so its *cloud mean* is the centre — close to, but not
 the same as, the vertex mean the model was trained with; the prediction records which was used.
@@ -36,50 +37,23 @@ from torch import nn
 
 from paintnet.data.spray_time import PartTiming, fallback_message, part_area_mm2
 from paintnet.errors import InputError
-from paintnet.geometry.normalize import Normalization, make_normalization, max_vertex_distance_mm
+from paintnet.geometry.normalize import Normalization, max_vertex_distance_mm
 from paintnet.io.atomic import atomic_save_npy, atomic_write_text
 from paintnet.io.trajectory import write_trajectory
 from paintnet.losses.pcd import batch_pcd
-from paintnet.model.build import SAGroups, build_model, compute_groups
+from paintnet.model.build import SAGroups, compute_groups
+from paintnet.model.run_config import TrainConfig
+from paintnet.model.runs import LoadedRun as LoadedRun
+from paintnet.model.runs import load_run as load_run
+from paintnet.model.runs import normalization_for as normalization_for
 from paintnet.model.samples import SampleSet
 from paintnet.program import Program
-from paintnet.runtime import autocast, resolve_device, resolve_precision
-from paintnet.train.checkpoint import load_checkpoint
-from paintnet.train.config import TrainConfig
+from paintnet.runtime import autocast
 
 log = logging.getLogger(__name__)
 
 INFER_BATCH = 16
 """Default parts per forward pass of :func:`infer_batches` (outputs do not depend on it)."""
-
-
-@dataclass
-class LoadedRun:
-    """A trained model ready for inference, with the config it was trained with."""
-
-    config: TrainConfig
-    model: nn.Module
-    device: torch.device
-    precision: str
-    checkpoint: str
-    epoch: int
-
-    @property
-    def run_dir(self) -> str:
-        return str(Path(self.checkpoint).parent)
-
-
-def load_run(checkpoint: str | Path, device: str = "cpu", precision: str = "auto") -> LoadedRun:
-    """Load ``RUN`` (its ``best.pt``, else ``last.pt``) or a checkpoint file, in eval mode."""
-    ck = load_checkpoint(checkpoint)
-    cfg = TrainConfig.from_dict(ck["config"])
-    dev = resolve_device(device)
-    model = build_model(cfg.model)
-    model.load_state_dict(ck["model"])
-    model.to(dev).eval()
-    return LoadedRun(
-        cfg, model, dev, resolve_precision(precision, dev), ck["path"], int(ck["epoch"])
-    )
 
 
 @dataclass
@@ -110,13 +84,6 @@ class Prediction:
     def program(self) -> Program:
         """Each predicted segment as its own stroke (ids 0..K-1), in mm."""
         return Program.from_strokes(list(self.segments_mm()))
-
-
-def normalization_for(cfg: TrainConfig, vertices_or_points_mm: np.ndarray) -> Normalization:
-    """The run's normalisation of one part (its own centre, the run's scale)."""
-    mode = cfg.data.normalization
-    scale = cfg.dataset_scale_mm if mode == "per-dataset" else None
-    return make_normalization(vertices_or_points_mm, mode, scale, cfg.data.weight_orient)
 
 
 def mesh_input(cfg: TrainConfig, mesh: Any, name: str) -> tuple[np.ndarray, Normalization]:
@@ -407,7 +374,7 @@ def joined_program(
 def prediction_timing(pred: Prediction, run: LoadedRun) -> PartTiming:
     """How ``pred``'s programs (segments or joined) are executed: the run's fitted expert spray
     time for the part's area, spread over the output's pose intervals
-    (:meth:`~paintnet.train.config.TrainConfig.part_timing`); a fallback is logged."""
+    (:meth:`~paintnet.model.run_config.TrainConfig.part_timing`); a fallback is logged."""
     pt = run.config.part_timing(pred.area_mm2)
     msg = fallback_message(pt)
     if msg is not None and pt.spray_s_per_mm2 is None:

@@ -3,8 +3,9 @@
 Between stages every ``import paintnet...`` counts, including lazy imports inside functions and
 ``TYPE_CHECKING`` blocks: a lazy import still ties the two stages together. Between modules,
 the imports run at import time must not form a cycle. A module belongs to
-the longest prefix of :data:`LAYERS` that names it, so ``paintnet.train.config`` (what a run *is*,
-read by the predictor) sits below ``paintnet.predict`` while the trainer sits above it.
+the longest prefix of :data:`LAYERS` that names it. Each top-level stage (``paintnet.<stage>``) as
+a whole must not import itself back either (:func:`test_no_cycle_between_top_level_stages`): a run's
+config and checkpoint file live in ``paintnet.model``, below both ``train`` and ``predict``.
 """
 
 from __future__ import annotations
@@ -33,10 +34,8 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("paintnet.export",),
     ("paintnet.robot",),
     # the generator's experts keep the robot's gun, wrist and forearm clear of the part
-    # (synth/clearance.py reads the robot module's tool-line geometry)
+    # (robot/tool.py: the robot module's tool-line geometry, read by synth and plan)
     ("paintnet.synth",),
-    # what a run is (its config) and how it is stored, read by the predictor
-    ("paintnet.train.config", "paintnet.train.checkpoint"),
     ("paintnet.predict",),
     ("paintnet.train", "paintnet.eval"),
     ("paintnet.plan",),
@@ -165,6 +164,27 @@ def test_no_import_cycle_between_stages_or_at_import_time():
     assert _cycle(stages) is None, " -> ".join(_cycle(stages) or [])
 
 
+def _stage(module: str) -> str:
+    """The top-level stage of ``module``: ``paintnet.<stage>`` (``paintnet`` for the package)."""
+    return ".".join(module.split(".")[:2])
+
+
+def _stage_cycle(graph: dict[str, set[str]]) -> list[str] | None:
+    """One cycle of the module graph ``graph`` seen by top-level stage, or None."""
+    stages: dict[str, set[str]] = defaultdict(set)
+    for src, targets in graph.items():
+        stages[_stage(src)] |= {_stage(t) for t in targets} - {_stage(src)}
+    return _cycle(stages)
+
+
+def test_no_cycle_between_top_level_stages():
+    """The import scan by ``paintnet.<stage>`` alone, without :data:`LAYERS`' finer units: the
+    trainer uses predict's batched inference, and predict reads runs through ``paintnet.model``
+    (the cycle ``paintnet.predict -> paintnet.train -> paintnet.predict`` of issue #24)."""
+    cycle = _stage_cycle(_graph())
+    assert cycle is None, " -> ".join(cycle or [])
+
+
 def test_the_checks_can_fail():
     assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
     assert _cycle({"a": {"b"}, "b": set()}) is None
@@ -174,10 +194,15 @@ def test_the_checks_can_fail():
     eager = {n.names[0].name for n in _module_level(lazy.body) if isinstance(n, ast.Import)}
     assert eager == {"paintnet.io"}
     assert (
-        _unit("paintnet.train.config")[0]
-        < _unit("paintnet.predict")[0]
-        < _unit("paintnet.train")[0]
+        _unit("paintnet.model.runs")[0] < _unit("paintnet.predict")[0] < _unit("paintnet.train")[0]
     )
-    assert _unit("paintnet.train.loop") == _unit("paintnet.train")
+    assert _unit("paintnet.train.loop") == _unit("paintnet.train") == _unit("paintnet.train.config")
+    assert _stage("paintnet.train.loop") == "paintnet.train" and _stage("paintnet") == "paintnet"
+    old = {
+        "paintnet.train.loop": {"paintnet.predict"},
+        "paintnet.predict": {"paintnet.train.config"},
+    }
+    assert _stage_cycle(old) == ["paintnet.predict", "paintnet.train", "paintnet.predict"]
+    assert _stage_cycle({**old, "paintnet.predict": {"paintnet.model.runs"}}) is None
     assert _upward({"paintnet.io.mesh": {"paintnet.train.loop"}, "paintnet.cli": {"paintnet.io"}})
     assert not _upward({"paintnet.train.loop": {"paintnet.predict", "paintnet.train.config"}})

@@ -139,11 +139,11 @@ def _pc(film: np.ndarray, reference: np.ndarray, areas: np.ndarray) -> float:
     return float(paint_coverage(film, reference, areas)["pc_percent"])
 
 
-def _run_config(run_dir: Path) -> Any:
+def _run_config(run_dir: Path) -> TrainConfig:
     """The trained run's TrainConfig (its timing and ruler label the report's numbers)."""
-    from paintnet.train.config import TrainConfig
+    from paintnet.model.runs import open_checkpoint
 
-    return TrainConfig.from_dict(json.loads((run_dir / "config.json").read_text()))
+    return open_checkpoint(run_dir).config
 
 
 def _part_pcd(segments_model: np.ndarray, item: dict[str, Any]) -> float:
@@ -160,10 +160,10 @@ def stage_plan_and_score(
     from paintnet.io.layout import list_samples
     from paintnet.io.mesh import load_mesh
     from paintnet.io.trajectory import read_trajectory, write_trajectory
+    from paintnet.model.runs import load_run
     from paintnet.planners.raster import plan_raster
     from paintnet.predict import (
         joined_program,
-        load_run,
         pace_surface,
         predict_loaded_mesh,
         prediction_timing,
@@ -363,8 +363,8 @@ def stage_plan(
     from paintnet.io.layout import list_samples
     from paintnet.io.mesh import load_mesh
     from paintnet.io.trajectory import read_trajectory
+    from paintnet.model.runs import load_run
     from paintnet.plan import PlanConfig, plan_part, write_plan
-    from paintnet.predict import load_run
     from paintnet.program import Timing
     from paintnet.sim import SprayParams
 

@@ -48,14 +48,13 @@ from paintnet.errors import InputError
 from paintnet.geometry.normalize import Normalization
 from paintnet.io.atomic import atomic_write_text
 from paintnet.io.layout import SamplePaths
+from paintnet.model.runs import LoadedRun, load_run
 from paintnet.model.samples import load_samples
 from paintnet.predict import (
     INFER_BATCH,
-    LoadedRun,
     Prediction,
     infer_batches,
     joined_program,
-    load_run,
     pace_surface,
     resolve_join_method,
 )

@@ -20,7 +20,8 @@ from typing import Any
 import numpy as np
 
 from paintnet.data.dataset import PaintNetDataset
-from paintnet.predict import LoadedRun, predict_normalized_paths
+from paintnet.model.runs import LoadedRun
+from paintnet.predict import predict_normalized_paths
 
 log = logging.getLogger(__name__)
 
@@ -72,7 +73,7 @@ def stroke_counts(
     max_parts: int | None = None,
     batch_size: int = 16,
 ) -> dict[str, Any]:
-    """Per-part and summary stroke counts of a loaded run (:func:`paintnet.predict.load_run`)."""
+    """Per-part and summary stroke counts of a loaded run (:func:`paintnet.model.runs.load_run`)."""
     from paintnet.io.trajectory import read_trajectory
     from paintnet.postprocess import DEFAULT_TAU, join_segments
     from paintnet.postprocess.masks import DEFAULT_CONFIDENCE, assign_paths, join_by_masks

@@ -166,7 +166,7 @@ class Experiment:
 
     def _train_run(self, spec: RunSpec, data_root: Path, run_dir: Path, init: Path | None) -> None:
         """Train ``spec`` on ``data_root`` into ``run_dir``; a partial run (``last.pt``) resumes."""
-        from paintnet.train.checkpoint import LAST
+        from paintnet.model.checkpoint import LAST
         from paintnet.train.loop import resume, train
 
         if (run_dir / LAST).is_file():
@@ -208,8 +208,9 @@ class Experiment:
 
         from paintnet.data.dataset import PaintNetDataset
         from paintnet.losses.pcd import batch_pcd
+        from paintnet.model.runs import load_run
         from paintnet.model.samples import load_samples
-        from paintnet.predict import infer_batches, load_run
+        from paintnet.predict import infer_batches
         from paintnet.sim import segments_program
 
         run = load_run(run_dir, device=self.device, precision=self.budget.train.precision)

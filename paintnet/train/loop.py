@@ -37,8 +37,10 @@ from paintnet.errors import InputError
 from paintnet.io.atomic import atomic_write_text, ensure_outside
 from paintnet.losses import multipath_loss, paintnet_loss
 from paintnet.losses.masks import paintnet_mask_loss
+from paintnet.model import checkpoint as ckpt
 from paintnet.model.build import build_model, compile_model, load_modelnet_encoder
 from paintnet.model.masks import PathMaskOutput
+from paintnet.model.runs import open_checkpoint
 from paintnet.model.samples import SampleSet
 from paintnet.predict import INFER_BATCH, infer_batches
 from paintnet.runtime import (
@@ -50,7 +52,6 @@ from paintnet.runtime import (
     seed_everything,
     set_rng_state,
 )
-from paintnet.train import checkpoint as ckpt
 from paintnet.train.augment import augment_batch
 from paintnet.train.budget import Budget
 from paintnet.train.config import TrainConfig, config_summary
@@ -148,8 +149,8 @@ def resume(
     The data root is the one the run recorded unless ``data_root`` is given.
     """
     run_dir = Path(run_dir)
-    state = ckpt.load_checkpoint(run_dir / ckpt.LAST)
-    cfg = TrainConfig.from_dict(state["config"])
+    last = open_checkpoint(run_dir / ckpt.LAST)
+    state, cfg = last.state, last.config
     if epochs is not None:
         cfg = replace(cfg, epochs=int(epochs))
     recorded = state["extra"].get("data_root")
@@ -274,7 +275,7 @@ def _resolve_scale(cfg: TrainConfig, root: Path) -> TrainConfig:
     if cfg.data.normalization != "per-dataset" or cfg.dataset_scale_mm is not None:
         return cfg
     if cfg.init_from:
-        src = TrainConfig.from_dict(ckpt.load_checkpoint(cfg.init_from)["config"])
+        src = open_checkpoint(cfg.init_from).config
         if src.dataset_scale_mm is not None:
             log.info("using the init run's per-dataset scale %.3f mm", src.dataset_scale_mm)
             return replace(cfg, dataset_scale_mm=src.dataset_scale_mm)
@@ -302,7 +303,7 @@ def _init_weights(model: nn.Module, cfg: TrainConfig) -> None:
     if cfg.encoder_init:
         load_modelnet_encoder(model, cfg.encoder_init)
     if cfg.init_from:
-        src = ckpt.load_checkpoint(cfg.init_from)
+        src = open_checkpoint(cfg.init_from).state
         own = model.state_dict()
         same = {k: v for k, v in src["model"].items() if k in own and own[k].shape == v.shape}
         skipped = sorted(set(own) - set(same))
