@@ -59,6 +59,10 @@ class Backend:
             raise InputError(f"--workers must be at least 1, got {self.workers}")
         if self.ray is not None and not str(self.ray).strip():
             raise InputError("--ray needs 'local' or a cluster address (host:port, ray://...)")
+        if self.ray is not None:
+            from paintnet.optional import require
+
+            require("ray", "--ray")  # before anything is read or written
 
     @property
     def processes(self) -> int:
