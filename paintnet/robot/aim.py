@@ -2,7 +2,7 @@
 
 A painter sprays the inside of a shelf cell or a deep bin from outside: the deposit point is on
 the inner face, and the gun leans towards the opening until it and the arm's last link clear the
-walls around (:mod:`paintnet.synth.clearance`). :func:`clear_tilts` finds, per deposit point,
+walls around (:mod:`paintnet.robot.tool`). :func:`clear_tilts` finds, per deposit point,
 the least such tilt of the spray direction from ``into`` (the direction into the face) towards
 ``toward`` (the side away from the opening), on a grid from ``tilt_min`` up to the largest
 incidence angle a painter would use (:data:`MAX_INCIDENCE_RAD`, 70° from the normal). The
@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from paintnet.geometry.poses import unit_rows
-from paintnet.synth.clearance import ToolClearance
+from paintnet.robot.tool import ToolClearance
 
 MAX_INCIDENCE_RAD = float(np.deg2rad(70.0))
 TILT_STEP_RAD = float(np.deg2rad(2.5))

@@ -70,7 +70,7 @@ def dh_last_link(table: dict[str, Any]) -> tuple[np.ndarray, float]:
     the link the gun is mounted on) in the flange frame (mm), and the link's collision radius.
 
     The same placement :func:`robot_from_dh` gives Pinocchio, inverted as
-    :class:`RobotModel` does; the synthetic experts (:mod:`paintnet.synth.clearance`) keep the
+    :class:`RobotModel` does; the synthetic experts (:mod:`paintnet.robot.tool`) keep the
     straight gun and this link clear of the part without the ``robot`` extra.
     """
     j = table["joints"][-1]

@@ -1,4 +1,4 @@
-"""Can a real gun be there? The straight gun's tool line against the part, for the experts.
+"""Can a real gun be there? The straight gun's tool line against the part, for experts and plans.
 
 An expert pose is only a program if a gun can be at it: the nozzle ``STANDOFF_MM`` behind the
 deposit point, the gun body (a cylinder, :class:`paintnet.robot.model.Gun`'s default 300 mm ×

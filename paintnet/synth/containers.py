@@ -14,11 +14,11 @@ loop per station on the outer walls, one around the rounded bottom edge and a ra
 bottom. Loops follow the wall
 pattern with the gun on the nominal wall normal, as a programmer would not chase every rib.
 
-Every pose is one a real gun can be at (:mod:`paintnet.synth.clearance`: the straight 300 mm
+Every pose is one a real gun can be at (:mod:`paintnet.robot.tool`: the straight 300 mm
 gun, the arm's last link and its forearm in line clear of the part): an inner-wall loop pose
 leans down by at least the drawn 10–30°, and further where the arm would otherwise meet the
 opposite wall or rim, by the least angle that gets it out over the rim
-(:mod:`paintnet.synth.aim`, at most 70° from the normal); the floor spiral's outer rounds lean
+(:mod:`paintnet.robot.aim`, at most 70° from the normal); the floor spiral's outer rounds lean
 in from the walls. Poses that would need more than 70° are left out.
 """
 
@@ -28,8 +28,8 @@ import numpy as np
 
 from paintnet.conventions import PASS_SPACING_MM
 from paintnet.geometry.poses import unit_rows
-from paintnet.synth.aim import clear_tilts, densify, tilted_dirs
-from paintnet.synth.clearance import ToolClearance
+from paintnet.robot.aim import clear_tilts, densify, tilted_dirs
+from paintnet.robot.tool import ToolClearance
 from paintnet.synth.meshes import loft_rings
 from paintnet.synth.part import SynthPart, spacing, uniform
 from paintnet.synth.paths import Waypoints, pass_offsets, tilted

@@ -15,10 +15,10 @@ Expert strokes:
   least 20–35° (drawn per part) towards the back and swung into the inner edges, then a raster
   of the cell's back panel (a stroke of its own in cells larger than 0.12 m²).
 
-Every pose is one a real gun can be at (:mod:`paintnet.synth.clearance`: the straight 300 mm
+Every pose is one a real gun can be at (:mod:`paintnet.robot.tool`: the straight 300 mm
 gun, the arm's last link and its forearm in line, behind the nozzle at the 120 mm standoff,
 clear of the part): a loop pose leans further towards the back, by the least angle that gets
-the arm out through the open front (:mod:`paintnet.synth.aim`; deep in a low cell up to 70°
+the arm out through the open front (:mod:`paintnet.robot.aim`; deep in a low cell up to 70°
 from the normal), and the back raster's border passes lean in from the walls. Where a loop
 would need more than 70° (the deepest stations of deep, low or narrow cells, at the corners
 first) the stations are spread up to the deepest depth at which a whole loop fits, so the
@@ -33,8 +33,8 @@ import numpy as np
 
 from paintnet.conventions import PASS_SPACING_MM
 from paintnet.geometry.poses import unit_rows
-from paintnet.synth.aim import clear_tilts, densify, tilted_dirs
-from paintnet.synth.clearance import ToolClearance
+from paintnet.robot.aim import clear_tilts, densify, tilted_dirs
+from paintnet.robot.tool import ToolClearance
 from paintnet.synth.cuboids import box_faces, face_raster
 from paintnet.synth.meshes import grid_solid
 from paintnet.synth.part import SynthPart, spacing, uniform
@@ -81,7 +81,7 @@ def station_loop(
 ) -> Waypoints | None:
     """The loop round a cell at depth ``y``, each pose tilted towards the back by the least
     angle >= ``tilt`` that gets the gun out through the open front; None if some pose needs
-    more than :data:`paintnet.synth.aim.MAX_INCIDENCE_RAD`."""
+    more than :data:`paintnet.robot.aim.MAX_INCIDENCE_RAD`."""
     x0, x1, z0, z1 = box
     c = [np.array(v, float) for v in ([x0, y, z0], [x1, y, z0], [x1, y, z1], [x0, y, z1])]
     p, into = densify(*corner_loop(c, FACE_INTO, CORNER_INTO, blend_mm=BLEND_MM).arrays())

@@ -1,6 +1,6 @@
 """Every expert pose is one a real gun can be at: the straight gun and the last link are clear.
 
-The check is :class:`paintnet.synth.clearance.ToolClearance` (exact distances on a subdivided
+The check is :class:`paintnet.robot.tool.ToolClearance` (exact distances on a subdivided
 copy of the part); it is compared with a slow brute force (trimesh's closest point for every
 sphere), with its own fast stricter test, and with the robot module's sampled check
 (:func:`paintnet.robot.roll.tool_line_hits`), whose last link it reads without Pinocchio.
@@ -14,8 +14,8 @@ import trimesh
 
 from paintnet.robot.collide import PartCollider
 from paintnet.robot.roll import tool_line_hits
+from paintnet.robot.tool import StraightGun, ToolClearance, tool_spheres
 from paintnet.synth import generate_sample
-from paintnet.synth.clearance import StraightGun, ToolClearance, tool_spheres
 
 # (category, seed, index): small parts of every category, and the cases the experts had to be
 # fixed for: a shelf of low 255 x 230 mm cells 427 mm deep, a 552 mm wide 755 mm deep bin.

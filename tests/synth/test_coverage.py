@@ -19,7 +19,7 @@ pytest.importorskip("embreex")
 PARTS_PER_CATEGORY = 2
 MIN_COVERAGE_PERCENT = {"shelves": 94.0}
 """Default 98 %. Shelves less: their experts keep the gun and the arm (forearm in line) clear of
-the part (:mod:`paintnet.synth.clearance`), so the back of a narrow, deep cell is reached only
+the part (:mod:`paintnet.robot.tool`), so the back of a narrow, deep cell is reached only
 from further forward at up to 70° (shelf 21/0007, 281 mm cells 510 mm deep: 95.1 %, it was
 99.2 % with poses no arm could be at)."""
 
