@@ -34,8 +34,6 @@ from paintnet.runtime import resolve_device, resolve_precision
 SHIPPED_MODELS: dict[str, Path] = {}
 """Trained models that come with paintnet, by name (none yet): a name here is a model source."""
 
-SOURCE_KINDS = ("run", "checkpoint", "shipped")
-
 
 @dataclass(frozen=True)
 class ModelSource:
