@@ -22,7 +22,8 @@ PACKAGE = Path(paintnet.__file__).parent
 LAYERS: tuple[tuple[str, ...], ...] = (
     # bottom: value types and rules every stage shares
     ("paintnet", "paintnet.errors", "paintnet.conventions", "paintnet.config_keys"),
-    ("paintnet.optional", "paintnet.program", "paintnet.runtime"),
+    # local processes or Ray for the generator and the plan catalogue (imports errors only)
+    ("paintnet.optional", "paintnet.program", "paintnet.runtime", "paintnet.parallel"),
     ("paintnet.geometry",),
     ("paintnet.io",),
     ("paintnet.viz",),  # pictures of programs and films; the simulator's report draws with it
