@@ -12,6 +12,7 @@ all-pairs computation (:mod:`paintnet.sim.naive`) up to float rounding.
 from __future__ import annotations
 
 import logging
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,13 +37,15 @@ class Film:
     emitted_um_mm2: float
 
 
-def simulate_film(surface: Surface, samples: GunSamples, params: SprayParams) -> Film:
-    """Film on ``surface`` from timed gun positions (see the module docstring)."""
-    nv = surface.num_vertices
-    film = np.zeros(nv)
-    emitted = float(samples.dt_s.sum()) * emitted_rate_um_mm2_s(params)
+def deposits(
+    surface: Surface, samples: GunSamples, params: SprayParams
+) -> Iterator[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """The film each gun position lays on each vertex: ``(position, vertex, µm)`` arrays per
+    batch of positions (indices into ``samples`` and the surface; pairs with paint only, occluded
+    pairs carry 0). :func:`simulate_film` sums them per vertex; the reports' film playback
+    (:mod:`paintnet.viz.view3d`) per stretch of the program."""
     if len(samples) == 0 or params.peak_rate_um_s == 0:
-        return Film(film, emitted)
+        return
     c, radius = cull_ball(params)
     nozzles = samples.nozzles(params.standoff_mm)
     directions = np.ascontiguousarray(samples.directions)
@@ -61,7 +64,14 @@ def simulate_film(surface: Surface, samples: GunSamples, params: SprayParams) ->
                 pairs.ray_origin, pairs.ray_direction, pairs.ray_length
             )
             rate[blocked] = 0.0
-        film += np.bincount(
-            pairs.vertex, weights=rate * samples.dt_s[sl][pairs.position], minlength=nv
-        )
+        yield pairs.position + lo, pairs.vertex, rate * samples.dt_s[sl][pairs.position]
+
+
+def simulate_film(surface: Surface, samples: GunSamples, params: SprayParams) -> Film:
+    """Film on ``surface`` from timed gun positions (see the module docstring)."""
+    nv = surface.num_vertices
+    film = np.zeros(nv)
+    emitted = float(samples.dt_s.sum()) * emitted_rate_um_mm2_s(params)
+    for _, vertex, um in deposits(surface, samples, params):
+        film += np.bincount(vertex, weights=um, minlength=nv)
     return Film(film, emitted)
