@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 
 HELP = (
-    "draw a trajectory on its part as PNG or offline HTML (optionally film thickness, before/after)"
+    "draw a trajectory on its part as PNG or an offline interactive 3-D page (film thickness, "
+    "before/after, the film laid along the program with --simulate)"
 )
 
 
@@ -17,6 +18,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--trajectory", required=True, help="trajectory.txt to draw")
     p.add_argument("--thickness", help="per-vertex film thickness .npy (paintnet simulate)")
     p.add_argument("--before", help="trajectory.txt to show beside it (e.g. the raw segments)")
+    p.add_argument(
+        "--simulate",
+        action="store_true",
+        help="HTML: simulate the film and lay it along the program as the time slider plays",
+    )
+    p.add_argument("--timing-from", help="sidecar JSON with the program's timing (with --simulate)")
     p.add_argument("--title", help="picture title")
     p.add_argument("--out", required=True, help="FILE.png or FILE.html")
 
@@ -33,6 +40,8 @@ def run(args: argparse.Namespace) -> int:
         args.before,
         title=args.title,
         mesh_options=mesh_options(args),
+        simulate=args.simulate,
+        timing_path=args.timing_from,
     )
     print(out)
     return 0

@@ -7,7 +7,8 @@ baseline's (``raster``) when it ran, the strokes, the added passes, seconds per 
 parameters and, under the top-level ``timing``, the program's :class:`~paintnet.program.Timing`
 (the sidecar contract), so ``paintnet simulate --trajectory DIR/trajectory.txt --timing-from
 DIR/plan.json`` replays it. ``style`` says how much of the plan is its sketch
-(:mod:`paintnet.plan.style`). ``report.html`` is one self-contained page (pictures inlined).
+(:mod:`paintnet.plan.style`). ``report.html`` is one self-contained page: the figures, the
+interactive 3-D view (:func:`plan_view`; three.js inlined) and the pictures (inlined PNGs).
 """
 
 from __future__ import annotations
@@ -171,7 +172,7 @@ def write_plan(
         and available("matplotlib", "report.html (plan.json has it all)")
     ):
         payload["files"]["report"] = "report.html"
-        write_html(out / "report.html", result, payload, mesh)
+        write_html(out / "report.html", result, payload, mesh, params)
     else:
         payload["files"]["report"] = None
     atomic_write_text(out / "plan.json", json.dumps(payload, indent=2) + "\n")
@@ -223,12 +224,52 @@ def _style_table(style: dict[str, Any] | None) -> str:
     )
 
 
-def write_html(path: Path, result: Any, payload: dict[str, Any], mesh: Any) -> None:
-    """``report.html``: figures table, strokes before/after, film maps (raster beside)."""
+def plan_view(
+    result: Any, payload: dict[str, Any], mesh: Any, params: Any = None
+) -> dict[str, Any]:
+    """The interactive view's data (:func:`paintnet.viz.view3d.build_view`): the plan laying
+    its film along the program, the sketch and the raster baseline as layers with their films,
+    the keep-out zones of ``inputs.keep_out``."""
+    from dataclasses import replace
+
+    from paintnet.program import Timing
+    from paintnet.sim import SprayParams
+    from paintnet.viz.view3d import Layer, build_view, keep_out_view
+
+    target = payload["params"]["target_film_um"]
+    params = replace(params or SprayParams(), target_film_um=target)
+    air = (payload.get("config") or {}).get("air_speed_mm_s") or result.timing.air_speed_mm_s
+    const = Timing.constant_speed(params.gun_speed_mm_s, air)
+    films = result.films
+    layers = [Layer("plan", result.program, result.timing, films.get("final"), play=True)]
+    if result.sketch.num_strokes:
+        layers.append(Layer("sketch", result.sketch, const, films.get("sketch"), visible=False))
+    if result.baseline is not None and result.baseline.num_poses:
+        layers.append(Layer("raster", result.baseline, const, films.get("raster"), visible=False))
+    ko = None
+    ko_path = (payload.get("inputs") or {}).get("keep_out")
+    if ko_path:
+        from paintnet.errors import InputError
+        from paintnet.plan.keepout import load_keepout
+
+        try:
+            ko = keep_out_view(load_keepout(ko_path, len(mesh.faces)), mesh)
+        except InputError as e:  # the zones were read at the start; say so and draw none
+            log.warning("report.html: keep-out zones not drawn (%s)", e)
+    title = f"paintnet plan — {payload.get('name')}"
+    return build_view(layers, surface=result.surface, params=params, title=title, keep_out=ko)
+
+
+def write_html(
+    path: Path, result: Any, payload: dict[str, Any], mesh: Any, params: Any = None
+) -> None:
+    """``report.html``: figures table, the interactive view (:func:`plan_view`), strokes
+    before/after, film maps (raster beside)."""
     import tempfile
 
     from paintnet.viz.film import FIGURE_FACES, render_film_png
     from paintnet.viz.png import DEFAULT_VIEWS, render_panels
+    from paintnet.viz.view3d import view_fragment
 
     given = (payload.get("inputs") or {}).get("sketch")
     cols = [
@@ -284,11 +325,12 @@ def write_html(path: Path, result: Any, payload: dict[str, Any], mesh: Any) -> N
     )
     counts = payload.get("counts") or {}
     style = _style_table(payload.get("style"))
+    view = view_fragment(plan_view(result, payload, mesh, params))
     page = f"""<!doctype html><html><head><meta charset="utf-8">
 <title>paintnet plan — {html.escape(str(payload.get("name")))}</title>
 <style>body{{font-family:sans-serif;max-width:1100px;margin:2em auto}}table{{border-collapse:collapse}}
 td,th{{border:1px solid #ccc;padding:4px 8px;text-align:right}}td:first-child{{text-align:left}}
-img{{max-width:100%}}</style></head><body>
+img{{max-width:100%}}</style></head><body data-status="loading">
 <h1>paintnet plan — {html.escape(str(payload.get("name")))}</h1>
 <p>Target film {target:g} µm. The plan keeps {counts.get("kept_from_sketch", 0)} strokes from the
 sketch and adds {counts.get("added_passes", 0)} passes; every stroke has its own speed.
@@ -297,6 +339,13 @@ gun can face at standoff.</p>
 <div style="display:flex;gap:2em;align-items:flex-start">
 <table><tr><th></th>{head}</tr>{body}</table>{style}</div>
 {ko_line}{secs_line}
+<h2>Interactive view</h2>
+<p>The part coloured by film (µm; the target marked on the scale) and the strokes in execution
+order: the time slider plays the gun along the plan and lays its film as it goes (the
+simulator's deposits, frame by frame; the last frame is the plan's film). The sketch and the
+raster baseline are layers with their own films.</p>
+{view}
+<h2>Pictures</h2>
 {imgs}
 <p>Replay: <code>paintnet simulate --mesh PART --trajectory trajectory.txt --timing-from plan.json
 --target-film-um {target:g} --out SIM</code></p>

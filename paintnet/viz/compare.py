@@ -1,7 +1,8 @@
 """Before/after pictures of concatenation (the paper's intra-stroke figure): segments vs strokes.
 
 ``before`` is usually the single-segment program predict writes (every segment its own colour),
-``after`` the joined strokes; both go side by side, as PNG rows or HTML panels sharing one camera.
+``after`` the joined strokes: as PNG rows side by side, or as two layers of one interactive view
+(:mod:`paintnet.viz.view3d`) to switch between.
 """
 
 from __future__ import annotations
@@ -11,9 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from paintnet.io.atomic import atomic_write_text
 from paintnet.program import Program
-from paintnet.viz.html import Scene, format_html
 
 
 def _captions(before: Program, after: Program, labels: Sequence[str]) -> tuple[str, str]:
@@ -53,8 +52,9 @@ def compare_html(
     labels: Sequence[str] = ("before", "after"),
     title: str = "paintnet: before / after concatenation",
 ) -> Path:
-    """Self-contained HTML with both programs side by side, orbiting together."""
+    """Self-contained interactive view with both programs as layers (``after`` shown first)."""
+    from paintnet.viz.view3d import Layer, write_view
+
     a, b = _captions(before, after, labels)
-    scenes = [Scene(a, before), Scene(b, after, thickness)]
-    atomic_write_text(path, format_html(scenes, vertices, faces, title))
-    return Path(path)
+    layers = [Layer(b, after, film_um=thickness), Layer(a, before, visible=False)]
+    return write_view(path, layers, vertices=vertices, faces=faces, title=title)

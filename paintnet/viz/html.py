@@ -1,43 +1,83 @@
-"""A self-contained interactive HTML viewer: part, strokes, spray arrows, film thickness.
+"""Display reduction of large meshes, and the ``paintnet view`` HTML page.
 
-One file, no network: the renderer (``assets/viewer.js``, canvas 2-D, painter's algorithm,
-orbit/pan/zoom) and the data (base64 float32 arrays in a JSON block) are inlined, so it opens
-offline from disk in any browser. Large meshes are reduced for display by vertex clustering
-(:func:`decimate_for_display`) so the page stays interactive. After drawing, the page sets
-``document.title`` and ``body[data-status]`` to ``ok:<triangles drawn>`` (``error:<message>`` on
-failure), which the headless-browser test reads.
+The interactive page itself is :mod:`paintnet.viz.view3d` (three.js, vendored and inlined: one
+file, no network). This module keeps what the viewer and the PNG pictures share: reducing a big
+mesh for display by vertex clustering (:func:`display_clusters`, :func:`decimate_for_display`),
+and :func:`write_html`, the one-program page of ``paintnet view``.
 """
 
 from __future__ import annotations
 
-import base64
-import html
-import json
 from collections.abc import Sequence
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
-from paintnet.conventions import STANDOFF_MM
-from paintnet.io.atomic import atomic_write_text
 from paintnet.program import Program
 
 DEFAULT_MAX_FACES = 40000
 
 
 @dataclass(frozen=True)
-class Scene:
-    """One panel: a program (mm) and optional per-vertex film thickness (µm)."""
+class Clusters:
+    """A display reduction: every source vertex's cluster, the reduced faces and positions."""
 
-    title: str
-    program: Program
-    thickness: np.ndarray | None = None
+    cluster: np.ndarray
+    """``(V,)`` index of the display vertex each source vertex merges into."""
+    faces: np.ndarray
+    """``(F', 3)`` faces over display vertices (degenerate and duplicate faces dropped)."""
+    vertices: np.ndarray
+    """``(V', 3)`` mean position of each cluster."""
+
+    @property
+    def num_vertices(self) -> int:
+        return len(self.vertices)
+
+    def mean(self, values: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
+        """Per display vertex: the (``weights``-weighted) mean of its source vertices' values."""
+        x = np.asarray(values, dtype=np.float64)
+        w = np.ones(len(self.cluster)) if weights is None else np.asarray(weights, np.float64)
+        n = self.num_vertices
+        den = np.bincount(self.cluster, w, minlength=n)
+        den = np.where(den > 0, den, 1.0).reshape((-1,) + (1,) * (x.ndim - 1))
+        out = np.zeros((n,) + x.shape[1:])
+        np.add.at(out, self.cluster, x * w.reshape((-1,) + (1,) * (x.ndim - 1)))
+        return out / den
+
+    def total(self, weights: np.ndarray) -> np.ndarray:
+        """Per display vertex: the sum of its source vertices' ``weights`` (e.g. areas)."""
+        return np.bincount(
+            self.cluster, np.asarray(weights, np.float64), minlength=self.num_vertices
+        )
 
 
-def _b64(a: np.ndarray, dtype: str) -> str:
-    return base64.b64encode(np.ascontiguousarray(a, dtype=dtype).tobytes()).decode("ascii")
+def display_clusters(
+    vertices: np.ndarray, faces: np.ndarray, max_faces: int = DEFAULT_MAX_FACES
+) -> Clusters:
+    """Vertex clustering to at most ~``max_faces`` faces (for display only).
+
+    Vertices are snapped to a grid (coarsened until few enough faces survive) and each cell's
+    vertices merge into their mean. Meshes already small keep every vertex and face.
+    """
+    v = np.asarray(vertices, dtype=float)
+    f = np.asarray(faces, dtype=np.int64)
+    if len(f) <= max_faces:
+        return Clusters(np.arange(len(v)), f, v)
+    extent = float(np.ptp(v, axis=0).max()) or 1.0
+    cell = extent / np.sqrt(max_faces / 2.0)
+    for _ in range(30):
+        key = np.floor((v - v.min(axis=0)) / cell).astype(np.int64)
+        _, cluster = np.unique(key, axis=0, return_inverse=True)
+        cluster = cluster.reshape(-1)
+        nf = cluster[f]
+        ok = (nf[:, 0] != nf[:, 1]) & (nf[:, 1] != nf[:, 2]) & (nf[:, 0] != nf[:, 2])
+        nf = np.unique(nf[ok], axis=0)
+        if len(nf) <= max_faces:
+            break
+        cell *= 1.25
+    c = Clusters(cluster, nf, np.zeros((int(cluster.max()) + 1, 3)))
+    return Clusters(cluster, nf, c.mean(v))
 
 
 def decimate_for_display(
@@ -46,83 +86,11 @@ def decimate_for_display(
     max_faces: int = DEFAULT_MAX_FACES,
     values: Sequence[np.ndarray | None] = (),
 ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray | None]]:
-    """Vertex-clustering reduction to at most ~``max_faces`` faces (for display only).
-
-    Vertices are snapped to a grid (coarsened until few enough faces survive), each cell's
-    vertices merge into their mean, and per-vertex ``values`` (e.g. thickness) are averaged the
-    same way. Degenerate and duplicate faces are dropped. Meshes already small are returned as is.
-    """
-    v = np.asarray(vertices, dtype=float)
-    f = np.asarray(faces, dtype=np.int64)
-    vals = [None if x is None else np.asarray(x, dtype=float) for x in values]
-    if len(f) <= max_faces:
-        return v, f, vals
-    extent = float(np.ptp(v, axis=0).max()) or 1.0
-    cell = extent / np.sqrt(max_faces / 2.0)
-    for _ in range(30):
-        key = np.floor((v - v.min(axis=0)) / cell).astype(np.int64)
-        _, cluster, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
-        cluster = cluster.reshape(-1)
-        nf = cluster[f]
-        ok = (nf[:, 0] != nf[:, 1]) & (nf[:, 1] != nf[:, 2]) & (nf[:, 0] != nf[:, 2])
-        nf = np.unique(nf[ok], axis=0)
-        if len(nf) <= max_faces:
-            break
-        cell *= 1.25
-    nv = len(counts)
-
-    def mean(x: np.ndarray) -> np.ndarray:
-        out = np.zeros((nv,) + x.shape[1:])
-        np.add.at(out, cluster, x)
-        return out / counts.reshape((-1,) + (1,) * (x.ndim - 1))
-
-    return mean(v), nf, [None if x is None else mean(x) for x in vals]
-
-
-def format_html(
-    scenes: Sequence[Scene],
-    vertices: np.ndarray | None = None,
-    faces: np.ndarray | None = None,
-    title: str = "paintnet",
-    max_faces: int = DEFAULT_MAX_FACES,
-    arrow_mm: float | None = None,
-) -> str:
-    """The page for one or more side-by-side ``scenes`` over a shared part mesh (optional)."""
-    mesh = None
-    thick = [s.thickness for s in scenes]
-    if vertices is not None and faces is not None and len(faces):
-        for t in thick:
-            if t is not None and len(t) != len(vertices):
-                raise ValueError(
-                    f"thickness has {len(t)} values, the mesh {len(vertices)} vertices"
-                )
-        v, f, thick = decimate_for_display(vertices, faces, max_faces, thick)
-        mesh = {"vertices": _b64(v, "<f4"), "faces": _b64(f, "<u4")}
-    elif any(t is not None for t in thick):
-        raise ValueError("film thickness needs the part's mesh")
-    payload = {
-        "title": title,
-        "mesh": mesh,
-        "arrow_mm": float(arrow_mm) if arrow_mm else float(STANDOFF_MM * 0.5),
-        "scenes": [
-            {
-                "title": s.title,
-                "strokes": [
-                    {"id": int(i), "poses": _b64(st, "<f4")}
-                    for i, st in zip(s.program.stroke_ids, s.program.strokes())
-                ],
-                "thickness": None if t is None else _b64(t, "<f4"),
-                "thickness_max": None if t is None else float(max(np.max(t), 1e-12)),
-                "thickness_unit": "µm",
-            }
-            for s, t in zip(scenes, thick)
-        ],
-    }
-    data = json.dumps(payload).replace("</", "<\\/")
-    js = resources.files("paintnet.viz").joinpath("assets/viewer.js").read_text(encoding="utf-8")
-    if "</script" in js.lower():
-        raise RuntimeError("viewer.js must not contain a closing script tag")
-    return _PAGE.format(title=html.escape(title), data=data, js=js)
+    """:func:`display_clusters` as arrays: positions, faces and per-vertex ``values`` (e.g.
+    thickness) averaged per cluster. Meshes already small are returned as is."""
+    c = display_clusters(vertices, faces, max_faces)
+    vals = [None if x is None else c.mean(np.asarray(x, dtype=float)) for x in values]
+    return c.vertices, c.faces, vals
 
 
 def write_html(
@@ -134,39 +102,12 @@ def write_html(
     title: str | None = None,
     max_faces: int = DEFAULT_MAX_FACES,
 ) -> Path:
-    """Write the viewer of one program (optionally on its part, coloured by film thickness)."""
+    """The interactive page of one program (optionally on its part, coloured by film thickness
+    per mesh vertex): :func:`paintnet.viz.view3d.write_view` with one layer."""
+    from paintnet.viz.view3d import Layer, write_view
+
     title = title or f"paintnet: {program.num_strokes} strokes, {program.num_poses} poses"
-    scene = Scene(title, program, thickness)
-    atomic_write_text(path, format_html([scene], vertices, faces, title, max_faces))
-    return Path(path)
-
-
-_PAGE = """<!doctype html>
-<html lang="en">
-<head>
-<meta charset="utf-8">
-<title>{title}</title>
-<style>
-  body {{ margin: 0; overflow: hidden; font: 13px system-ui, sans-serif; background: #fff; color: #222; }}
-  #bar {{ padding: 6px 10px; border-bottom: 1px solid #ddd; }}
-  #bar label {{ margin-left: 12px; }}
-  #panels {{ display: flex; gap: 8px; padding: 8px; }}
-  .caption {{ padding: 2px 0 4px; color: #444; }}
-  canvas {{ display: block; border: 1px solid #e2e2e6; cursor: grab; }}
-</style>
-</head>
-<body data-status="loading">
-<div id="bar"><b>{title}</b>
-  <label><input type="checkbox" id="show-part" checked> part</label>
-  <label><input type="checkbox" id="show-strokes" checked> strokes</label>
-  <label><input type="checkbox" id="show-arrows" checked> spray arrows</label>
-  <span style="margin-left:12px;color:#777">drag: orbit &middot; shift-drag: pan &middot;
-  wheel: zoom &middot; r: reset</span></div>
-<div id="panels"></div>
-<script type="application/json" id="paintnet-data">{data}</script>
-<script>
-{js}
-</script>
-</body>
-</html>
-"""
+    layer = Layer("program", program, film_um=thickness)
+    return write_view(
+        path, [layer], vertices=vertices, faces=faces, title=title, max_faces=max_faces
+    )

@@ -37,24 +37,35 @@ def render_view(
     before_path: str | Path | None = None,
     title: str | None = None,
     mesh_options: dict | None = None,
+    simulate: bool = False,
+    timing_path: str | Path | None = None,
 ) -> Path:
     """Write a PNG or HTML (by ``out``'s suffix) of a trajectory on its part.
 
     With ``before_path`` (e.g. the single-segment prediction) the picture puts it beside the
     trajectory, before/after concatenation. ``mesh_options``: keyword arguments of
-    :func:`paintnet.io.mesh.load_mesh` (``units``, ``strict``).
+    :func:`paintnet.io.mesh.load_mesh` (``units``, ``strict``). ``simulate`` (HTML, with a
+    mesh): the page lays the simulator's film along the program as its time slider plays
+    (timing from the sidecar ``timing_path``, else constant speed); the part is then drawn at
+    the simulator's evaluation resolution.
     """
     out = Path(out)
     if out.suffix.lower() not in SUFFIXES:
         raise InputError(f"output must end in {' or '.join(SUFFIXES)}", out)
-    inputs = [p for p in (trajectory_path, mesh_path, thickness_path, before_path) if p]
+    inputs = [
+        p for p in (trajectory_path, mesh_path, thickness_path, before_path, timing_path) if p
+    ]
+    if simulate and (mesh_path is None or out.suffix.lower() != ".html"):
+        raise InputError("--simulate needs --mesh and an .html output", out)
+    if simulate and thickness_path is not None:
+        raise InputError("give --simulate or --thickness, not both", thickness_path)
     ensure_outside(out, inputs)
     if out.suffix.lower() == ".png":
         from paintnet.optional import require
 
         require("matplotlib", "a PNG picture (--out FILE.html needs nothing extra)")
     program = read_trajectory(trajectory_path)
-    vertices = faces = thickness = None
+    vertices = faces = thickness = mesh = None
     if mesh_path is not None:
         from paintnet.io.mesh import load_mesh
 
@@ -65,6 +76,8 @@ def render_view(
             raise InputError("--thickness needs --mesh", thickness_path)
         thickness = load_thickness(thickness_path, len(vertices))
     html = out.suffix.lower() == ".html"
+    if simulate:
+        return _simulated_view(out, program, mesh, before_path, timing_path, title)
     if before_path is not None:
         from paintnet.viz.compare import compare_html, compare_png
 
@@ -87,3 +100,26 @@ def render_view(
     from paintnet.viz.png import render_png
 
     return render_png(out, program, vertices, faces, thickness, title=title)
+
+
+def _simulated_view(
+    out: Path,
+    program,
+    mesh,
+    before_path: str | Path | None,
+    timing_path: str | Path | None,
+    title: str | None,
+) -> Path:
+    """The HTML view with the film laid along the program by the simulator."""
+    from paintnet.program import read_timing
+    from paintnet.sim import SprayParams, prepare_surface
+    from paintnet.viz.view3d import Layer, write_view
+
+    params = SprayParams()
+    timing = read_timing(timing_path) if timing_path is not None else None
+    surface = prepare_surface(mesh, params)
+    layers = [Layer("program", program, timing, play=True)]
+    if before_path is not None:
+        layers.append(Layer("before", read_trajectory(before_path), visible=False))
+    title = title or f"paintnet: {program.num_strokes} strokes, {program.num_poses} poses"
+    return write_view(out, layers, surface=surface, params=params, title=title)

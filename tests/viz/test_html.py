@@ -1,24 +1,16 @@
-"""The offline HTML viewer: self-contained page, display decimation, and a real headless browser."""
+"""Display decimation and the ``paintnet view`` / before-after HTML pages (the 3-D viewer)."""
 
 from __future__ import annotations
 
+import json
 import re
-import shutil
-import subprocess
 
 import numpy as np
-import pytest
 import trimesh
 
 from paintnet.program import Program
 from paintnet.viz.compare import compare_html
-from paintnet.viz.html import Scene, decimate_for_display, format_html, write_html
-
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-needs_chromium = pytest.mark.skipif(
-    CHROMIUM is None,
-    reason="chromium not installed (scripts/setup.sh --dev runs apt-get install -y chromium)",
-)
+from paintnet.viz.html import decimate_for_display, display_clusters, write_html
 
 
 def _program() -> Program:
@@ -28,20 +20,6 @@ def _program() -> Program:
         for y in (-200.0, 0.0, 200.0)
     ]
     return Program.from_strokes(strokes + [np.array([[500.0, 0, 0, -1, 0, 0]])])
-
-
-def _mesh() -> trimesh.Trimesh:
-    return trimesh.creation.box(extents=(1000, 600, 600))
-
-
-def test_page_is_self_contained():
-    m = _mesh()
-    page = format_html([Scene("s", _program(), np.ones(len(m.vertices)))], m.vertices, m.faces)
-    assert "<script src" not in page and "http://" not in page and "https://" not in page
-    assert "<link" not in page and "@import" not in page
-    assert page.count("</script>") == 2  # the data block and the inline viewer
-    with pytest.raises(ValueError, match="thickness"):
-        format_html([Scene("s", _program(), np.ones(3))], m.vertices, m.faces)
 
 
 def test_decimation_reduces_faces_and_keeps_the_shape():
@@ -56,81 +34,31 @@ def test_decimation_reduces_faces_and_keeps_the_shape():
     assert same[1].shape == m.faces.shape
 
 
-def _run_chromium(tmp_path, page, extra: tuple[str, ...] = ()) -> tuple[str, str]:
-    cmd = [
-        CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-        "--disable-component-update", "--disable-sync", "--no-first-run",
-        f"--user-data-dir={tmp_path / 'profile'}", "--enable-logging=stderr", "--v=0",
-        "--window-size=800,600", *extra, "--dump-dom", page.resolve().as_uri(),
-    ]  # fmt: skip
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
-    status = re.search(r'data-status="([^"]*)"', res.stdout)
-    console = [ln for ln in res.stderr.splitlines() if "CONSOLE" in ln]
-    return (status.group(1) if status else ""), "\n".join(console)
+def test_cluster_means_are_area_weighted():
+    m = trimesh.creation.icosphere(subdivisions=4, radius=500.0)
+    c = display_clusters(m.vertices, m.faces, 1000)
+    w = np.random.default_rng(0).uniform(0.5, 2.0, len(m.vertices))
+    x = np.random.default_rng(1).uniform(0, 10, len(m.vertices))
+    k = int(c.cluster[0])
+    members = c.cluster == k
+    assert np.isclose(c.mean(x, w)[k], (w[members] * x[members]).sum() / w[members].sum())
+    assert np.isclose((c.mean(x, w) * c.total(w)).sum(), (x * w).sum())  # area-weighted total kept
 
 
-@needs_chromium
-def test_viewer_draws_the_part_in_a_headless_browser(tmp_path):
-    m = _mesh()
-    page = write_html(
-        tmp_path / "view.html", _program(), m.vertices, m.faces, np.abs(m.vertices[:, 0])
-    )
-    status, console = _run_chromium(tmp_path, page)
-    assert console == ""  # the page logs nothing unless something went wrong
-    assert status == f"ok:{len(m.faces)}"
+def _data(page: str) -> dict:
+    m = re.search(r'id="paintnet-view-data">(.*?)</script>', page, re.S)
+    assert m is not None
+    return json.loads(m.group(1))
 
 
-@needs_chromium
-def test_compare_page_draws_both_panels(tmp_path):
-    m = _mesh()
-    prog = _program()
-    segs = Program.from_strokes([s[i : i + 4] for s in prog.strokes()[:3] for i in range(0, 27, 3)])
-    page = compare_html(tmp_path / "cmp.html", segs, prog, m.vertices, m.faces)
-    status, console = _run_chromium(tmp_path, page)
-    assert console == ""
-    assert status == f"ok:{2 * len(m.faces)}"
-
-
-@needs_chromium
-def test_browser_check_catches_a_broken_page(tmp_path):
-    """The check is not vacuous: a page whose data is corrupt reports an error."""
-    m = _mesh()
-    page = tmp_path / "broken.html"
-    text = format_html([Scene("s", _program())], m.vertices, m.faces)
-    page.write_text(text.replace('"faces": "', '"faces": "!!', 1))
-    status, console = _run_chromium(tmp_path, page)
-    assert status.startswith("error:") and "Uncaught" in console
-
-
-_INTERACT = """<script>
-setTimeout(function () {
-  var cv = document.querySelector("canvas");
-  cv.dispatchEvent(new MouseEvent("mousedown", {clientX: 100, clientY: 100, bubbles: true}));
-  window.dispatchEvent(new MouseEvent("mousemove", {clientX: 180, clientY: 140}));
-  window.dispatchEvent(new MouseEvent("mouseup", {}));
-  cv.dispatchEvent(new MouseEvent("mousedown", {clientX: 100, clientY: 100, shiftKey: true}));
-  window.dispatchEvent(new MouseEvent("mousemove", {clientX: 120, clientY: 90}));
-  window.dispatchEvent(new MouseEvent("mouseup", {}));
-  cv.dispatchEvent(new WheelEvent("wheel", {deltaY: -200, bubbles: true, cancelable: true}));
-  var box = document.getElementById("show-arrows");
-  box.checked = false;
-  box.dispatchEvent(new Event("change"));
-  window.dispatchEvent(new KeyboardEvent("keydown", {key: "r"}));
-  setTimeout(function () {
-    if (document.title.indexOf("error") < 0) document.title = "interacted:" + document.title;
-    document.body.setAttribute("data-status", document.title);
-  }, 300);
-}, 50);
-</script>
-</body>"""
-
-
-@needs_chromium
-def test_orbit_pan_zoom_toggle_and_reset_run_without_errors(tmp_path):
-    m = _mesh()
-    page = tmp_path / "interact.html"
-    text = format_html([Scene("a", _program()), Scene("b", _program())], m.vertices, m.faces)
-    page.write_text(text.replace("</body>", _INTERACT))
-    status, console = _run_chromium(tmp_path, page, ("--virtual-time-budget=5000",))
-    assert console == ""
-    assert status == f"interacted:ok:{2 * len(m.faces)}"
+def test_write_html_and_compare_pages_are_layers_of_the_3d_view(tmp_path):
+    m = trimesh.creation.box(extents=(1000, 600, 600))
+    film = np.abs(m.vertices[:, 0])
+    page = write_html(tmp_path / "v.html", _program(), m.vertices, m.faces, film).read_text()
+    (layer,) = _data(page)["layers"]
+    assert layer["film"]["frames"] == 1 and not layer["film"]["played"]
+    assert abs(layer["film"]["max_um"] - film.max()) < 1e-3 * film.max()
+    segs = Program.from_strokes([s[i : i + 4] for s in _program().strokes()[:3] for i in (0, 9)])
+    cmp = compare_html(tmp_path / "c.html", segs, _program(), m.vertices, m.faces)
+    names = [L["name"] for L in _data(cmp.read_text())["layers"]]
+    assert names == ["after: 4 strokes", "before: 6 strokes"]
