@@ -2,8 +2,9 @@
 
 Grey is unpainted; green (thin) → yellow (thick) up to the 99th percentile of the painted film,
 so one hot spot does not wash the picture out. :func:`render_film_png` draws the part from four
-views coloured by face film (matplotlib's Agg backend, imported lazily: the ``viz`` extra);
-``max_faces`` keeps a seeded subset of faces on big meshes, since matplotlib is slow.
+views as a shaded mesh coloured by face film (matplotlib's Agg backend, imported lazily: the
+``viz`` extra); ``max_faces`` reduces big meshes by vertex clustering (each display vertex the
+area-weighted mean film of its cluster), since matplotlib is slow: the surface stays whole.
 """
 
 from __future__ import annotations
@@ -36,14 +37,6 @@ def film_colors(film_um: np.ndarray, vmax_um: float) -> np.ndarray:
     return np.where((np.asarray(film_um) > 1e-8)[:, None], rgb, GREY)
 
 
-def subsample_faces(faces: np.ndarray, max_faces: int, seed: int = 0) -> np.ndarray:
-    """At most ``max_faces`` of ``faces``, a seeded subset in their original order."""
-    if len(faces) <= max_faces:
-        return faces
-    keep = np.random.default_rng(seed).choice(len(faces), max_faces, replace=False)
-    return faces[np.sort(keep)]
-
-
 def render_film_png(
     path: Path,
     vertices: np.ndarray,
@@ -52,21 +45,26 @@ def render_film_png(
     title: str,
     max_faces: int | None = None,
 ) -> None:
-    """Four views of the part coloured by face film (mean of its vertices' film)."""
+    """Four views of the part, shaded, coloured by face film (mean of its vertices' film)."""
+    from paintnet.sim.surface import vertex_areas_mm2
+    from paintnet.viz.html import display_clusters
     from paintnet.viz.png import pyplot
 
     plt = pyplot()
     from matplotlib.colors import LinearSegmentedColormap, Normalize
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    if max_faces is not None:
-        faces = subsample_faces(faces, max_faces)
     vmax = film_scale_um(film_um)
+    if max_faces is not None and len(faces) > max_faces:
+        c = display_clusters(vertices, faces, max_faces)
+        film_um = c.mean(film_um, vertex_areas_mm2(vertices, faces))
+        vertices, faces = c.vertices, c.faces
     colors = film_colors(film_um[faces].mean(axis=1), vmax)
     tris = vertices[faces]
     lo, hi = vertices.min(axis=0), vertices.max(axis=0)
     fig = plt.figure(figsize=(12, 9), dpi=90)
     normals = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
+    unit = normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
     closed = _is_closed(faces)
     for k, (elev, azim) in enumerate(VIEWS):
         ax = fig.add_subplot(2, 2, k + 1, projection="3d")
@@ -74,10 +72,12 @@ def render_film_png(
         e, a = np.radians(elev), np.radians(azim)
         eye = np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
         keep = normals @ eye > 0 if closed else np.ones(len(tris), dtype=bool)
+        # Lambert shading with the light at the viewer: faces turned away darken
+        shaded = colors * (0.45 + 0.55 * np.abs(unit @ eye))[:, None]
         ax.add_collection3d(
             # edges in the face colour hide the anti-aliasing seams between small triangles
             Poly3DCollection(
-                tris[keep], facecolors=colors[keep], edgecolors=colors[keep], linewidths=0.3
+                tris[keep], facecolors=shaded[keep], edgecolors=shaded[keep], linewidths=0.3
             )
         )
         ax.set_xlim(lo[0], hi[0])

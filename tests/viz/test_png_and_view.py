@@ -63,3 +63,40 @@ def test_view_cli_png_html_and_before_after(tmp_path, capsys):
     np.save(inp / "bad.npy", np.ones(3))
     assert main([*base, "--thickness", str(inp / "bad.npy"), "--out", str(out / "b.html")]) == 2
     assert "bad.npy" in capsys.readouterr().err
+
+
+def test_film_picture_is_a_whole_shaded_mesh_when_reduced(tmp_path):
+    """A reduced film picture keeps the surface whole (no holes of dropped faces)."""
+    from PIL import Image
+
+    from paintnet.viz.film import render_film_png
+
+    m = trimesh.creation.icosphere(subdivisions=5, radius=500.0)
+    film = np.clip(m.vertices[:, 2] / 25 + 10, 0, None)
+    render_film_png(tmp_path / "f.png", m.vertices, m.faces, film, "t", max_faces=2000)
+    img = np.asarray(Image.open(tmp_path / "f.png").convert("RGB")).astype(int)
+    h, w = img.shape[:2]
+    cy, cx = int(0.71 * h), int(0.278 * w)  # the top view's disc
+    patch = img[cy - 40 : cy + 40, cx - 40 : cx + 40]
+    assert (patch.sum(axis=2) < 740).all()  # painted film everywhere, no white background
+    shade = patch.mean(axis=2)
+    assert shade.max() - shade.min() > 20  # shaded, not one flat colour
+
+
+def test_view_cli_simulate_lays_the_film(tmp_path):
+    import json
+    import re
+
+    inp = tmp_path / "in"
+    inp.mkdir()
+    m = trimesh.creation.box(extents=(800, 800, 600))
+    m.export(inp / "part.obj")
+    write_trajectory(inp / "trajectory.txt", _program())
+    out = tmp_path / "v.html"
+    argv = ["view", "--mesh", str(inp / "part.obj"), "--trajectory", str(inp / "trajectory.txt")]
+    assert main([*argv, "--simulate", "--out", str(out)]) == 0
+    block = re.search(r'id="paintnet-view-data">(.*?)</script>', out.read_text(), re.S)
+    assert block is not None
+    film = json.loads(block.group(1))["layers"][0]["film"]
+    assert film["played"] and film["frames"] >= 3 and film["max_um"] > 0
+    assert main([*argv, "--simulate", "--out", str(tmp_path / "v.png")]) == 2

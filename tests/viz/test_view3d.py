@@ -260,3 +260,54 @@ def test_screenshot_matches_the_reference_picture(tmp_path, box):
     bare = write_view(tmp_path / "bare.html", [Layer("plan", prog)], surface=surface, params=params)
     other = _screenshot(tmp_path, bare)
     assert np.abs(_blocks(other) - _blocks(ref)).mean(axis=(0, 1)).max() > 6.0
+
+
+@pytest.fixture(scope="module")
+def plan_report(tmp_path_factory):
+    """``write_plan`` of a small plan (the given sketch kept, no completion) with a keep-out box."""
+    from paintnet.plan.keepout import load_keepout
+    from paintnet.plan.pipeline import PlanConfig, plan_part
+    from paintnet.plan.report import write_plan
+
+    pytest.importorskip("matplotlib")
+    root = tmp_path_factory.mktemp("plan")
+    mesh = trimesh.creation.box(extents=(600, 400, 300))
+    x = np.linspace(-280, 280, 15)
+    sketch = Program.from_strokes(
+        [
+            np.column_stack([x, np.full(15, y), np.full(15, 150.0), np.tile([0, 0, -1.0], (15, 1))])
+            for y in (-120.0, 0.0, 120.0)
+        ]
+    )
+    zones = root / "keepout.json"
+    zones.write_text(json.dumps({"boxes": [{"min": [250, -200, 100], "max": [300, 200, 150]}]}))
+    keepout = load_keepout(zones, len(mesh.faces))
+    cfg, params = PlanConfig(baseline=False, do_complete=False), SprayParams()
+    res = plan_part(mesh, sketch=sketch, cfg=cfg, params=params, keepout=keepout,
+                    progress=lambda m: None)  # fmt: skip
+    out = root / "out"
+    write_plan(out, res, cfg, params, {"mesh": "part", "keep_out": str(zones)}, mesh=mesh)
+    return out, res
+
+
+@needs_chromium
+def test_plan_report_plays_to_the_end_with_the_plans_film(tmp_path, plan_report):
+    """The issue's check: report.html of a plan opens with status ok, plays to the end, and its
+    final film equals plan.json's (mean over the part) and the simulator's (per vertex) within
+    1 %."""
+    out, res = plan_report
+    page = out / "report.html"
+    data = json.loads(_data_block(page.read_text()))
+    assert [L["name"] for L in data["layers"]] == ["plan", "sketch"]
+    assert data["keep_out"]["boxes"] == [[[250, -200, 100], [300, 200, 150]]]
+    attrs, console, dom = _run_chromium(tmp_path, page, "#play=all&dump=film")
+    assert console == ""
+    assert attrs["status"] == "ok" and attrs["layer"] == "plan"
+    assert attrs["frame"] == attrs["frames"] == str(data["layers"][0]["film"]["frames"])
+    plan = json.loads((out / "plan.json").read_text())
+    mean = plan["final"]["mean_film_all_um"]
+    assert abs(float(attrs["film-mean"]) - mean) <= 0.01 * mean
+    film = res.films["final"]
+    shown = _dumped_film(dom)
+    assert not data["mesh"]["reduced"] and shown.shape == film.shape
+    assert np.abs(shown - film).max() <= 0.01 * film.max()

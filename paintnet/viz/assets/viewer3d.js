@@ -346,7 +346,7 @@
     gun.visible = true;
     return i + a;
   }
-  function refresh() {
+  function refresh(quiet) { // quiet: update the state without drawing (#play=all's frames)
     var at = place();
     layers.forEach(function (L, li) {
       L.group.visible = !!L.spec.visible;
@@ -375,7 +375,7 @@
     status["film-mean"] = mean.toPrecision(7);
     status.faces = nf;
     status.layer = active >= 0 ? layers[active].spec.name : "";
-    render();
+    if (!quiet) render();
   }
   function render() { renderer.render(scene, camera); }
   function resize() {
@@ -420,7 +420,8 @@
   resize();
   resetCamera();
   if (opts.play === "all") {
-    // every frame of the played film in turn (or the poses when nothing is laid), then "ok"
+    // every frame of the played film in turn (each decoded and coloured; the last one drawn:
+    // software WebGL takes ~0.2 s a picture), then "ok"
     var fl = active >= 0 ? layers[active].film : null;
     var stops = fl && fl.played ? fl.time.slice() : [];
     if (!stops.length) stops = [cycle()];
@@ -432,7 +433,7 @@
     publish();
     var next = function () {
       t = stops[s++];
-      refresh();
+      refresh(s < stops.length);
       if (s < stops.length) { window.setTimeout(next, 0); return; }
       dump();
       status.status = "ok";
