@@ -500,6 +500,15 @@ def stage_report(
             f"Exported programs of {parts[0].name} (every format) are in {out / 'export'}.",
         ],
     )
+    from paintnet.demo.report import part_view
+    from paintnet.io.layout import list_samples
+
+    sp = next(s for s in list_samples(data, cfg.category, "test") if s.name == parts[0].name)
+    rep.view = part_view(out / "parts" / sp.name, sp.mesh, sp.trajectory, trained.data.dt_s)
+    rep.view_caption = (
+        f"{sp.name}: the joined prediction lays its film along the program as the time slider "
+        "plays (the simulator's deposits); the raster baseline and the expert are layers."
+    )
     return write_demo_report(rep, out)
 
 

@@ -1,7 +1,9 @@
-"""The demo's report: a Markdown file and a self-contained HTML page (images inlined as base64).
+"""The demo's report: a Markdown file and a self-contained HTML page (images inlined as base64,
+and the interactive 3-D view of one held-out part).
 
-Pure formatting: it receives the numbers and the image paths and writes text; nothing here
-computes a metric.
+Formatting: it receives the numbers and the image paths and writes text; nothing here
+computes a metric. :func:`part_view` builds the view's data (:mod:`paintnet.viz.view3d`) from
+the files the demo's stages wrote for a part.
 """
 
 from __future__ import annotations
@@ -49,6 +51,9 @@ class Report:
     """(caption, PNG path) pairs."""
     commands: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    view: dict | None = None
+    """The interactive view's data (:func:`part_view`), drawn in report.html after the table."""
+    view_caption: str = ""
 
 
 _COLUMNS = (
@@ -113,7 +118,8 @@ def to_html(rep: Report) -> str:
         "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em}"
         "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:4px 8px;text-align:right}"
         "td:first-child,th:first-child{text-align:left}img{max-width:100%;border:1px solid #eee}"
-        "pre{background:#f5f5f5;padding:1em;overflow:auto}</style></head><body>",
+        "pre{background:#f5f5f5;padding:1em;overflow:auto}</style></head>"
+        "<body data-status='loading'>",
         f"<h1>{esc(rep.title)}</h1><ul>",
         *[f"<li>{esc(s)}</li>" for s in rep.summary],
         "</ul><table><tr>",
@@ -124,6 +130,11 @@ def to_html(rep: Report) -> str:
         cells = [esc(c.replace("**", "")) for c in row]
         parts.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
     parts.append("</table>")
+    if rep.view is not None:
+        from paintnet.viz.view3d import view_fragment
+
+        parts.append(f"<h2>Interactive view</h2><p>{esc(rep.view_caption)}</p>")
+        parts.append(view_fragment(rep.view))
     for caption, path in rep.images:
         data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
         parts.append(
@@ -145,3 +156,47 @@ def write_demo_report(rep: Report, out_dir: Path) -> tuple[Path, Path]:
     atomic_write_text(md, to_markdown(rep, out_dir))
     atomic_write_text(page, to_html(rep))
     return md, page
+
+
+def part_view(part_dir: Path, mesh_path: Path, expert_path: Path, expert_dt_s: float) -> dict:
+    """The view of one held-out part: the joined prediction laying its film along the program
+    (its ``prediction.json`` timing), the raster baseline and the expert as layers with the
+    films the demo simulated (``film_<kind>_um.npy``). The expert runs at its recording
+    interval when the prediction is timed per pose, else at the constant gun speed, as the
+    demo scored it."""
+    import numpy as np
+
+    from paintnet.io.mesh import load_mesh
+    from paintnet.io.trajectory import read_trajectory
+    from paintnet.program import Timing, read_timing
+    from paintnet.sim import SprayParams, prepare_surface
+    from paintnet.viz.view3d import Layer, build_view
+
+    params = SprayParams()
+    surface = prepare_surface(load_mesh(mesh_path), params)
+    timing = read_timing(part_dir / "predicted" / "prediction.json")
+    const = Timing.constant_speed(params.gun_speed_mm_s)
+    expert_timing = Timing.per_pose(expert_dt_s) if timing.rule == "per-pose" else const
+
+    def film(kind: str) -> np.ndarray | None:
+        f = part_dir / f"film_{kind}_um.npy"
+        return np.load(f) if f.is_file() else None
+
+    layers = [
+        Layer(
+            "joined prediction",
+            read_trajectory(part_dir / "predicted" / "trajectory_joined.txt"),
+            timing,
+            film("joined"),
+            play=True,
+        ),
+        Layer(
+            "raster",
+            read_trajectory(part_dir / "raster" / "trajectory.txt"),
+            const,
+            film("raster"),
+            visible=False,
+        ),
+        Layer("expert", read_trajectory(expert_path), expert_timing, film("expert"), visible=False),
+    ]
+    return build_view(layers, surface=surface, params=params, title=part_dir.name)
