@@ -20,11 +20,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         positive_int,
     )
     from paintnet.cli.options import positive_float as pos
+    from paintnet.plan.cell import CELLS, CellConfig
     from paintnet.plan.clearance import ClearanceConfig
     from paintnet.plan.complete import CompleteConfig
     from paintnet.plan.refine import RefineConfig
 
-    c, r, k = CompleteConfig(), RefineConfig(), ClearanceConfig()
+    c, r, k, cc = CompleteConfig(), RefineConfig(), ClearanceConfig(), CellConfig()
     p.add_argument("--checkpoint", help="trained run folder or checkpoint file (the sketch)")
     p.add_argument(
         "--sketch",
@@ -118,10 +119,32 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-baseline", action="store_true", help="skip the raster baseline")
     p.add_argument("--no-report", action="store_true", help="skip report.html (pictures)")
     p.add_argument(
-        "--reach",
-        action="store_true",
-        help="check the final program on the default robot (paintnet.robot: reach, joint limits, "
-        "collisions; slow); the result goes to plan.json 'reach'",
+        "--cell",
+        choices=CELLS,
+        default="none",
+        help="check the program on a robot cell and re-plan around the poses that fail "
+        "(reach, joint limits, collisions; the robot extra; minutes): 'robot' one robot on an "
+        "automatically placed base, 'hanger' one robot and the part on a rotary hanger, 'auto' "
+        "the hanger for a part sprayed all round, else one robot (default none); plan.json "
+        "'reach' is the check of the written program, as paintnet reach gives it",
+    )
+    p.add_argument(
+        "--robot",
+        default=cc.robot,
+        help="with --cell: built-in robot (irb6640, kr16), a DH table .json or a .urdf",
+    )
+    p.add_argument(
+        "--stations",
+        type=non_negative_int,
+        default=cc.stations,
+        help="with --cell: hanger angles or robot placements (default 0: 4 with the hanger, 1 "
+        "with one robot)",
+    )
+    p.add_argument(
+        "--cell-rounds",
+        type=non_negative_int,
+        default=cc.rounds,
+        help="with --cell: re-plans while poses fail (0: check only)",
     )
     p.add_argument("--device", default="cpu", help="device for the model (cpu, cuda, auto)")
     p.add_argument("--no-progress", action="store_true", help="no per-stage progress lines")
@@ -167,6 +190,7 @@ def _plan_one(
     from paintnet.io.atomic import ensure_outside
     from paintnet.io.mesh import load_mesh
     from paintnet.io.trajectory import read_trajectory
+    from paintnet.plan.cell import CellConfig
     from paintnet.plan.clearance import ClearanceConfig
     from paintnet.plan.complete import CompleteConfig
     from paintnet.plan.keepout import load_keepout
@@ -197,7 +221,9 @@ def _plan_one(
         ),
         use_sketch=not args.no_sketch,
         baseline=not args.no_baseline,
-        reach=args.reach,
+        cell=CellConfig(
+            cell=args.cell, robot=args.robot, stations=args.stations, rounds=args.cell_rounds
+        ),
     )
     t0 = time.perf_counter()
 

@@ -18,6 +18,12 @@ A pose that fails is given other directions within the tilt cone, in order (the 
 passes is kept; none: the pose is dropped): the callers' own fallbacks (the inward normal, the
 patch normal), then the direction tilted by half and then all of the maximum tilt *towards* the
 near surface, which swings the nozzle away from it (into an inside corner: the gun leans out).
+
+The nozzle is not the whole tool: with ``tool_line`` (default) the straight gun, the robot's last
+link and its forearm held in line behind it (:class:`paintnet.robot.tool.ToolClearance`, the
+generator's own test) must clear the part too, and a pose no direction above clears leans out
+by the least tilt that does, up to ``lean_max_deg`` (:meth:`PoseCheck.lean_out`): out of a shelf
+cell through its open front, over the rim of a bin.
 """
 
 from __future__ import annotations
@@ -26,12 +32,18 @@ import copy
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
 from paintnet.config_keys import JsonConfig, setting
 from paintnet.geometry.distance import SurfaceDistance
 from paintnet.geometry.poses import unit_rows
+
+TOOL_MARGIN_MM = 1.0
+"""The tool line's margin, as the generator's (:data:`paintnet.robot.aim.CLEAR_MARGIN_MM`)."""
+LEAN_STEP_DEG = 5.0
+LEAN_AZIMUTHS = 8
 
 
 @dataclass(frozen=True)
@@ -60,6 +72,20 @@ class ClearanceConfig(JsonConfig):
     ``nozzle_clearance_mm`` (a bound on the deposition gain near the nozzle) is for the passes
     the plan adds. At 60 mm 7 % of a held-out shelf expert's poses (seed 9091) failed and its
     strokes were cut into pieces; at 40 mm all pass (docs/PLANNING.md)."""
+    tool_line: bool = setting(
+        True,
+        "keep the straight gun, the robot's last link and its forearm in line behind the "
+        "nozzle clear of the part (robot/tool.py), leaning out up to lean_max_deg where needed",
+    )
+    """The robot check found a third of a shelf plan's poses with the gun or the arm in the
+    part when only the nozzle was kept clear (issue #23); the generator's experts keep this
+    line clear, and so does every pose the plan writes."""
+    lean_max_deg: float = setting(
+        70.0,
+        "largest tilt from the inward normal a pose leans out by to clear the tool line",
+        low=0,
+        high=85,
+    )
 
 
 class PoseCheck:
@@ -86,12 +112,67 @@ class PoseCheck:
         self.standoff_mm = float(standoff_mm)
         self.dist = SurfaceDistance(surface.vertices, surface.faces)
         self.watertight = bool(getattr(mesh, "is_watertight", False))
+        self._tool: list[Any] = [None]  # shared with for_sketch()'s copy
+        self._blocked_box: list[Any] = [None]  # (tree, dirs, radius, cos); shared like _tool
+        self.tool_certain = False
+        """Tool line refused only where it certainly hits (a surface point inside a sphere):
+        the sketch's own poses, which the fast test's slack would cut where a gun fits."""
+
+    @property
+    def tool(self):
+        """The part's :class:`~paintnet.robot.tool.ToolClearance` (built when first asked)."""
+        if self._tool[0] is None:
+            from paintnet.robot.tool import ToolClearance
+
+            self._tool[0] = ToolClearance(self.mesh)
+        return self._tool[0]
 
     def for_sketch(self) -> PoseCheck:
         """The same check with the sketch's nozzle clearance (shares the distance structure)."""
         other = copy.copy(self)
         other.cfg = replace(self.cfg, nozzle_clearance_mm=self.cfg.sketch_nozzle_clearance_mm)
+        other.tool_certain = True
         return other
+
+    def block(
+        self, points: np.ndarray, dirs: np.ndarray, radius_mm: float, angle_deg: float
+    ) -> None:
+        """Refuse from now on every pose within ``radius_mm`` of one of ``points`` whose spray
+        direction is within ``angle_deg`` of that pose's (``dirs``): poses the robot cell could
+        not run (:mod:`paintnet.plan.cell`), added to those blocked before. Shared with
+        :meth:`for_sketch`'s copy."""
+        from scipy.spatial import cKDTree
+
+        points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        dirs = unit_rows(np.asarray(dirs, dtype=np.float64).reshape(-1, 3))
+        if self._blocked_box[0] is not None:
+            old = self._blocked_box[0]
+            points = np.concatenate([old[0].data, points])
+            dirs = np.concatenate([old[1], dirs])
+        if len(points):
+            self._blocked_box[0] = (
+                cKDTree(points),
+                dirs,
+                radius_mm,
+                math.cos(math.radians(angle_deg)),
+            )
+
+    @property
+    def num_blocked(self) -> int:
+        b = self._blocked_box[0]
+        return 0 if b is None else len(b[1])
+
+    def blocked(self, points: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+        """``(n,)`` bool: near a blocked pose and aimed alike (:meth:`block`)."""
+        b = self._blocked_box[0]
+        out = np.zeros(len(points), dtype=bool)
+        if b is None or not len(points):
+            return out
+        tree, bdirs, radius, cos = b
+        for i, nb in enumerate(tree.query_ball_point(points, radius)):
+            if nb:
+                out[i] = bool((bdirs[nb] @ dirs[i] >= cos).any())
+        return out
 
     def segment_clear(self, points: np.ndarray, dirs: np.ndarray) -> np.ndarray:
         """``(n,)`` bool: the segment from 1 mm off each deposit point back to its nozzle is clear."""
@@ -106,6 +187,9 @@ class PoseCheck:
         points = np.asarray(points, dtype=np.float64)
         dirs = unit_rows(np.asarray(dirs, dtype=np.float64))
         ok = self.segment_clear(points, dirs)
+        if self._blocked_box[0] is not None and ok.any():
+            i = np.flatnonzero(ok)
+            ok[i] = ~self.blocked(points[i], dirs[i])
         c = self.cfg.nozzle_clearance_mm
         nozzles = points - self.standoff_mm * dirs
         if c > 0 and ok.any():
@@ -117,7 +201,50 @@ class PoseCheck:
         if self.watertight and ok.any():
             i = np.flatnonzero(ok)
             ok[i] = ~np.asarray(self.mesh.contains(nozzles[i]), dtype=bool)
+        if self.cfg.tool_line and ok.any():
+            i = np.flatnonzero(ok)
+            poses = np.concatenate([points[i], dirs[i]], axis=1)
+            margin = -self.tool.slack_mm if self.tool_certain else TOOL_MARGIN_MM
+            ok[i] = ~self.tool.hits(poses, margin, exact=False)
         return ok
+
+    def lean_out(
+        self, points: np.ndarray, inward: np.ndarray, wanted: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(dirs, ok)``: per pose the least tilt from ``inward`` (grid of ``LEAN_STEP_DEG`` up
+        to ``lean_max_deg``, :data:`LEAN_AZIMUTHS` azimuths) at which the pose is :meth:`clear`,
+        the azimuth nearest ``wanted`` first: a painter leans the gun out of a cell or over a
+        rim by the least angle (as the generator's experts do, :mod:`paintnet.robot.aim`)."""
+        inward = unit_rows(inward)
+        wanted = unit_rows(wanted)
+        n = len(points)
+        out = inward.copy()
+        ok = np.zeros(n, dtype=bool)
+        if n == 0:
+            return out, ok
+        e1 = np.cross(inward, np.where(np.abs(inward[:, :1]) < 0.9, [[1.0, 0, 0]], [[0, 1.0, 0]]))
+        e1 = unit_rows(e1)
+        e2 = np.cross(inward, e1)
+        phi = 2.0 * math.pi * np.arange(LEAN_AZIMUTHS) / LEAN_AZIMUTHS
+        az = np.cos(phi)[None, :, None] * e1[:, None] + np.sin(phi)[None, :, None] * e2[:, None]
+        pref = np.argsort(-np.einsum("naj,nj->na", az, wanted), axis=1)  # nearest first
+        az = np.take_along_axis(az, pref[:, :, None], axis=1)
+        for deg in np.arange(LEAN_STEP_DEG, self.cfg.lean_max_deg + 1e-9, LEAN_STEP_DEG):
+            todo = np.flatnonzero(~ok)
+            if not len(todo):
+                break
+            t = math.radians(deg)
+            cand = unit_rows(
+                (math.cos(t) * inward[todo][:, None] + math.sin(t) * az[todo]).reshape(-1, 3)
+            )
+            good = self.clear(np.repeat(points[todo], LEAN_AZIMUTHS, axis=0), cand)
+            good = good.reshape(len(todo), LEAN_AZIMUTHS)
+            has = good.any(axis=1)
+            first = np.argmax(good, axis=1)
+            rows = todo[has]
+            out[rows] = cand.reshape(len(todo), LEAN_AZIMUTHS, 3)[has, first[has]]
+            ok[rows] = True
+        return out, ok
 
     def _body_clear(self, nozzles: np.ndarray, dirs: np.ndarray) -> np.ndarray:
         r, length = self.cfg.gun_radius_mm, self.cfg.gun_length_mm
@@ -173,5 +300,10 @@ class PoseCheck:
             alt = np.broadcast_to(alt, d.shape)
             good = self.clear(points[retry], alt[retry])
             d[retry[good]] = alt[retry[good]]
+            ok[retry[good]] = True
+        retry = np.flatnonzero(~ok)
+        if self.cfg.tool_line and len(retry):
+            lean, good = self.lean_out(points[retry], inward[retry], d[retry])
+            d[retry[good]] = lean[good]
             ok[retry[good]] = True
         return d, ok

@@ -12,7 +12,9 @@ Stages (each can be switched off for ablations, :class:`PlanConfig`):
 4. *order*: the sketch's strokes in its own order, added passes inserted where they cost the
    least air time (:func:`paintnet.plan.order.insert_tour`; no sketch: a short tour);
 5. *timing*: ``Timing.per_pose_speed`` (speeds vary along a stroke) with air moves at
-   ``air_speed_mm_s``.
+   ``air_speed_mm_s``;
+6. *cell* (``cfg.cell``, off by default): the program checked on the robot cell; while poses
+   fail, they are blocked and stages 2-5 run again (:mod:`paintnet.plan.cell`).
 
 The final figures are computed on the program as read back from its ``trajectory.txt`` text, so
 ``paintnet simulate`` on the written files reproduces them.
@@ -35,6 +37,7 @@ from paintnet.config_keys import JsonConfig
 from paintnet.conventions import AIR_SPEED_MM_S
 from paintnet.errors import InputError
 from paintnet.geometry.poses import unit_rows
+from paintnet.plan.cell import CellConfig
 from paintnet.plan.clearance import ClearanceConfig, PoseCheck
 from paintnet.plan.complete import CompleteConfig, Completion, complete_coverage, retime
 from paintnet.plan.film import FilmOperator
@@ -77,9 +80,10 @@ class PlanConfig(JsonConfig):
     (docs/PLANNING.md); the joined strokes are re-timed, so a longer connection's paint is
     counted."""
     baseline: bool = True
-    reach: bool = False
-    """Check the final program on a robot (:func:`paintnet.robot.check_program`, default robot
-    and automatic base placement); off by default: its placement search takes minutes."""
+    cell: CellConfig = field(default_factory=CellConfig)
+    """The robot cell the program is checked on and fixed for in the loop
+    (:mod:`paintnet.plan.cell`); off by default: Pinocchio is an optional extra and a check
+    takes minutes on a large program."""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.air_speed_mm_s) and self.air_speed_mm_s > 0):
@@ -291,6 +295,151 @@ def plan_part(
     check = PoseCheck(surface, mesh, params.standoff_mm, cfg.clearance, cfg.refine.max_tilt_deg)
     lap("predict")
 
+    _, axes, _ = principal_axes(mesh)
+    operator = FilmOperator(surface, params)
+    cell = cfg.cell
+    model = None
+    if cell.active:
+        from paintnet.plan.cell import robot_model
+
+        model = robot_model(cell)  # fails in one line before any work without the robot extra
+    rounds: list[dict[str, Any]] = []
+    best: tuple[float, _Edited, Any] | None = None
+    for rnd in range(1 + (cell.rounds if cell.active else 0)):
+        ed = _edit_and_complete(
+            sketch, mesh, surface, paintable, targets, ko, forbidden, params, cfg, check,
+            operator, axes, say, lap,
+        )  # fmt: skip
+        if not cell.active:
+            best = (100.0, ed, None)
+            break
+        from paintnet.plan.cell import check_cell, failed_poses, pick_cell
+
+        rep, positioner, stations = check_cell(ed.program, ed.timing, mesh, cell, model)
+        bad = failed_poses(rep)
+        share = 100.0 - 100.0 * float(bad.mean())
+        rounds.append(
+            {"round": rnd, "poses": int(len(bad)), "failed": int(bad.sum()),
+             "reachable_without_collision_percent": round(share, 3),
+             "blocked_before": check.num_blocked, "strokes": ed.program.num_strokes}
+        )  # fmt: skip
+        say(
+            f"cell round {rnd}: {share:.2f} % of {len(bad)} poses reachable without collision "
+            f"({pick_cell(ed.program, cell.cell, cell.stations)[0]} cell, {stations} stations)"
+        )
+        lap("cell")
+        if best is None or share > best[0]:
+            best = (share, ed, (rep, positioner, stations))
+        if share >= cell.goal_percent or rnd == cell.rounds:
+            break
+        before = check.num_blocked
+        check.block(
+            ed.program.poses[bad, :3], ed.program.poses[bad, 3:], cell.block_radius_mm,
+            cell.block_angle_deg,
+        )  # fmt: skip
+        if check.num_blocked == before:
+            break
+    assert best is not None
+    ed = best[1]
+    program, timing, refined, comp = ed.program, ed.timing, ed.refined, ed.comp
+    added, src, pose_from_sketch = ed.added, ed.src, ed.pose_from_sketch
+    info.update(ed.info)
+    if best[2] is not None:
+        from paintnet.plan.cell import follow_joints, summary
+
+        rep, positioner, stations = best[2]
+        if cell.follow_joints and model is not None:
+            speeds, slowed = follow_joints(
+                program, np.asarray(timing.pose_speeds_mm_s), rep.joints, model.max_speed
+            )
+            if slowed:
+                timing = Timing.per_pose_speed(speeds.tolist(), cfg.air_speed_mm_s)
+                say(f"cell: {slowed} intervals slowed to what the joints can follow")
+                rep, positioner, stations = check_cell(program, timing, mesh, cell, model)
+                lap("cell")
+            info["cell_slowed_intervals"] = slowed
+        info["reach"] = summary(rep, positioner, stations)
+        info["cell_rounds"] = rounds
+        info["robot_cycle_time_s"] = info["reach"]["cycle_time_s"]
+        say(f"reach: {rep.summary()}")
+
+    # 5. the simulator's figures: sketch, final (and their films)
+    metrics: dict[str, Any] = {}
+    films: dict[str, np.ndarray] = {}
+    const = Timing.constant_speed(params.gun_speed_mm_s, cfg.air_speed_mm_s)
+    if sketch.num_strokes:
+        rs = simulate_part(surface, sketch, reference, params, const, reference_timing)
+        metrics["sketch"] = _metrics_subset(rs.metrics, const, sketch)
+        films["sketch"] = rs.film_um
+    else:
+        metrics["sketch"] = None
+    rf = simulate_part(surface, program, reference, params, timing, reference_timing)
+    metrics["final"] = _metrics_subset(rf.metrics, timing, program)
+    films["final"] = rf.film_um
+    if rf.reference_film_um is not None:
+        films["reference"] = rf.reference_film_um
+    if ko.any():
+        metrics["keep_out"] = keepout_figures(rf.film_um, surface.vertex_areas, ko, targets, params)
+    say(
+        f"simulate: {metrics['final']['paintable_above_target_percent']:.2f} % of the paintable "
+        f"area at >= {params.target_film_um:g} µm, film CV {metrics['final']['film_cv']:.3f}"
+    )
+    lap("simulate")
+
+    baseline = None
+    if cfg.baseline:
+        from paintnet.planners import plan_raster
+
+        baseline = plan_raster(mesh)
+        if baseline.num_poses:
+            rr = simulate_part(surface, baseline, reference, params, const, reference_timing)
+            metrics["raster"] = _metrics_subset(rr.metrics, const, baseline)
+            films["raster"] = rr.film_um
+            say(
+                f"baseline: raster {metrics['raster']['paintable_above_target_percent']:.2f} % "
+                f"at target, cycle {metrics['raster']['cycle_time_s']:.1f} s"
+            )
+        lap("baseline")
+    a = surface.vertex_areas
+    metrics["stages"] = {
+        "refined_strokes_only": _stage_coverage(operator, refined, targets, a, params),
+        "completion_rounds": comp.rounds,
+    }
+    info["strokes"] = {
+        "sketch": sketch.num_strokes,
+        "refined": refined.num_strokes,
+        "final": program.num_strokes,
+        "kept_from_sketch": int((~added).sum()),
+        "added_passes": int(added.sum()),
+        "added_passes_before_join": int(comp.added.sum()),
+    }
+    return PlanResult(
+        program, timing, sketch, refined, added, src, pose_from_sketch, metrics, seconds, info,
+        surface, films, baseline,
+    )  # fmt: skip
+
+
+@dataclass(eq=False)
+class _Edited:
+    """Stages 2-4 of one round: the ordered program and what each stage did."""
+
+    program: Program
+    timing: Timing
+    refined: Program
+    comp: Completion
+    added: np.ndarray
+    src: np.ndarray
+    pose_from_sketch: np.ndarray
+    info: dict[str, Any]
+
+
+def _edit_and_complete(
+    sketch, mesh, surface, paintable, targets, ko, forbidden, params, cfg, check, operator, axes,
+    say, lap,
+) -> _Edited:  # fmt: skip
+    """Refine the sketch, complete the coverage, join, re-time and order (stages 2-4), with
+    ``check`` deciding which poses a gun may take (the cell loop blocks more each round)."""
+    info: dict[str, Any] = {}
     # 2. surface-true strokes
     if cfg.do_refine and sketch.num_strokes:
         refined, rstats, learned = refine_program(
@@ -307,8 +456,6 @@ def plan_part(
     lap("refine")
 
     # 3. completion and speeds
-    _, axes, _ = principal_axes(mesh)
-    operator = FilmOperator(surface, params)
     ccfg = cfg.complete if cfg.do_complete else replace(cfg.complete, rounds=0)
     hint = (
         travel_hint(refined, params.footprint_radius_mm, cfg.refine.max_tilt_deg, learned=learned)
@@ -390,68 +537,7 @@ def plan_part(
         f"cycle {timing.cycle_time_s(program):.1f} s"
     )
     lap("order")
-    if cfg.reach:
-        from paintnet.robot import check_program
-
-        rep = check_program(program, mesh=mesh, timing=timing)
-        info["reach"] = rep.to_dict(per_pose=False)
-        say(f"reach: {rep.summary()}")
-        lap("reach")
-
-    # 5. the simulator's figures: sketch, final (and their films)
-    metrics: dict[str, Any] = {}
-    films: dict[str, np.ndarray] = {}
-    const = Timing.constant_speed(params.gun_speed_mm_s, cfg.air_speed_mm_s)
-    if sketch.num_strokes:
-        rs = simulate_part(surface, sketch, reference, params, const, reference_timing)
-        metrics["sketch"] = _metrics_subset(rs.metrics, const, sketch)
-        films["sketch"] = rs.film_um
-    else:
-        metrics["sketch"] = None
-    rf = simulate_part(surface, program, reference, params, timing, reference_timing)
-    metrics["final"] = _metrics_subset(rf.metrics, timing, program)
-    films["final"] = rf.film_um
-    if rf.reference_film_um is not None:
-        films["reference"] = rf.reference_film_um
-    if ko.any():
-        metrics["keep_out"] = keepout_figures(rf.film_um, surface.vertex_areas, ko, targets, params)
-    say(
-        f"simulate: {metrics['final']['paintable_above_target_percent']:.2f} % of the paintable "
-        f"area at >= {params.target_film_um:g} µm, film CV {metrics['final']['film_cv']:.3f}"
-    )
-    lap("simulate")
-
-    baseline = None
-    if cfg.baseline:
-        from paintnet.planners import plan_raster
-
-        baseline = plan_raster(mesh)
-        if baseline.num_poses:
-            rr = simulate_part(surface, baseline, reference, params, const, reference_timing)
-            metrics["raster"] = _metrics_subset(rr.metrics, const, baseline)
-            films["raster"] = rr.film_um
-            say(
-                f"baseline: raster {metrics['raster']['paintable_above_target_percent']:.2f} % "
-                f"at target, cycle {metrics['raster']['cycle_time_s']:.1f} s"
-            )
-        lap("baseline")
-    a = surface.vertex_areas
-    metrics["stages"] = {
-        "refined_strokes_only": _stage_coverage(operator, refined, targets, a, params),
-        "completion_rounds": comp.rounds,
-    }
-    info["strokes"] = {
-        "sketch": sketch.num_strokes,
-        "refined": refined.num_strokes,
-        "final": program.num_strokes,
-        "kept_from_sketch": int((~added).sum()),
-        "added_passes": int(added.sum()),
-        "added_passes_before_join": int(comp.added.sum()),
-    }
-    return PlanResult(
-        program, timing, sketch, refined, added, src, pose_from_sketch, metrics, seconds, info,
-        surface, films, baseline,
-    )  # fmt: skip
+    return _Edited(program, timing, refined, comp, added, src, pose_from_sketch, info)
 
 
 def _stage_coverage(

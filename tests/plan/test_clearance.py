@@ -69,7 +69,8 @@ def _check(mesh, **cfg):
 
 
 def test_a_pose_whose_nozzle_would_sit_against_the_opposite_wall_is_refused():
-    narrow, wide = _check(_cell(gap_mm=130.0)), _check(_cell(gap_mm=300.0))
+    narrow = _check(_cell(gap_mm=130.0), tool_line=False)
+    wide = _check(_cell(gap_mm=300.0), tool_line=False)
     down = np.array([[1.0, 0.0, 0.0]])  # sprays the right wall's inner face along its normal
     for chk, gap in ((narrow, 130.0), (wide, 300.0)):
         p = np.array([[gap / 2, 0.0, 200.0]])  # nozzle 120 mm back: 10 / 180 mm from the left wall
@@ -81,7 +82,7 @@ def test_a_pose_whose_nozzle_would_sit_against_the_opposite_wall_is_refused():
 
 def test_a_pose_in_an_inside_corner_is_tilted_away_and_clear():
     mesh = _cell()
-    chk = _check(mesh)
+    chk = _check(mesh, tool_line=False)
     p = np.array([[260.0, 30.0, 0.0]])  # on the floor, 20 mm from the right wall
     down = np.array([[0.0, 0.0, -1.0]])
     assert chk.segment_clear(p, down).all() and not chk.clear(p, down).any()
@@ -99,12 +100,60 @@ def test_the_gun_body_is_checked_when_asked():
     mesh = _cell()
     p = np.array([[230.0, 0.0, 0.0]])  # 50 mm from the right wall, sprayed straight down
     down = np.array([[0.0, 0.0, -1.0]])
-    assert _check(mesh, nozzle_clearance_mm=30.0).clear(p, down).all()
+    assert _check(mesh, nozzle_clearance_mm=30.0, tool_line=False).clear(p, down).all()
     assert (
-        not _check(mesh, nozzle_clearance_mm=30.0, gun_length_mm=300.0, gun_radius_mm=60.0)
+        not _check(
+            mesh, nozzle_clearance_mm=30.0, gun_length_mm=300.0, gun_radius_mm=60.0, tool_line=False
+        )
         .clear(p, down)
         .any()
     )
+
+
+def test_the_tool_line_is_cleared_by_leaning_out_by_the_least_tilt():
+    """A horizontal pose on a cell's inner wall has the nozzle clear but the gun and forearm in
+    line behind it run through the opposite wall: refused, then leaned out (over the walls'
+    top or out past their ends) by the least tilt of the grid that clears the tool line, as a
+    slow search over the same grid finds it; the chosen pose is clear by the exact test."""
+    from paintnet.plan.clearance import LEAN_AZIMUTHS, LEAN_STEP_DEG
+    from paintnet.robot.tool import ToolClearance
+
+    mesh = _cell(gap_mm=300.0)
+    chk = _check(mesh)
+    p = np.array([[150.0, 0.0, 200.0], [150.0, 120.0, 300.0], [-150.0, -50.0, 250.0]])
+    inward = np.array([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
+    assert _check(mesh, tool_line=False).clear(p, inward).all()  # the nozzle alone is clear
+    assert not chk.clear(p, inward).any()
+    d, ok = chk.first_clear(p, inward, [inward], inward)
+    assert ok.all()
+    exact = ToolClearance(mesh)
+    assert not exact.hits(np.concatenate([p, d], axis=1), 0.0, exact=True).any()
+    tilt = np.degrees(np.arccos(np.clip(np.sum(d * inward, axis=1), -1, 1)))
+    for i in range(len(p)):  # the slow search: every grid tilt and azimuth, least tilt first
+        e1 = np.cross(inward[i], [0.0, 0.0, 1.0])
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(inward[i], e1)
+        least = None
+        for deg in np.arange(LEAN_STEP_DEG, 70.0 + 1e-9, LEAN_STEP_DEG):
+            for k in range(LEAN_AZIMUTHS):
+                a = 2 * math.pi * k / LEAN_AZIMUTHS
+                t = math.radians(deg)
+                cand = math.cos(t) * inward[i] + math.sin(t) * (math.cos(a) * e1 + math.sin(a) * e2)
+                if chk.clear(p[i : i + 1], cand[None]).all():
+                    least = deg
+                    break
+            if least is not None:
+                break
+        assert least is not None and abs(tilt[i] - least) < 1e-6
+    assert tilt.max() > 30.0  # beyond the nozzle-only cone
+
+
+def test_without_lean_out_room_the_pose_is_dropped():
+    mesh = _cell(gap_mm=300.0)
+    p = np.array([[150.0, 0.0, 200.0]])
+    inward = np.array([[1.0, 0.0, 0.0]])
+    d, ok = _check(mesh, lean_max_deg=20.0).first_clear(p, inward, [inward], inward)
+    assert not ok.any()
 
 
 def _nozzle_distance(mesh, program):
@@ -113,14 +162,14 @@ def _nozzle_distance(mesh, program):
     return dist
 
 
-def _plan(mesh, clearance_mm: float, sketch=None):
+def _plan(mesh, clearance_mm: float, sketch=None, tool_line: bool = True):
     from paintnet.plan.clearance import ClearanceConfig
     from paintnet.plan.pipeline import PlanConfig, plan_part
 
     cfg = PlanConfig(
         use_sketch=sketch is not None,
         baseline=False,
-        clearance=ClearanceConfig(nozzle_clearance_mm=clearance_mm),
+        clearance=ClearanceConfig(nozzle_clearance_mm=clearance_mm, tool_line=tool_line),
     )
     return plan_part(mesh, sketch=sketch, cfg=cfg, params=SprayParams(max_edge_mm=40.0))
 
@@ -130,8 +179,9 @@ def test_plan_keeps_every_nozzle_clear_of_a_shelf_cell():
     res = _plan(mesh, 60.0)
     assert _nozzle_distance(mesh, res.program).min() >= 60.0 - 1e-6
     assert res.metrics["final"]["paintable_above_target_percent"] >= 99.0
-    # without it, passes run on past the walls' ends with their nozzles grazing the floor
-    assert _nozzle_distance(mesh, _plan(mesh, 0.0).program).min() < 10.0
+    # without it (and without the tool line, which keeps the nozzle clear too), passes run on
+    # past the walls' ends with their nozzles grazing the floor
+    assert _nozzle_distance(mesh, _plan(mesh, 0.0, tool_line=False).program).min() < 10.0
 
 
 def _top_face_sketch(rng):

@@ -295,26 +295,6 @@ def test_cli_plans_a_part_without_a_model(tmp_path, box, capsys):
     assert "plan:" in capsys.readouterr().out
 
 
-def test_cli_plan_reach_checks_the_final_program_on_the_builtin_robot(tmp_path):
-    from paintnet.cli import main
-    from paintnet.io.trajectory import read_trajectory
-
-    mesh = tmp_path / "small.obj"
-    trimesh.creation.box((200.0, 150.0, 80.0)).export(mesh)
-    out = tmp_path / "plan"
-    argv = ["plan", "--mesh", str(mesh), "--out", str(out), "--no-sketch", "--no-report",
-            "--no-baseline", "--no-progress", "--reach"]  # fmt: skip
-    assert main(argv) == 0
-    plan = json.loads((out / "plan.json").read_text())
-    reach = plan["reach"]
-    n = read_trajectory(out / "trajectory.txt").num_poses
-    assert reach["num_poses"] == n  # every pose of the final program was checked
-    assert sum(reach["status_counts"].values()) == n
-    assert 0.0 < reach["reachable_percent"] <= 100.0
-    assert reach["ok_percent"] <= reach["reachable_percent"]
-    assert reach["program_cycle_time_s"] == pytest.approx(plan["cycle_time_s"], rel=1e-3)
-
-
 def test_simulate_timing_from_plan_json_replays_the_final_figures(tmp_path, box):
     from paintnet.cli import main
 

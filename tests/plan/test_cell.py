@@ -1,0 +1,126 @@
+"""The robot cell in the plan's loop: blocked poses, the cell choice, joint-speed slowing, and
+``plan --cell`` against ``paintnet reach`` of the written files."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+import trimesh
+
+from paintnet.plan.cell import CellConfig, follow_joints, pick_cell
+from paintnet.program import Program
+from paintnet.sim import SprayParams, prepare_surface
+
+
+def _slow_follow(program, v, q, vmax):
+    out = list(v)
+    for i in range(program.num_poses - 1):
+        if program.stroke_index[i] != program.stroke_index[i + 1]:
+            continue
+        dq = np.abs(q[i + 1] - q[i])
+        if not np.all(np.isfinite(dq)):
+            dq = np.nan_to_num(dq, nan=0.0)
+        need = max(float(d / m) for d, m in zip(dq, vmax)) * (1 + 1e-3)
+        step = float(np.linalg.norm(program.poses[i + 1, :3] - program.poses[i, :3]))
+        if need > 0 and step / out[i] < need:
+            out[i] = step / need
+    return np.array(out)
+
+
+def test_follow_joints_equals_the_slow_loop_and_only_slows(rng):
+    strokes = [np.c_[rng.uniform(0, 500, (n, 3)), np.tile([0, 0, -1.0], (n, 1))] for n in (7, 1, 9)]
+    program = Program.from_strokes(strokes)
+    n = program.num_poses
+    v = rng.uniform(100, 1000, n)
+    q = np.cumsum(rng.normal(0, 0.05, (n, 6)), axis=0)
+    q[3, 2] = np.nan  # an unsolved pose: its intervals are judged by the other joints
+    vmax = np.full(6, 0.2)
+    fast, slowed = follow_joints(program, v, q, vmax)
+    np.testing.assert_allclose(fast, _slow_follow(program, v, q, vmax))
+    assert np.all(fast <= v) and slowed == int(np.sum(fast < v)) and slowed > 0
+    again, more = follow_joints(program, fast, q, vmax)  # what it wrote, the joints follow
+    np.testing.assert_allclose(again, fast)
+    assert more == 0
+
+
+def test_auto_picks_the_hanger_for_a_part_sprayed_all_round_and_one_robot_for_a_front(rng):
+    from paintnet.synth import generate_sample
+
+    for category in ("cuboids", "windows", "containers"):  # all painted front and back
+        _, expert, _ = generate_sample(category, 31, 0)
+        assert pick_cell(expert, "auto") == ("hanger", 4), category
+    # a panel sprayed from its front only (along +y, tilted up to 30° either way)
+    tilt = np.radians(rng.uniform(-30, 30, 200))
+    d = np.c_[np.sin(tilt), np.cos(tilt), rng.normal(0, 0.2, 200)]
+    front = Program.from_strokes([np.c_[rng.uniform(0, 900, (200, 3)), d]])
+    assert pick_cell(front, "auto") == ("none", 1)
+    assert pick_cell(front, "hanger", 3) == ("hanger", 3)
+    assert pick_cell(front, "robot", 2) == ("none", 2)
+    with pytest.raises(Exception, match="unknown cell"):
+        CellConfig(cell="gantry")
+
+
+def test_a_blocked_pose_and_its_like_are_refused_and_the_sketch_check_shares_it():
+    from paintnet.plan.clearance import ClearanceConfig, PoseCheck
+
+    mesh = trimesh.creation.box((500.0, 360.0, 240.0))
+    check = PoseCheck(prepare_surface(mesh, SprayParams()), mesh, 120.0, ClearanceConfig())
+    sketch = check.for_sketch()
+    down = np.array([0.0, 0.0, -1.0])
+    tilted = np.array([math.sin(math.radians(25)), 0.0, -math.cos(math.radians(25))])
+    p = np.array([[0.0, 0.0, 120.0], [20.0, 0.0, 120.0], [0.0, 0.0, 120.0], [80.0, 0.0, 120.0]])
+    d = np.array([down, down, tilted, down])
+    assert check.clear(p, d).all()
+    check.block(p[:1], d[:1], radius_mm=30.0, angle_deg=15.0)
+    # near and aimed alike: refused; aimed 25° off or 80 mm away: kept
+    assert check.clear(p, d).tolist() == [False, False, True, True]
+    assert sketch.clear(p, d).tolist() == [False, False, True, True]
+    check.block(p[3:], d[3:], radius_mm=30.0, angle_deg=15.0)  # blocks add up
+    assert check.num_blocked == 2 and check.clear(p, d).tolist() == [False, False, True, False]
+
+
+def test_cli_plan_cell_writes_the_check_paintnet_reach_gives_of_its_files(tmp_path):
+    pytest.importorskip("pinocchio")
+    from paintnet.cli import main
+    from paintnet.io.trajectory import read_trajectory
+
+    mesh = tmp_path / "small.obj"
+    trimesh.creation.box((200.0, 150.0, 80.0)).export(mesh)
+    out = tmp_path / "plan"
+    argv = ["plan", "--mesh", str(mesh), "--out", str(out), "--no-sketch", "--no-report",
+            "--no-baseline", "--no-progress", "--cell", "auto"]  # fmt: skip
+    assert main(argv) == 0
+    plan = json.loads((out / "plan.json").read_text())
+    reach = plan["reach"]
+    assert reach["cell"] == {"positioner": "hanger", "stations": 4}  # painted all round
+    n = read_trajectory(out / "trajectory.txt").num_poses
+    assert reach["num_poses"] == n and sum(reach["status_counts"].values()) == n
+    assert reach["reachable_without_collision_percent"] >= 99.0
+    assert plan["robot_cycle_time_s"] == reach["cycle_time_s"] >= plan["cycle_time_s"]
+    assert plan["cell_rounds"][0]["poses"] == n and plan["config"]["cell"]["cell"] == "auto"
+    # the written program, checked by paintnet reach in the same cell, gives the same figures
+    again = tmp_path / "reach"
+    argv = ["reach", "--trajectory", str(out / "trajectory.txt"), "--mesh", str(mesh),
+            "--timing-from", str(out / "plan.json"), "--base", "auto", "--positioner", "hanger",
+            "--stations", "4", "--no-picture", "--out", str(again)]  # fmt: skip
+    assert main(argv) == 0
+    rep = json.loads((again / "reach.json").read_text())
+    for key in ("status_counts", "reachable_without_collision_percent", "cycle_time_s"):
+        assert rep[key] == reach[key], key
+
+
+def test_cli_plan_cell_refuses_an_unknown_robot_in_one_line_and_writes_nothing(tmp_path, capsys):
+    from paintnet.cli import main
+
+    mesh = tmp_path / "small.obj"
+    trimesh.creation.box((200.0, 150.0, 80.0)).export(mesh)
+    out = tmp_path / "plan"
+    argv = ["plan", "--mesh", str(mesh), "--out", str(out), "--no-sketch", "--no-report",
+            "--no-baseline", "--no-progress", "--cell", "robot", "--robot", "nosuch"]  # fmt: skip
+    assert main(argv) != 0
+    err = [x for x in capsys.readouterr().err.splitlines() if not x.startswith("INFO")]
+    assert len(err) == 1 and "nosuch" in err[0] and "error" in err[0]
+    assert not out.exists()
