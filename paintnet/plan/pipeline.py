@@ -116,6 +116,10 @@ class PlanResult:
     surface: Any = None
     films: dict[str, np.ndarray] = field(default_factory=dict)
     baseline: Program | None = None
+    reach: Any = None
+    """The cell check of the final program (:class:`paintnet.robot.ReachReport`), when run."""
+    robot: Any = None
+    """The cell's robot (:class:`paintnet.robot.RobotModel`), when the cell check ran."""
 
 
 class SketchHint:
@@ -344,6 +348,7 @@ def plan_part(
     program, timing, refined, comp = ed.program, ed.timing, ed.refined, ed.comp
     added, src, pose_from_sketch = ed.added, ed.src, ed.pose_from_sketch
     info.update(ed.info)
+    rep = None
     if best[2] is not None:
         from paintnet.plan.cell import follow_joints, summary
 
@@ -415,7 +420,7 @@ def plan_part(
     }
     return PlanResult(
         program, timing, sketch, refined, added, src, pose_from_sketch, metrics, seconds, info,
-        surface, films, baseline,
+        surface, films, baseline, rep, model,
     )  # fmt: skip
 
 
