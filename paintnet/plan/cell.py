@@ -61,6 +61,9 @@ class CellConfig(JsonConfig):
     """Slow the intervals the joints cannot follow at their speed limits (:func:`follow_joints`)."""
     gun_length_mm: float = 300.0
     gun_radius_mm: float = 40.0
+    loop_max_poses: int = setting(
+        8000, "the loop's checks look at about this many poses; the final one at all", low=2
+    )
 
     def __post_init__(self) -> None:
         if self.cell not in CELLS:
@@ -119,6 +122,33 @@ def check_cell(program: Program, timing: Timing, mesh, cfg: CellConfig, model=No
         positioner=positioner,
     )
     return rep, positioner, stations
+
+
+def thin_for_check(
+    program: Program, timing: Timing, max_poses: int
+) -> tuple[Program, Timing, np.ndarray]:
+    """``(program, timing, index)``: every k-th pose of each stroke (its ends kept), about
+    ``max_poses`` in all, timed as the full program runs (each thinned interval takes the
+    time of the intervals it spans); ``index`` the poses' indices in ``program``. The loop's
+    checks need only where poses fail, not every pose of a densely sampled program (an expert
+    of the generator has a pose every 4 ms)."""
+    n = program.num_poses
+    if n <= max_poses:
+        return program, timing, np.arange(n)
+    k = int(np.ceil(n / max_poses))
+    keep = []
+    for a, b in zip(program.stroke_starts, program.stroke_starts + program.stroke_lengths):
+        keep.append(np.unique(np.append(np.arange(a, b, k), b - 1)))
+    index = np.concatenate(keep)
+    thin = Program(program.poses[index], program.stroke_index[index], program.stroke_ids)
+    clock = np.concatenate([[0.0], np.cumsum(timing.interval_durations_s(program))])
+    dur = np.diff(clock[index])
+    step = np.linalg.norm(np.diff(thin.poses[:, :3], axis=0), axis=1)
+    speeds = np.full(len(index), float(timing.air_speed_mm_s))
+    ok = dur > 0
+    speeds[:-1][ok] = step[ok] / dur[ok]
+    speeds[speeds <= 0] = float(timing.air_speed_mm_s)  # zero-length intervals: any speed
+    return thin, Timing.per_pose_speed(speeds.tolist(), timing.air_speed_mm_s), index
 
 
 def failed_poses(report) -> np.ndarray:

@@ -317,30 +317,31 @@ def plan_part(
         if not cell.active:
             best = (100.0, ed, None)
             break
-        from paintnet.plan.cell import check_cell, failed_poses, pick_cell
+        from paintnet.plan.cell import check_cell, failed_poses, thin_for_check
 
-        rep, positioner, stations = check_cell(ed.program, ed.timing, mesh, cell, model)
+        thin, thin_timing, index = thin_for_check(ed.program, ed.timing, cell.loop_max_poses)
+        rep, positioner, stations = check_cell(thin, thin_timing, mesh, cell, model)
         bad = failed_poses(rep)
         share = 100.0 - 100.0 * float(bad.mean())
         rounds.append(
-            {"round": rnd, "poses": int(len(bad)), "failed": int(bad.sum()),
-             "reachable_without_collision_percent": round(share, 3),
+            {"round": rnd, "poses": ed.program.num_poses, "checked_poses": int(len(bad)),
+             "failed": int(bad.sum()), "reachable_without_collision_percent": round(share, 3),
              "blocked_before": check.num_blocked, "strokes": ed.program.num_strokes}
         )  # fmt: skip
         say(
-            f"cell round {rnd}: {share:.2f} % of {len(bad)} poses reachable without collision "
-            f"({pick_cell(ed.program, cell.cell, cell.stations)[0]} cell, {stations} stations)"
+            f"cell round {rnd}: {share:.2f} % of {len(bad)} checked poses reachable without "
+            f"collision ({positioner if positioner != 'none' else 'one robot'}, "
+            f"{stations} station(s))"
         )
         lap("cell")
         if best is None or share > best[0]:
-            best = (share, ed, (rep, positioner, stations))
+            full = len(index) == ed.program.num_poses  # then the check is the final one
+            best = (share, ed, (rep, positioner, stations) if full else None)
         if share >= cell.goal_percent or rnd == cell.rounds:
             break
         before = check.num_blocked
-        check.block(
-            ed.program.poses[bad, :3], ed.program.poses[bad, 3:], cell.block_radius_mm,
-            cell.block_angle_deg,
-        )  # fmt: skip
+        fail = ed.program.poses[index[bad]]
+        check.block(fail[:, :3], fail[:, 3:], cell.block_radius_mm, cell.block_angle_deg)
         if check.num_blocked == before:
             break
     assert best is not None
@@ -349,11 +350,16 @@ def plan_part(
     added, src, pose_from_sketch = ed.added, ed.src, ed.pose_from_sketch
     info.update(ed.info)
     rep = None
-    if best[2] is not None:
+    if cell.active and model is not None:
         from paintnet.plan.cell import follow_joints, summary
 
-        rep, positioner, stations = best[2]
-        if cell.follow_joints and model is not None:
+        # the final check sees every pose of the written program (what paintnet reach does)
+        if best[2] is not None:
+            rep, positioner, stations = best[2]
+        else:
+            rep, positioner, stations = check_cell(program, timing, mesh, cell, model)
+            lap("cell")
+        if cell.follow_joints:
             speeds, slowed = follow_joints(
                 program, np.asarray(timing.pose_speeds_mm_s), rep.joints, model.max_speed
             )

@@ -46,6 +46,24 @@ def test_follow_joints_equals_the_slow_loop_and_only_slows(rng):
     assert more == 0
 
 
+def test_a_thinned_check_keeps_stroke_ends_and_the_program_s_own_time(rng):
+    from paintnet.plan.cell import thin_for_check
+    from paintnet.program import Timing
+
+    strokes = [np.c_[np.cumsum(rng.uniform(1, 3, (n, 3)), 0), np.tile([0, 0, -1.0], (n, 1))]
+               for n in (50, 3, 41)]  # fmt: skip
+    program = Program.from_strokes(strokes)
+    timing = Timing.per_pose_speed(rng.uniform(200, 900, program.num_poses).tolist())
+    thin, thin_timing, index = thin_for_check(program, timing, 30)
+    assert 20 <= thin.num_poses <= 40 < program.num_poses  # about 30
+    np.testing.assert_array_equal(thin.poses, program.poses[index])
+    ends = np.r_[program.stroke_starts, program.stroke_starts + program.stroke_lengths - 1]
+    assert set(ends) <= set(index.tolist()) and thin.num_strokes == 3
+    assert thin_timing.spray_time_s(thin) == pytest.approx(timing.spray_time_s(program))
+    same, t2, i2 = thin_for_check(program, timing, 1000)
+    assert same is program and t2 is timing and (i2 == np.arange(program.num_poses)).all()
+
+
 def test_auto_picks_the_hanger_for_a_part_sprayed_all_round_and_one_robot_for_a_front(rng):
     from paintnet.synth import generate_sample
 
