@@ -88,18 +88,21 @@ def one_line(e: BaseException) -> str:
 
 @contextlib.contextmanager
 def single_threaded() -> Iterator[None]:
-    """This process's libraries at one thread for the duration (the in-process backend):
-    the environment for libraries not imported yet, torch and numba where already imported."""
-    saved_env = {k: os.environ.get(k) for k in SINGLE_THREAD_ENV}
-    os.environ.update(SINGLE_THREAD_ENV)
+    """This process's libraries at one thread for the duration (the in-process backend): the
+    environment for torch and BLAS if not imported yet, torch where it is, and numba's parallel
+    kernels through ``numba.set_num_threads`` (never its environment variable: numba refuses a
+    different ``NUMBA_NUM_THREADS`` once its threads have started)."""
+    import numba
+
+    env = {k: v for k, v in SINGLE_THREAD_ENV.items() if k != "NUMBA_NUM_THREADS"}
+    saved_env = {k: os.environ.get(k) for k in env}
+    os.environ.update(env)
     torch = sys.modules.get("torch")
     torch_threads = torch.get_num_threads() if torch is not None else None
-    numba = sys.modules.get("numba")
-    numba_threads = numba.get_num_threads() if numba is not None else None
+    numba_threads = numba.get_num_threads()
     if torch is not None:
         torch.set_num_threads(1)
-    if numba is not None:
-        numba.set_num_threads(1)
+    numba.set_num_threads(1)
     try:
         yield
     finally:
@@ -110,8 +113,7 @@ def single_threaded() -> Iterator[None]:
                 os.environ[k] = v
         if torch is not None and torch_threads is not None:
             torch.set_num_threads(torch_threads)
-        if numba is not None and numba_threads is not None:
-            numba.set_num_threads(numba_threads)
+        numba.set_num_threads(numba_threads)
 
 
 def _call(fn: Callable[[Any], Any], job: Any) -> Any:
