@@ -26,11 +26,13 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("paintnet.optional", "paintnet.program", "paintnet.runtime", "paintnet.parallel"),
     ("paintnet.geometry",),
     ("paintnet.io",),
-    ("paintnet.viz",),  # pictures of programs and films; the simulator's report draws with it
     ("paintnet.data",),
     ("paintnet.losses",),
     ("paintnet.model",),
     ("paintnet.sim",),
+    # pictures of programs and films, and the simulator's files: the 3-D view plays the film
+    # from the simulator's own deposits
+    ("paintnet.viz",),
     ("paintnet.planners", "paintnet.postprocess"),
     ("paintnet.export",),
     ("paintnet.robot",),

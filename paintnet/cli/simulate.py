@@ -79,7 +79,8 @@ def run(args: argparse.Namespace) -> int:
     from paintnet.io.mesh import load_mesh
     from paintnet.io.trajectory import read_trajectory
     from paintnet.program import choose_timing, read_timing
-    from paintnet.sim import SprayParams, simulate_part, write_report
+    from paintnet.sim import SprayParams, simulate_part
+    from paintnet.viz.sim_report import write_report
 
     inputs = [
         x for x in (args.mesh, args.trajectory, args.reference, args.params, args.timing_from) if x

@@ -27,7 +27,6 @@ Public API::
     ms = simulate_many([(mesh, program, reference), ...], params)    # list of metric dicts
     ok = paintable_mask(surface, params.standoff_mm)         # (V_eval,) gun fits along the normal
     prog = segments_program(segments)                        # (S, L, 6) -> one stroke each
-    write_report(out_dir, res, mesh_path=...)                # report.json, thickness.npy, PLY, PNG
 
 Programs must be in millimetres in the part's frame: convert model-space predictions back with
 ``Normalization.poses_from_model`` first. Predicted segments (unordered) are run as one stroke
@@ -41,7 +40,9 @@ the first ``surface.num_original`` entries. The absolute metrics and the PC defi
 :mod:`paintnet.sim.coverage`; the flux scale (≈ 20 µm peak for one pass at 400 mm/s) in
 :mod:`paintnet.sim.params`.
 
-``paintnet simulate`` wraps :func:`simulate_part` and :func:`write_report`.
+``paintnet simulate`` wraps :func:`simulate_part` and
+:func:`paintnet.viz.sim_report.write_report` (report.json, thickness.npy, PLY, PNG: it draws,
+so it lives in the pictures' layer above the simulator).
 """
 
 from paintnet.sim.api import (
@@ -55,7 +56,6 @@ from paintnet.sim.coverage import film_metrics, paint_coverage
 from paintnet.sim.paintable import paintable_mask, paintable_metrics
 from paintnet.sim.params import SprayParams
 from paintnet.sim.path import GunSamples, gun_samples, segments_program
-from paintnet.sim.report import write_report
 from paintnet.sim.surface import Surface, prepare_surface
 from paintnet.sim.visibility import EmbreeMissingError
 
@@ -76,5 +76,4 @@ __all__ = [
     "simulate_many",
     "simulate_part",
     "simulate_thickness",
-    "write_report",
 ]

@@ -1,4 +1,4 @@
-"""Writing a simulation to disk: report.json, thickness.npy, coverage.ply, coverage.png.
+"""Writing a simulation to disk (``paintnet simulate``): report.json, thickness.npy, coverage.ply, coverage.png.
 
 * ``report.json``: metrics (see :mod:`paintnet.sim.coverage`), the timing the program was run
   with (``timing`` = its rule, ``seconds_per_pose`` or ``gun_speed_mm_s``, ``spray_time_s``,
