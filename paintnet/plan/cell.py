@@ -171,7 +171,7 @@ def follow_joints(
     dq = np.abs(np.diff(np.asarray(joints, float), axis=0))
     need = np.nan_to_num(dq / np.maximum(np.asarray(max_speed, float), 1e-12), nan=0.0).max(axis=1)
     need *= 1.0 + 1e-3  # above the check's own tolerance
-    slow = same & (need > 0) & (step / v[:-1] < need)
+    slow = same & (need > 0) & (step > 0) & (step / v[:-1] < need)  # a pause keeps its speed
     v[:-1][slow] = step[slow] / need[slow]
     return v, int(slow.sum())
 

@@ -25,13 +25,14 @@ def _slow_follow(program, v, q, vmax):
             dq = np.nan_to_num(dq, nan=0.0)
         need = max(float(d / m) for d, m in zip(dq, vmax)) * (1 + 1e-3)
         step = float(np.linalg.norm(program.poses[i + 1, :3] - program.poses[i, :3]))
-        if need > 0 and step / out[i] < need:
+        if need > 0 and step > 0 and step / out[i] < need:
             out[i] = step / need
     return np.array(out)
 
 
 def test_follow_joints_equals_the_slow_loop_and_only_slows(rng):
     strokes = [np.c_[rng.uniform(0, 500, (n, 3)), np.tile([0, 0, -1.0], (n, 1))] for n in (7, 1, 9)]
+    strokes[0][4] = strokes[0][3]  # a zero-length interval (a pause): no speed to lower
     program = Program.from_strokes(strokes)
     n = program.num_poses
     v = rng.uniform(100, 1000, n)
@@ -41,6 +42,7 @@ def test_follow_joints_equals_the_slow_loop_and_only_slows(rng):
     fast, slowed = follow_joints(program, v, q, vmax)
     np.testing.assert_allclose(fast, _slow_follow(program, v, q, vmax))
     assert np.all(fast <= v) and slowed == int(np.sum(fast < v)) and slowed > 0
+    assert np.all(fast > 0) and fast[3] == v[3]
     again, more = follow_joints(program, fast, q, vmax)  # what it wrote, the joints follow
     np.testing.assert_allclose(again, fast)
     assert more == 0
