@@ -260,7 +260,14 @@ def plan_view(
         except InputError as e:  # the zones were read at the start; say so and draw none
             log.warning("report.html: keep-out zones not drawn (%s)", e)
     title = f"paintnet plan — {payload.get('name')}"
-    return build_view(layers, surface=result.surface, params=params, title=title, keep_out=ko)
+    arm = None
+    if result.reach is not None and result.robot is not None:  # the cell check's arm
+        from paintnet.robot.view import arm_block
+
+        arm = arm_block(result.reach, result.robot, "plan")
+    return build_view(
+        layers, surface=result.surface, params=params, title=title, keep_out=ko, robot=arm
+    )
 
 
 def write_html(

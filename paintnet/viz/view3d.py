@@ -48,10 +48,21 @@ Page data (``<script type="application/json" id="paintnet-view-data">``)::
                                  "mean_um", "max_um", "played": bool}}],
      "keep_out": null | {"boxes": [[[x, y, z], [x, y, z]], ...], "triangles": f32 (T, 3, 3)},
      "camera": {"elev_deg", "azim_deg"},
-     "robot": null}
+     "robot": null | {"name", "layer", "num_poses", "samples": S, "points": J,
+               "pose": u32 (S,) pose index in the layer, "piece": u32 (S,), "station": u16 (S,),
+               "status": u8 (S,) index into "statuses", "drawn": u8 (S,),
+               "chain": f32 (S, J, 3) mm, "statuses", "failed", "warned", "radii_mm": [J - 1],
+               "stations": [{"base": [x, y, z, yaw_deg], "positioner_deg", "lift_mm"}],
+               "positioner": null | {"kind": "hanger", "axis_mm": [x, y]}, "note",
+               "summary": {...}}}
 
-(f32 / u16 / u32: little-endian base64.) ``robot`` is reserved for the cell check's arm and
-positioner (link frames per pose of a layer); nothing fills it yet.
+(f32 / u8 / u16 / u32: little-endian base64.) ``robot``: the cell check's arm
+(:func:`paintnet.robot.view.arm_block`): the link chain (joint origins, flange, nozzle) in the
+part frame at sampled poses of the layer ``layer``, drawn as the gun plays along that layer;
+``stations`` the robot bases in the part frame (with the hanger the part turns, so in the
+part's frame the robot moves around it). The page status then carries ``robot-samples``,
+``robot-sample`` (the sample drawn, -1: none), ``robot-status`` and ``robot-station``;
+``dump=robot`` writes the drawn chain into the hidden ``pre#paintnet-robot`` (JSON).
 """
 
 from __future__ import annotations
@@ -255,12 +266,14 @@ def build_view(
     max_faces: int = DEFAULT_MAX_FACES,
     max_frames: int = MAX_FRAMES,
     frame_bytes: int = FRAME_BYTES,
+    robot: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The page data (module docstring) of ``layers`` on a part.
 
     The part is ``surface`` (the simulator's evaluation surface: films per its vertices, and
     the one a played layer is simulated on) or ``vertices`` / ``faces`` (films per mesh vertex;
-    no playback of the film). Without either, only the strokes are drawn.
+    no playback of the film). Without either, only the strokes are drawn. ``robot``: the arm
+    block (:func:`paintnet.robot.view.arm_block`), for the layer it names (same poses).
     """
     from paintnet.sim import SprayParams
     from paintnet.sim.surface import vertex_areas_mm2
@@ -367,8 +380,23 @@ def build_view(
         "keep_out": ko,
         "camera": {"elev_deg": CAMERA[0], "azim_deg": CAMERA[1]},
         "standoff_mm": float(params.standoff_mm),
-        "robot": None,
+        "robot": _robot_block(robot, layers),
     }
+
+
+def _robot_block(robot: dict[str, Any] | None, layers: list[Layer]) -> dict[str, Any] | None:
+    """``robot`` if it fits the layer it names (its pose count), else None with a warning."""
+    if robot is None:
+        return None
+    named = [layer for layer in layers if layer.name == robot.get("layer")]
+    if not named or named[0].program.num_poses != robot.get("num_poses"):
+        log.warning(
+            "robot arm not drawn: its %s poses do not match a layer %r",
+            robot.get("num_poses"),
+            robot.get("layer"),
+        )
+        return None
+    return robot
 
 
 def _asset(name: str) -> str:
@@ -414,6 +442,7 @@ _STYLE = """<style>
 #pn-view .pn-bar { display: flex; flex-wrap: wrap; gap: 10px; align-items: center;
   padding: 4px 8px; border-bottom: 1px solid #eee; }
 #pn-view canvas { display: block; }
+#pn-view .pn-group > * { margin-right: 10px; }
 </style>"""
 
 

@@ -7,7 +7,11 @@
 // the first render ("playing" while #play=all runs, "error:<message>" on failure), with
 // data-frame, data-frames, data-time, data-film-mean, data-faces and data-layer beside it and
 // window.paintnetStatus holding the same. Hash options: play=end | play=all, layer=NAME,
-// dump=film (the displayed film as JSON in the hidden pre#paintnet-film).
+// dump=film (the displayed film as JSON in the hidden pre#paintnet-film), dump=robot (the
+// drawn arm chain in pre#paintnet-robot; dump=film,robot for both), camera=cell (frame the
+// part and the robot's every sample). With a robot block the
+// arm of the cell check follows the gun (robot-samples, robot-sample, robot-status,
+// robot-station in the status).
 (function () {
   "use strict";
   var body = document.body;
@@ -31,6 +35,7 @@
     return buf;
   }
   function f32(s) { return s ? new Float32Array(bytes(s)) : new Float32Array(0); }
+  function u8(s) { return s ? new Uint8Array(bytes(s)) : new Uint8Array(0); }
   function u16(s) { return s ? new Uint16Array(bytes(s)) : new Uint16Array(0); }
   function u32(s) { return s ? new Uint32Array(bytes(s)) : new Uint32Array(0); }
   function lin(c) { return Math.pow(c, 2.2); } // sRGB-ish to linear for vertex colours
@@ -119,7 +124,21 @@
   var radius = Math.max(1e-6, box.getSize(new T.Vector3()).length() / 2);
   var standoff = data.standoff_mm || radius * 0.2;
   var offset = radius * 0.004;
-  var camera = new T.PerspectiveCamera(30, 1, radius * 0.01, radius * 40);
+  var cellBox = box.clone(); // the part and every drawn arm sample ("whole cell" framing)
+  var R = data.robot && data.robot.samples > 0 ? data.robot : null;
+  var armChain = R ? f32(R.chain) : null, armDrawn = R ? u8(R.drawn) : null;
+  if (R) {
+    if (armChain.length !== R.samples * R.points * 3 || armDrawn.length !== R.samples) throw new Error("robot chain does not match its samples");
+    for (var ai = 0; ai < R.samples; ai++) {
+      if (!armDrawn[ai]) continue;
+      for (var aj = 0; aj < R.points; aj++) {
+        var ao = 3 * (ai * R.points + aj);
+        cellBox.expandByPoint(new T.Vector3(armChain[ao], armChain[ao + 1], armChain[ao + 2]));
+      }
+    }
+  }
+  var cellRadius = Math.max(radius, cellBox.getSize(new T.Vector3()).length() / 2);
+  var camera = new T.PerspectiveCamera(30, 1, radius * 0.01, Math.max(radius * 40, cellRadius * 12));
   camera.up.set(0, 0, 1);
   scene.add(new T.HemisphereLight(0xffffff, 0x6a6a70, 1.6));
   var sun = new T.DirectionalLight(0xffffff, 1.8);
@@ -127,13 +146,14 @@
   camera.add(sun);
   scene.add(camera);
   var controls = new T.OrbitControls(camera, renderer.domElement);
-  function resetCamera() {
+  function resetCamera(whole) { // whole: frame the part and the robot's every sample
     var e = (data.camera.elev_deg * Math.PI) / 180, a = (data.camera.azim_deg * Math.PI) / 180;
     var eye = new T.Vector3(Math.cos(e) * Math.cos(a), Math.cos(e) * Math.sin(a), Math.sin(e));
     var fov = (camera.fov * Math.PI) / 180;
     var half = Math.min(fov, 2 * Math.atan(Math.tan(fov / 2) * camera.aspect)) / 2;
-    camera.position.copy(centre).addScaledVector(eye, (1.05 * radius) / Math.sin(half));
-    controls.target.copy(centre);
+    var c = whole ? cellBox.getCenter(new T.Vector3()) : centre, r = whole ? cellRadius : radius;
+    camera.position.copy(c).addScaledVector(eye, (1.05 * r) / Math.sin(half));
+    controls.target.copy(c);
     controls.update();
   }
 
@@ -221,10 +241,101 @@
     standoff * 0.3, standoff * 0.14);
   scene.add(gun);
 
+  // --- the robot arm: the cell check's link chain at sampled poses of one layer, in the part
+  // frame (schema: paintnet/viz/view3d.py, built by paintnet/robot/view.py)
+  var arm = null;
+  if (R) {
+    var armLayer = -1;
+    layers.forEach(function (L, li) { if (L.spec.name === R.layer) armLayer = li; });
+    if (armLayer < 0) throw new Error("the robot's layer " + R.layer + " is missing");
+    arm = {
+      n: R.samples, J: R.points, layer: armLayer, chain: armChain, drawn: armDrawn,
+      pose: u32(R.pose), piece: u32(R.piece), station: u16(R.station), status: u8(R.status),
+      group: new T.Group(), links: [], joints: [], pts: new Float32Array(3 * R.points),
+      sample: -1, shown: false,
+    };
+    if (arm.pose.length !== arm.n || arm.piece.length !== arm.n || arm.station.length !== arm.n || arm.status.length !== arm.n) {
+      throw new Error("robot samples do not match");
+    }
+    var kind = R.statuses.map(function (s) { return R.failed.indexOf(s) >= 0 ? 2 : R.warned.indexOf(s) >= 0 ? 1 : 0; });
+    arm.kind = kind;
+    arm.mat = [new T.MeshLambertMaterial({ color: 0xf08c1e }), new T.MeshLambertMaterial({ color: 0xe6c229 }),
+      new T.MeshLambertMaterial({ color: 0xd62728 })];
+    var jointMat = new T.MeshLambertMaterial({ color: 0x4a4d55 });
+    var cyl = new T.CylinderGeometry(1, 1, 1, 20), ball = new T.SphereGeometry(1, 20, 14);
+    for (var lk = 0; lk < R.points - 1; lk++) {
+      var m = new T.Mesh(cyl, arm.mat[0]);
+      arm.links.push(m); arm.group.add(m);
+    }
+    for (var jk = 0; jk < R.points; jk++) {
+      var rj = R.radii_mm[Math.min(jk, R.radii_mm.length - 1)] * (jk === R.points - 1 ? 0.6 : 1.15);
+      var b = new T.Mesh(ball, jointMat);
+      b.scale.set(rj, rj, rj);
+      arm.joints.push(b); arm.group.add(b);
+    }
+    // the robot's base at the station drawn, and every station's base (faint)
+    var disc = new T.CylinderGeometry(1, 1, 1, 32);
+    arm.base = new T.Mesh(disc, jointMat);
+    arm.base.rotation.x = Math.PI / 2;
+    arm.base.scale.set(R.radii_mm[0] * 1.4, 40, R.radii_mm[0] * 1.4);
+    arm.group.add(arm.base);
+    arm.cell = new T.Group();
+    R.stations.forEach(function (st) {
+      var ring = new T.Mesh(disc, new T.MeshBasicMaterial({ color: 0x9a9ca3, transparent: true, opacity: 0.35 }));
+      ring.rotation.x = Math.PI / 2;
+      ring.scale.set(R.radii_mm[0] * 1.4, 10, R.radii_mm[0] * 1.4);
+      ring.position.set(st.base[0], st.base[1], st.base[2]);
+      arm.cell.add(ring);
+    });
+    if (R.positioner && R.positioner.kind === "hanger") { // the hanger's spindle above the part
+      var top = box.max.z, ax = R.positioner.axis_mm;
+      arm.cell.add(lines([ax[0], ax[1], top, ax[0], ax[1], top + Math.max(2 * radius, 400)], [0.35, 0.35, 0.4, 0.35, 0.35, 0.4], 1));
+    }
+    scene.add(arm.group, arm.cell);
+  }
+  var up = new T.Vector3(0, 1, 0);
+  function placeArm(at) { // at: the gun's fractional pose index on the timeline layer
+    if (!arm) return;
+    var on = show.robot && timeline === arm.layer && at >= 0;
+    arm.cell.visible = show.robot;
+    arm.sample = -1;
+    arm.shown = false;
+    if (!on) { arm.group.visible = false; return; }
+    var s = Math.max(0, lastAtOrBefore(arm.pose, at + 1e-6)), s2 = s, a = 0, J = arm.J;
+    if (s + 1 < arm.n && arm.piece[s + 1] === arm.piece[s] && arm.station[s + 1] === arm.station[s] && arm.drawn[s] && arm.drawn[s + 1]) {
+      s2 = s + 1;
+      a = Math.min(1, Math.max(0, (at - arm.pose[s]) / Math.max(1e-9, arm.pose[s2] - arm.pose[s])));
+    }
+    var near = a >= 0.5 ? s2 : s;
+    arm.sample = near;
+    if (!arm.drawn[s]) { arm.group.visible = false; return; }
+    var P = arm.pts, C = arm.chain;
+    for (var k = 0; k < 3 * J; k++) P[k] = C[3 * J * s + k] * (1 - a) + C[3 * J * s2 + k] * a;
+    var mat = arm.mat[arm.kind[arm.status[near]] || 0];
+    var p0 = new T.Vector3(), p1 = new T.Vector3(), dir = new T.Vector3();
+    for (var q = 0; q < J - 1; q++) {
+      p0.set(P[3 * q], P[3 * q + 1], P[3 * q + 2]);
+      p1.set(P[3 * q + 3], P[3 * q + 4], P[3 * q + 5]);
+      dir.subVectors(p1, p0);
+      var len = dir.length(), ln = arm.links[q], r = data.robot.radii_mm[q];
+      ln.visible = len > 1e-6 && r > 0;
+      if (!ln.visible) continue;
+      ln.material = mat;
+      ln.position.copy(p0).add(p1).multiplyScalar(0.5);
+      ln.quaternion.setFromUnitVectors(up, dir.multiplyScalar(1 / len));
+      ln.scale.set(r, len, r);
+    }
+    for (var jq = 0; jq < J; jq++) arm.joints[jq].position.set(P[3 * jq], P[3 * jq + 1], P[3 * jq + 2]);
+    var st = data.robot.stations[arm.station[near]];
+    arm.base.position.set(st.base[0], st.base[1], st.base[2]);
+    arm.group.visible = true;
+    arm.shown = true;
+  }
+
   // --- controls
   var filmSel = document.getElementById("pn-film");
   var layerBox = document.getElementById("pn-layers");
-  var show = { part: true, air: false, arrows: false, below: false };
+  var show = { part: true, air: false, arrows: false, below: false, robot: true };
   layers.forEach(function (L, li) {
     var lab = document.createElement("label");
     var cb = document.createElement("input");
@@ -258,6 +369,30 @@
     document.getElementById("pn-keepout").addEventListener("change", function (e) {
       keepOut.visible = e.target.checked; render();
     });
+  }
+  if (arm) {
+    var rl = document.createElement("label");
+    rl.innerHTML = '<input type="checkbox" id="pn-robot" checked> robot ' + R.name;
+    layerBox.appendChild(rl);
+    document.getElementById("pn-robot").addEventListener("change", function (e) {
+      show.robot = e.target.checked; robotNote.style.display = show.robot ? "block" : "none"; refresh();
+    });
+    var wb = document.createElement("button");
+    wb.type = "button";
+    wb.textContent = "whole cell";
+    wb.title = "frame the part and the arm at every pose (r: back to the part)";
+    wb.addEventListener("click", function () { resetCamera(true); render(); });
+    layerBox.appendChild(wb);
+    var robotNote = document.createElement("div");
+    robotNote.id = "pn-robot-note";
+    robotNote.style.cssText = "position:absolute;left:8px;bottom:8px;max-width:45%;background:rgba(255,255,255,.85);padding:3px 6px;color:#333";
+    var sm = R.summary, st1 = sm.stations === 1 ? "" : "s";
+    var cellText = R.positioner ? "hanger, " + sm.stations + " hanger state" + st1 : sm.stations + " station" + st1;
+    robotNote.textContent = "robot " + R.name + " (" + cellText + "): " +
+      sm.reachable_without_collision_percent.toFixed(1) + " % of " + R.num_poses + " poses reachable without collision, robot cycle " +
+      sm.cycle_time_s.toFixed(1) + " s. Orange: runs; amber: wrist flip or near a singularity; red: fails (out of reach, joint limit or collision)." +
+      (R.note ? " " + R.note.charAt(0).toUpperCase() + R.note.slice(1) + "." : "");
+    root.appendChild(robotNote);
   }
   ["part", "air", "arrows", "below"].forEach(function (k) {
     var cb = document.getElementById("pn-" + k);
@@ -348,6 +483,7 @@
   }
   function refresh(quiet) { // quiet: update the state without drawing (#play=all's frames)
     var at = place();
+    placeArm(at);
     layers.forEach(function (L, li) {
       L.group.visible = !!L.spec.visible;
       L.air.visible = show.air;
@@ -375,6 +511,19 @@
     status["film-mean"] = mean.toPrecision(7);
     status.faces = nf;
     status.layer = active >= 0 ? layers[active].spec.name : "";
+    if (arm) {
+      var rs = arm.sample;
+      status["robot-samples"] = arm.n;
+      status["robot-sample"] = arm.shown ? rs : -1;
+      status["robot-status"] = rs >= 0 ? data.robot.statuses[arm.status[rs]] : "";
+      status["robot-station"] = rs >= 0 ? arm.station[rs] : -1;
+      if (rs >= 0) {
+        var stn = data.robot.stations[arm.station[rs]];
+        info.textContent += " \u00b7 robot: pose " + arm.pose[rs] + " " + status["robot-status"] + ", station " + arm.station[rs] +
+          (stn.positioner_deg !== null && stn.positioner_deg !== undefined ? " (hanger " + Number(stn.positioner_deg).toFixed(0) + "\u00b0)" : "") +
+          (arm.shown ? "" : ", no joint solution");
+      }
+    }
     if (!quiet) render();
   }
   function render() { renderer.render(scene, camera); }
@@ -408,17 +557,25 @@
   window.addEventListener("resize", function () { resize(); render(); });
   window.addEventListener("keydown", function (e) { if (e.key === "r") { resetCamera(); render(); } });
 
-  function dump() {
-    if (opts.dump !== "film") return;
-    var pre = document.getElementById("paintnet-film") || document.createElement("pre");
-    pre.id = "paintnet-film";
+  function dumpInto(id, value) {
+    var pre = document.getElementById(id) || document.createElement("pre");
+    pre.id = id;
     pre.style.display = "none";
-    pre.textContent = JSON.stringify(Array.prototype.slice.call(shown));
+    pre.textContent = JSON.stringify(value);
     body.appendChild(pre);
+  }
+  function dump() {
+    var what = (opts.dump || "").split(",");
+    if (what.indexOf("film") >= 0) dumpInto("paintnet-film", Array.prototype.slice.call(shown));
+    if (what.indexOf("robot") >= 0 && arm) {
+      var pts = [];
+      for (var k = 0; k < arm.J; k++) pts.push([arm.pts[3 * k], arm.pts[3 * k + 1], arm.pts[3 * k + 2]]);
+      dumpInto("paintnet-robot", { sample: arm.shown ? arm.sample : -1, pose: arm.sample >= 0 ? arm.pose[arm.sample] : -1, chain: arm.shown ? pts : null });
+    }
   }
 
   resize();
-  resetCamera();
+  resetCamera(opts.camera === "cell" && !!arm);
   if (opts.play === "all") {
     // every frame of the played film in turn (each decoded and coloured; the last one drawn:
     // software WebGL takes ~0.2 s a picture), then "ok"
