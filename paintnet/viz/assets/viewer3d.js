@@ -372,9 +372,14 @@
   }
   if (arm) {
     var rl = document.createElement("label");
-    rl.innerHTML = '<input type="checkbox" id="pn-robot" checked> robot ' + R.name;
+    var rcb = document.createElement("input");
+    rcb.type = "checkbox";
+    rcb.id = "pn-robot";
+    rcb.checked = true;
+    rl.appendChild(rcb);
+    rl.appendChild(document.createTextNode(" robot " + R.name)); // a name from a file: text only
     layerBox.appendChild(rl);
-    document.getElementById("pn-robot").addEventListener("change", function (e) {
+    rcb.addEventListener("change", function (e) {
       show.robot = e.target.checked; robotNote.style.display = show.robot ? "block" : "none"; refresh();
     });
     var wb = document.createElement("button");
