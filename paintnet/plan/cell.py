@@ -58,6 +58,12 @@ class CellConfig(JsonConfig):
         15.0, "'aimed alike': spray directions within this angle", low=0, high=180
     )
     follow_joints: bool = True
+    regroup: bool = True
+    """Re-order the added passes so that each cell state's run together (:func:`regroup`),
+    kept when the robot's cycle is shorter."""
+    switch_s: float = setting(
+        1.5, "a move between cell states, priced as this many seconds of air move", low=0
+    )
     """Slow the intervals the joints cannot follow at their speed limits (:func:`follow_joints`)."""
     gun_length_mm: float = 300.0
     gun_radius_mm: float = 40.0
@@ -174,6 +180,41 @@ def follow_joints(
     slow = same & (need > 0) & (step > 0) & (step / v[:-1] < need)  # a pause keeps its speed
     v[:-1][slow] = step[slow] / need[slow]
     return v, int(slow.sum())
+
+
+def station_groups(report) -> np.ndarray:
+    """``(S,)`` a label per stroke of the checked program: the cell state (robot, hanger angle,
+    lift) of the station running most of it; strokes with one label need no positioner move
+    or robot change between them."""
+    states: list[Any] = [(st.robot, st.positioner_deg, st.lift_mm) for st in report.stations]
+    states = states or [None]
+    index: dict[Any, int] = {}
+    label = [index.setdefault(states[int(k)], len(index)) for k in report.stroke_station]
+    return np.asarray(label, dtype=np.int64)
+
+
+def regroup(
+    program: Program,
+    pose_speeds_mm_s: np.ndarray,
+    from_sketch_stroke: np.ndarray,
+    groups: np.ndarray,
+    switch_mm: float,
+    standoff_mm: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(order, flipped)`` of the strokes for the cell: the strokes with sketch poses keep
+    their order and direction, the others are re-inserted (:func:`paintnet.plan.order.
+    insert_tour`) with a move between two cell states priced ``switch_mm`` of air distance, so
+    a station's passes run together instead of the positioner turning between them."""
+    from paintnet.plan.order import insert_tour
+
+    strokes = program.strokes()
+    keep = np.flatnonzero(from_sketch_stroke)
+    rest = np.flatnonzero(~np.asarray(from_sketch_stroke, dtype=bool))
+    first = np.concatenate([keep, rest])
+    order, flip = insert_tour(
+        [strokes[k] for k in first], len(keep), standoff_mm, groups[first], switch_mm
+    )
+    return first[np.asarray(order, dtype=np.int64)], np.asarray(flip, dtype=bool)
 
 
 def summary(report, positioner: str, stations: int) -> dict[str, Any]:

@@ -22,11 +22,19 @@ def _ends(strokes: list[np.ndarray], standoff_mm: float) -> tuple[np.ndarray, np
 
 
 def tour_length_mm(
-    strokes: list[np.ndarray], order: list[int], flip: list[bool], standoff_mm: float = STANDOFF_MM
+    strokes: list[np.ndarray],
+    order: list[int],
+    flip: list[bool],
+    standoff_mm: float = STANDOFF_MM,
+    groups: np.ndarray | None = None,
+    switch_mm: float = 0.0,
 ) -> float:
-    """Total nozzle-to-nozzle air distance of a tour (slow, obvious version for tests)."""
+    """Total nozzle-to-nozzle air distance of a tour, plus ``switch_mm`` per move between
+    ``groups`` (slow, obvious version for tests)."""
     total = 0.0
     for a, b, fa, fb in zip(order[:-1], order[1:], flip[:-1], flip[1:], strict=True):
+        if groups is not None and groups[a] != groups[b]:
+            total += switch_mm
         sa = strokes[a][::-1] if fa else strokes[a]
         sb = strokes[b][::-1] if fb else strokes[b]
         pa = sa[-1, :3] - standoff_mm * sa[-1, 3:]
@@ -35,13 +43,27 @@ def tour_length_mm(
     return total
 
 
+def _switches(groups: np.ndarray | None, n: int) -> np.ndarray:
+    return np.zeros(n, dtype=np.int64) if groups is None else np.asarray(groups, dtype=np.int64)
+
+
 def order_tour(
-    strokes: list[np.ndarray], standoff_mm: float = STANDOFF_MM, max_passes: int = 20
+    strokes: list[np.ndarray],
+    standoff_mm: float = STANDOFF_MM,
+    max_passes: int = 20,
+    groups: np.ndarray | None = None,
+    switch_mm: float = 0.0,
 ) -> tuple[list[int], list[bool]]:
-    """``(order, flipped)``: a short tour over the strokes (module docstring); starts at stroke 0."""
+    """``(order, flipped)``: a short tour over the strokes (module docstring); starts at stroke 0.
+
+    ``groups`` ``(S,)``: a label per stroke (the robot cell's station running it); every move
+    between strokes of different groups costs ``switch_mm`` more (a positioner turn priced as
+    air distance), so the tour runs a station's strokes together."""
     n = len(strokes)
     if n < 2:
         return list(range(n)), [False] * n
+    g = _switches(groups, n)
+    sw = float(switch_mm)
     heads, tails = _ends(strokes, standoff_mm)
     # entry/exit point of stroke k when run forwards (0) or backwards (1)
     entry = np.stack([heads, tails])  # (2, n, 3)
@@ -51,7 +73,7 @@ def order_tour(
     free[0] = False
     pos = exit_[0, 0]
     for _ in range(n - 1):
-        d = np.linalg.norm(entry - pos, axis=2)  # (2, n)
+        d = np.linalg.norm(entry - pos, axis=2) + sw * (g != g[order[-1]])[None, :]  # (2, n)
         d[:, ~free] = np.inf
         f, k = np.unravel_index(int(np.argmin(d)), d.shape)
         order.append(int(k))
@@ -68,11 +90,16 @@ def order_tour(
             after = np.minimum(j + 1, n - 1)
             after_entry, inner = entry[flip_a[after], order_a[after]], j < n - 1  # none after n-1
             i_entry, j_exit = entry[flip_a[i], order_a[i]], exit_[flip_a[j], order_a[j]]
-            old = np.linalg.norm(i_entry - a_exit)
-            old = old + np.where(inner, np.linalg.norm(after_entry - j_exit, axis=1), 0.0)
+            ga, gi, gj, gn = g[order_a[i - 1]], g[order_a[i]], g[order_a[j]], g[order_a[after]]
+            old = np.linalg.norm(i_entry - a_exit) + sw * (ga != gi)
+            old = old + np.where(
+                inner, np.linalg.norm(after_entry - j_exit, axis=1) + sw * (gj != gn), 0.0
+            )
             # after reversal stroke j runs flipped: its entry is its old exit
-            new = np.linalg.norm(j_exit - a_exit, axis=1)
-            new = new + np.where(inner, np.linalg.norm(after_entry - i_entry, axis=1), 0.0)
+            new = np.linalg.norm(j_exit - a_exit, axis=1) + sw * (ga != gj)
+            new = new + np.where(
+                inner, np.linalg.norm(after_entry - i_entry, axis=1) + sw * (gi != gn), 0.0
+            )
             gain = old - new
             best = int(np.argmax(gain))
             if gain[best] > 1e-6:
@@ -86,15 +113,24 @@ def order_tour(
 
 
 def insert_tour(
-    strokes: list[np.ndarray], fixed: int, standoff_mm: float = STANDOFF_MM
+    strokes: list[np.ndarray],
+    fixed: int,
+    standoff_mm: float = STANDOFF_MM,
+    groups: np.ndarray | None = None,
+    switch_mm: float = 0.0,
 ) -> tuple[list[int], list[bool]]:
     """``(order, flipped)``: the first ``fixed`` strokes (a given program's) in their own order
     and direction, every other stroke inserted where it lengthens the air moves least, either
     way round — the plan keeps the sequence it was given (its style) and only places what it
-    added. Strokes are inserted nearest-first to the tour built so far."""
+    added. Strokes are inserted nearest-first to the tour built so far. ``groups``,
+    ``switch_mm``: as :func:`order_tour`."""
     n = len(strokes)
     if fixed <= 0 or fixed >= n:
-        return order_tour(strokes, standoff_mm) if fixed <= 0 else (list(range(n)), [False] * n)
+        if fixed > 0:
+            return list(range(n)), [False] * n
+        return order_tour(strokes, standoff_mm, groups=groups, switch_mm=switch_mm)
+    grp = _switches(groups, n)
+    sw = float(switch_mm)
     heads, tails = _ends(strokes, standoff_mm)
     entry = np.stack([heads, tails])  # (2, n, 3): forwards, backwards
     exit_ = np.stack([tails, heads])
@@ -105,14 +141,16 @@ def insert_tour(
         en = np.array([entry[int(f), k] for k, f in zip(order, flip, strict=True)])
         cand = np.array(todo)
         # per candidate, orientation and gap g (before tour[g]; g = m: after the last)
-        d_in = np.linalg.norm(entry[:, cand, None, :] - ex[None, None, :, :], axis=3)  # after g-1
-        d_out = np.linalg.norm(en[None, None, :, :] - exit_[:, cand, None, :], axis=3)  # to g
+        gt = grp[np.array(order)]  # (m,)
+        other = sw * (grp[cand][:, None] != gt[None, :])  # (c, m): a switch to/from tour[g]
+        d_in = np.linalg.norm(entry[:, cand, None, :] - ex[None, None, :, :], axis=3) + other
+        d_out = np.linalg.norm(en[None, None, :, :] - exit_[:, cand, None, :], axis=3) + other
         m = len(order)
         cost = np.full((2, len(cand), m + 1), np.inf)
         cost[:, :, 0] = d_out[:, :, 0]
         cost[:, :, m] = d_in[:, :, m - 1]
         if m > 1:
-            link = np.linalg.norm(en[1:] - ex[:-1], axis=1)  # (m-1,)
+            link = np.linalg.norm(en[1:] - ex[:-1], axis=1) + sw * (gt[1:] != gt[:-1])  # (m-1,)
             cost[:, :, 1:m] = d_in[:, :, :-1] + d_out[:, :, 1:] - link
         f, c, g = np.unravel_index(int(np.argmin(cost)), cost.shape)
         order.insert(int(g), int(cand[c]))

@@ -351,7 +351,7 @@ def plan_part(
     info.update(ed.info)
     rep = None
     if cell.active and model is not None:
-        from paintnet.plan.cell import follow_joints, summary
+        from paintnet.plan.cell import check_cell, failed_poses, follow_joints, summary
 
         # the final check sees every pose of the written program (what paintnet reach does)
         if best[2] is not None:
@@ -359,6 +359,46 @@ def plan_part(
         else:
             rep, positioner, stations = check_cell(program, timing, mesh, cell, model)
             lap("cell")
+        if cell.regroup and program.num_strokes > 2:
+            from paintnet.plan.cell import regroup, station_groups
+            from paintnet.plan.pieces import reverse_pose_speeds
+
+            sketchy = ~added
+            order, flip = regroup(
+                program, np.asarray(timing.pose_speeds_mm_s), sketchy, station_groups(rep),
+                cell.switch_s * cfg.air_speed_mm_s, params.standoff_mm,
+            )  # fmt: skip
+            if not (np.array_equal(order, np.arange(program.num_strokes)) and not flip.any()):
+                strokes, speeds_, from_sk = program.strokes(), [], []
+                v_all = np.asarray(timing.pose_speeds_mm_s)
+                starts = program.stroke_starts
+                new_strokes = []
+                for k, f in zip(order, flip, strict=True):
+                    a, b = starts[k], starts[k] + program.stroke_lengths[k]
+                    st, v, fs = strokes[k], v_all[a:b], pose_from_sketch[a:b]
+                    if f:
+                        st, v, fs = st[::-1], reverse_pose_speeds(v), fs[::-1]
+                    new_strokes.append(st)
+                    speeds_.append(v)
+                    from_sk.append(fs)
+                program2 = _round_trip(Program.from_strokes(new_strokes))
+                timing2 = Timing.per_pose_speed(
+                    np.concatenate(speeds_).tolist(), cfg.air_speed_mm_s
+                )
+                rep2, pos2, st2 = check_cell(program2, timing2, mesh, cell, model)
+                lap("cell")
+                say(
+                    f"cell: strokes regrouped by station: robot cycle {rep.cycle_time_s:.1f} s "
+                    f"-> {rep2.cycle_time_s:.1f} s"
+                )
+                if rep2.cycle_time_s < rep.cycle_time_s and failed_poses(rep2).mean() <= (
+                    failed_poses(rep).mean()
+                ):
+                    program, timing, rep, positioner, stations = (
+                        program2, timing2, rep2, pos2, st2
+                    )  # fmt: skip
+                    added, src = added[order], src[order]
+                    pose_from_sketch = np.concatenate(from_sk)
         if cell.follow_joints:
             speeds, slowed = follow_joints(
                 program, np.asarray(timing.pose_speeds_mm_s), rep.joints, model.max_speed

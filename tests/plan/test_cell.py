@@ -144,3 +144,29 @@ def test_cli_plan_cell_refuses_an_unknown_robot_in_one_line_and_writes_nothing(t
     err = [x for x in capsys.readouterr().err.splitlines() if not x.startswith("INFO")]
     assert len(err) == 1 and "nosuch" in err[0] and "error" in err[0]
     assert not out.exists()
+
+
+def test_tours_priced_for_cell_state_changes_run_each_state_s_strokes_together(rng):
+    from paintnet.plan.order import insert_tour, order_tour, tour_length_mm
+
+    def stroke(c):
+        p = c + np.cumsum(rng.normal(0, 20, (6, 3)), axis=0)
+        return np.c_[p, np.tile([0.0, 0.0, -1.0], (6, 1))]
+
+    strokes = [stroke(rng.uniform(-800, 800, 3)) for _ in range(24)]
+    groups = rng.integers(0, 4, 24)
+    plain, plain_flip = order_tour(strokes)
+    order, flip = order_tour(strokes, groups=groups, switch_mm=5000.0)
+    assert sorted(order) == list(range(24))
+    switches = int(np.sum(groups[order][1:] != groups[order][:-1]))
+    assert switches == len(np.unique(groups)) - 1  # one run per state
+    cost = tour_length_mm(strokes, order, flip, groups=groups, switch_mm=5000.0)
+    assert cost <= tour_length_mm(strokes, plain, plain_flip, groups=groups, switch_mm=5000.0)
+    assert order_tour(strokes, groups=groups, switch_mm=0.0) == (plain, plain_flip)
+    # the first 6 strokes fixed (a sketch's): the others join a neighbour of their own state
+    fixed_groups = np.r_[np.repeat([0, 1, 2], 2), groups[6:] % 3]
+    order, flip = insert_tour(strokes, 6, groups=fixed_groups, switch_mm=5000.0)
+    assert [k for k in order if k < 6] == list(range(6)) and not any(
+        flip[order.index(k)] for k in range(6)
+    )
+    assert int(np.sum(fixed_groups[order][1:] != fixed_groups[order][:-1])) == 2
