@@ -323,6 +323,14 @@ def plan_part(
         rep, positioner, stations = check_cell(thin, thin_timing, mesh, cell, model)
         bad = failed_poses(rep)
         share = 100.0 - 100.0 * float(bad.mean())
+        if share >= cell.goal_percent and len(index) < ed.program.num_poses:
+            # confirmed on every pose: a thinned check seeds the joints differently and can
+            # miss a stretch the full program fails (an expert shelf: 100 % thinned, 99.0 %)
+            lap("cell")
+            rep, positioner, stations = check_cell(ed.program, ed.timing, mesh, cell, model)
+            bad = failed_poses(rep)
+            share = 100.0 - 100.0 * float(bad.mean())
+            index = np.arange(ed.program.num_poses)
         rounds.append(
             {"round": rnd, "poses": ed.program.num_poses, "checked_poses": int(len(bad)),
              "failed": int(bad.sum()), "reachable_without_collision_percent": round(share, 3),
