@@ -163,23 +163,36 @@ def failed_poses(report) -> np.ndarray:
 
 
 def follow_joints(
-    program: Program, pose_speeds_mm_s: np.ndarray, joints: np.ndarray, max_speed: np.ndarray
+    program: Program,
+    pose_speeds_mm_s: np.ndarray,
+    joints: np.ndarray,
+    max_speed: np.ndarray,
+    min_speed_mm_s: float = 0.0,
+    skip: np.ndarray | None = None,
 ) -> tuple[np.ndarray, int]:
     """``(speeds, slowed)``: per-pose speeds (pose ``i`` runs to ``i + 1``) lowered where the
     slowest joint needs longer than the interval at its limit (``joints`` ``(N, nq)`` radians,
     NaN where unsolved: not slowed; ``max_speed`` ``(nq,)`` per second), so the program's time
-    is the robot's; ``slowed``: how many intervals changed."""
+    is the robot's, but never below ``min_speed_mm_s``: a stretch the joints cannot follow even
+    then (a wrist turning over at a serpentine's turn) would flood the part with paint, and is
+    left to the cell check's ``speed_limit``. ``skip`` ``(N,)``: poses whose arriving interval
+    is left as it is (a wrist flip: a jump, not a speed). ``slowed``: intervals changed."""
     v = np.asarray(pose_speeds_mm_s, dtype=np.float64).copy()
     if program.num_poses < 2:
         return v, 0
     same = program.stroke_index[1:] == program.stroke_index[:-1]
+    if skip is not None:
+        same = same & ~np.asarray(skip, dtype=bool)[1:]
     step = np.linalg.norm(np.diff(program.poses[:, :3], axis=0), axis=1)
     dq = np.abs(np.diff(np.asarray(joints, float), axis=0))
     need = np.nan_to_num(dq / np.maximum(np.asarray(max_speed, float), 1e-12), nan=0.0).max(axis=1)
     need *= 1.0 + 1e-3  # above the check's own tolerance
     slow = same & (need > 0) & (step > 0) & (step / v[:-1] < need)  # a pause keeps its speed
-    v[:-1][slow] = step[slow] / need[slow]
-    return v, int(slow.sum())
+    new = np.maximum(step[slow] / np.where(slow, need, 1.0)[slow], min_speed_mm_s)
+    changed = new < v[:-1][slow]
+    idx = np.flatnonzero(slow)[changed]
+    v[idx] = new[changed]
+    return v, int(len(idx))
 
 
 def station_groups(report) -> np.ndarray:

@@ -409,8 +409,9 @@ def plan_part(
                     pose_from_sketch = np.concatenate(from_sk)
         if cell.follow_joints:
             speeds, slowed = follow_joints(
-                program, np.asarray(timing.pose_speeds_mm_s), rep.joints, model.max_speed
-            )
+                program, np.asarray(timing.pose_speeds_mm_s), rep.joints, model.max_speed,
+                cfg.complete.min_speed_mm_s, np.asarray(rep.status) == "wrist_flip",
+            )  # fmt: skip
             if slowed:
                 timing = Timing.per_pose_speed(speeds.tolist(), cfg.air_speed_mm_s)
                 say(f"cell: {slowed} intervals slowed to what the joints can follow")

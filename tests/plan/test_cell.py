@@ -46,6 +46,13 @@ def test_follow_joints_equals_the_slow_loop_and_only_slows(rng):
     again, more = follow_joints(program, fast, q, vmax)  # what it wrote, the joints follow
     np.testing.assert_allclose(again, fast)
     assert more == 0
+    floor, _ = follow_joints(program, v, q, vmax, min_speed_mm_s=150.0)  # never below the floor
+    np.testing.assert_allclose(floor, np.where(fast < v, np.minimum(v, np.maximum(fast, 150.0)), v))
+    skip = np.zeros(n, dtype=bool)
+    skip[1:] = fast[:-1] < v[:-1]  # every slowed interval's arriving pose flips: none slowed
+    kept, none = follow_joints(program, v, q, vmax, skip=skip)
+    np.testing.assert_allclose(kept, v)
+    assert none == 0
 
 
 def test_a_thinned_check_keeps_stroke_ends_and_the_program_s_own_time(rng):
