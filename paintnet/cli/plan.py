@@ -141,6 +141,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "with one robot)",
     )
     p.add_argument(
+        "--follow-joints",
+        action="store_true",
+        help="with --cell: slow the intervals the robot's joints cannot follow to what they can "
+        "(off: the robot's cycle counts them at the joints' time; on, the film floods where the "
+        "wrist turns, docs/REACH.md)",
+    )
+    p.add_argument(
         "--cell-rounds",
         type=non_negative_int,
         default=cc.rounds,
@@ -222,7 +229,11 @@ def _plan_one(
         use_sketch=not args.no_sketch,
         baseline=not args.no_baseline,
         cell=CellConfig(
-            cell=args.cell, robot=args.robot, stations=args.stations, rounds=args.cell_rounds
+            cell=args.cell,
+            robot=args.robot,
+            stations=args.stations,
+            rounds=args.cell_rounds,
+            follow_joints=args.follow_joints,
         ),
     )
     t0 = time.perf_counter()

@@ -8,9 +8,10 @@ while fewer than ``goal_percent`` of the poses are reachable without collision, 
 failing poses (:meth:`paintnet.plan.clearance.PoseCheck.block`: a pose near one of them, aimed
 alike, is refused) and plans again: refine re-aims those sketch poses (other directions in the
 cone, then leaning out) or drops them, and completion re-solves without them, adding passes
-where the film falls short. The round with the most such poses is kept. Interval speeds the
-joints cannot follow at their limits are then slowed to what they can (:func:`follow_joints`),
-so the written timing is the one the robot runs.
+where the film falls short. The round with the most such poses is kept, and its added passes
+are re-ordered so each cell state's run together (:func:`regroup`). With ``follow_joints``
+(off by default: it floods the film where the wrist turns) the intervals the joints cannot
+follow at their limits are slowed to what they can (:func:`follow_joints`).
 
 Cells: ``robot`` — one robot (``stations`` placements, default one) on a base placed
 automatically; ``hanger`` — one robot and the part on a rotary hanger with ``stations`` angles
@@ -57,7 +58,15 @@ class CellConfig(JsonConfig):
     block_angle_deg: float = setting(
         15.0, "'aimed alike': spray directions within this angle", low=0, high=180
     )
-    follow_joints: bool = True
+    follow_joints: bool = setting(
+        False, "slow the intervals the joints cannot follow at their speed limits (film!)"
+    )
+    """Off by default: the slow-downs gather where the wrist turns (a shelf's cells, a
+    serpentine's turns), so the film there floods: an expert-as-sketch shelf plan went from
+    film CV 0.18 to 1.03 (9 608 intervals slowed), a no-sketch one from 0.15 to 1.02
+    (docs/REACH.md). The cell check prices those intervals at the joints' time in the robot's
+    cycle either way; writing speeds the joints follow without flooding needs the caps inside
+    the speed LP (not built)."""
     regroup: bool = True
     """Re-order the added passes so that each cell state's run together (:func:`regroup`),
     kept when the robot's cycle is shorter."""
