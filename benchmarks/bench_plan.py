@@ -1,10 +1,11 @@
 """Speed of ``paintnet plan`` on one part of ≤ 20 k vertices (target: ≤ 30 s on 2 cores).
 
-    python benchmarks/bench_plan.py [--checkpoint RUN] [--mesh PART.obj] [--report]
+    python benchmarks/bench_plan.py [--checkpoint RUN] [--mesh PART.obj] [--report] [--cell auto]
 
 Without ``--mesh`` it plans a generated 20 k-vertex part: a 1200 x 800 mm tray (open, wavy
 floor, 150 mm walls). Without ``--checkpoint`` completion plans everything (the slowest case:
-nothing comes from the sketch). Prints wall and CPU seconds per stage (CPU counts every thread,
+nothing comes from the sketch). ``--cell`` adds the robot-cell check in the loop (issue 23's
+target: ≤ 60 s with it; the ``robot`` extra). Prints wall and CPU seconds per stage (CPU counts every thread,
 so CPU > wall means the cores were used in parallel; wall ≫ CPU/cores means the machine was
 shared).
 """
@@ -57,10 +58,12 @@ def main() -> None:
     ap.add_argument("--mesh")
     ap.add_argument("--report", action="store_true", help="also draw report.html")
     ap.add_argument("--out", default="/tmp/bench_plan")
+    ap.add_argument("--cell", default="none", choices=("none", "auto", "robot", "hanger"))
     args = ap.parse_args()
 
     from paintnet.io.mesh import load_mesh
     from paintnet.plan import PlanConfig, plan_part, write_plan
+    from paintnet.plan.cell import CellConfig
     from paintnet.sim import SprayParams
 
     mesh = load_mesh(args.mesh) if args.mesh else tray()
@@ -69,7 +72,7 @@ def main() -> None:
         from paintnet.predict import load_run
 
         run = load_run(args.checkpoint)
-    cfg = PlanConfig(use_sketch=run is not None)
+    cfg = PlanConfig(use_sketch=run is not None, cell=CellConfig(cell=args.cell))
     # warm-up: numba kernels are compiled (and cached) on first use
     import trimesh
 
@@ -97,6 +100,16 @@ def main() -> None:
                     "paintable_above_target_percent"
                 ],
                 "strokes": res.program.num_strokes,
+                "reach": None
+                if res.reach is None
+                else {
+                    "cell": res.info["reach"]["cell"],
+                    "reachable_without_collision_percent": res.info["reach"][
+                        "reachable_without_collision_percent"
+                    ],
+                    "robot_cycle_time_s": res.info["robot_cycle_time_s"],
+                    "program_cycle_time_s": res.metrics["final"]["cycle_time_s"],
+                },
                 **extra,
             },
             indent=1,
