@@ -25,8 +25,12 @@ moving the base along its own y axis over ``[0, track_mm]``.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
+import os
+import sys
+from collections.abc import Iterator
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -331,6 +335,25 @@ def load_dh_file(path: str | Path, gun: Gun = Gun(), track_mm: float | None = No
     return robot_from_dh(table, gun, track_mm, str(path))
 
 
+@contextlib.contextmanager
+def _quiet_native_stderr() -> Iterator[None]:
+    """File descriptor 2 sent to /dev/null while a C++ library runs (its own prints, not
+    Python's), restored afterwards."""
+    sys.stderr.flush()
+    try:
+        saved = os.dup(2)
+    except OSError:  # no usable descriptor 2 (embedded interpreters): nothing to silence
+        yield
+        return
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 2)
+            yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
 def load_urdf(path: str | Path, gun: Gun = Gun(), track_mm: float | None = None) -> RobotModel:
     """A model from a URDF (Pinocchio's parser); the flange is the last frame on the last joint.
 
@@ -344,7 +367,8 @@ def load_urdf(path: str | Path, gun: Gun = Gun(), track_mm: float | None = None)
     if not path.is_file():
         raise InputError("no such URDF file", path)
     try:
-        model = pin.buildModelFromUrdf(str(path))
+        with _quiet_native_stderr():  # urdfdom prints its parse errors itself; ours is one line
+            model = pin.buildModelFromUrdf(str(path))
     except Exception as e:  # Pinocchio raises plain RuntimeError/ValueError on bad files
         first = " ".join(str(e).split())[:200] or type(e).__name__
         raise InputError(f"the URDF does not load: {first}", path) from e

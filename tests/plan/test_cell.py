@@ -139,17 +139,30 @@ def test_cli_plan_cell_writes_the_check_paintnet_reach_gives_of_its_files(tmp_pa
         assert rep[key] == reach[key], key
 
 
-def test_cli_plan_cell_refuses_an_unknown_robot_in_one_line_and_writes_nothing(tmp_path, capsys):
+@pytest.mark.parametrize(
+    "robot, text",
+    [("nosuch", None), ("bad.json", "{not json"), ("bad.urdf", "<robot>")],
+)
+def test_cli_plan_cell_refuses_a_robot_it_cannot_load_in_one_line_and_writes_nothing(
+    tmp_path, capfd, robot, text
+):
+    """An unknown name, a DH table or a URDF that does not parse: one line naming it (the URDF
+    parser's own prints on descriptor 2 silenced), exit 2, no output folder."""
+    if robot.endswith(".urdf"):
+        pytest.importorskip("pinocchio")
     from paintnet.cli import main
 
     mesh = tmp_path / "small.obj"
     trimesh.creation.box((200.0, 150.0, 80.0)).export(mesh)
+    if text is not None:
+        (tmp_path / robot).write_text(text)
+        robot = str(tmp_path / robot)
     out = tmp_path / "plan"
     argv = ["plan", "--mesh", str(mesh), "--out", str(out), "--no-sketch", "--no-report",
-            "--no-baseline", "--no-progress", "--cell", "robot", "--robot", "nosuch"]  # fmt: skip
-    assert main(argv) != 0
-    err = [x for x in capsys.readouterr().err.splitlines() if not x.startswith("INFO")]
-    assert len(err) == 1 and "nosuch" in err[0] and "error" in err[0]
+            "--no-baseline", "--no-progress", "--cell", "robot", "--robot", robot]  # fmt: skip
+    assert main(argv) == 2
+    err = [x for x in capfd.readouterr().err.splitlines() if not x.startswith("INFO")]
+    assert len(err) == 1 and robot in err[0] and "error" in err[0], err
     assert not out.exists()
 
 
