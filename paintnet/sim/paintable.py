@@ -34,14 +34,28 @@ def paintable_mask(surface: Any, standoff_mm: float, offset_mm: float = OFFSET_M
 def paintable_metrics(
     film_um: np.ndarray, vertex_areas: np.ndarray, paintable: np.ndarray, target_film_um: float
 ) -> dict[str, float]:
-    """``paintable_area_percent`` (share of the part's area) and ``paintable_above_target_percent``
-    (share of the paintable area whose film reaches ``target_film_um``); NaN when undefined."""
+    """``paintable_area_percent`` (share of the part's area), ``paintable_above_target_percent``
+    (share of the paintable area whose film reaches ``target_film_um``) and
+    ``paintable_film_cv`` (std / mean of the film over the paintable area, bare vertices at 0);
+    NaN when undefined.
+
+    ``film_cv`` counts each program's own painted area, paintable or not, so two programs on
+    one part are scored on different vertices (the raster leaves 2.5 % of a 3 mm tray bare and
+    paints a pocket's unpaintable inner walls at a third of its mean); ``paintable_film_cv`` is
+    the same vertex set for every program (docs/PLANNING.md, "Thin and small features")."""
     a = np.asarray(vertex_areas, dtype=np.float64)
+    t = np.asarray(film_um, dtype=np.float64)
     total, ap = float(a.sum()), float(a[paintable].sum())
-    above = paintable & (np.asarray(film_um) >= target_film_um)
+    above = paintable & (t >= target_film_um)
+    cv = float("nan")
+    if ap > 0:
+        mean = float((a[paintable] * t[paintable]).sum()) / ap
+        var = float((a[paintable] * (t[paintable] - mean) ** 2).sum()) / ap
+        cv = float(np.sqrt(var)) / mean if mean > 0 else float("nan")
     return {
         "paintable_area_percent": 100.0 * ap / total if total > 0 else float("nan"),
         "paintable_above_target_percent": 100.0 * float(a[above].sum()) / ap
         if ap > 0
         else float("nan"),
+        "paintable_film_cv": cv,
     }

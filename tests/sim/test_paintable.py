@@ -40,3 +40,20 @@ def test_simulate_reports_paintable_figures():
     assert m["paintable_area_percent"] == 100.0
     assert 0 < m["paintable_above_target_percent"] < 100
     assert m["paintable_above_target_percent"] == m["area_above_target_percent"]
+
+
+def test_paintable_film_cv_is_taken_on_the_paintable_vertices_bare_ones_included():
+    """film_cv counts each program's painted vertices; paintable_film_cv the same set for all."""
+    from paintnet.sim import paintable_metrics
+    from paintnet.sim.coverage import film_cv
+
+    a = np.array([1.0, 1.0, 2.0, 1.0])
+    paintable = np.array([True, True, True, False])
+    film = np.array([10.0, 20.0, 0.0, 50.0])  # a bare paintable vertex, a painted unpaintable one
+    m = paintable_metrics(film, a, paintable, 15.0)
+    mean = 30.0 / 4.0
+    want = np.sqrt(((10 - mean) ** 2 + (20 - mean) ** 2 + 2 * mean**2) / 4.0) / mean
+    assert np.isclose(m["paintable_film_cv"], want)
+    assert not np.isclose(m["paintable_film_cv"], film_cv(film, a))
+    even = paintable_metrics(np.array([15.0, 15.0, 15.0, 90.0]), a, paintable, 15.0)
+    assert even["paintable_film_cv"] == 0.0  # the unpaintable vertex does not count
