@@ -440,6 +440,9 @@ def plan_part(
         films["reference"] = rf.reference_film_um
     if ko.any():
         metrics["keep_out"] = keepout_figures(rf.film_um, surface.vertex_areas, ko, targets, params)
+    from paintnet.plan.uneven import uneven_regions
+
+    metrics["uneven"] = uneven_regions(surface, rf.film_um, paintable, axes)
     say(
         f"simulate: {metrics['final']['paintable_above_target_percent']:.2f} % of the paintable "
         f"area at >= {params.target_film_um:g} µm, film CV {metrics['final']['film_cv']:.3f}"

@@ -110,6 +110,7 @@ def plan_json(
             "final": result.metrics["final"],
             "raster": result.metrics.get("raster"),
             "keep_out": result.metrics.get("keep_out"),
+            "uneven": result.metrics.get("uneven"),
             "stages": result.metrics.get("stages"),
             "style": style_block(result, mesh),
             "surface": result.surface.describe() if result.surface is not None else None,
