@@ -109,6 +109,12 @@ class CompleteConfig(JsonConfig):
     at 1.185 / 1.180 for film CV 0.180 / 0.182 instead of 0.169 / 0.172 (raster 0.406 / 0.430;
     docs/PLANNING.md)."""
     level_iterations: int = 1000
+    level_min_extra_s: float = 1.0
+    """Levelling may spend at least this much more spray time than the LP, whatever the slack:
+    3 % of a small part's 3 s is 0.1 s, too little to move a pass. A 100 x 70 x 25 mm pocket
+    with 5 mm walls (LP 3.6 s): film CV 0.303 -> 0.223 (raster 0.255) for 0.9 s more; a
+    120 x 80 x 3 mm plate 0.079 -> 0.039 (docs/PLANNING.md, "Thin and small features"). Parts
+    whose LP takes over 33 s keep the 3 % (0: the slack alone)."""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.target_film_um) and self.target_film_um > 0):
@@ -124,6 +130,8 @@ class CompleteConfig(JsonConfig):
                 raise InputError(f"complete config: {name} must be positive")
         if not (math.isfinite(self.convex_edge_weight) and self.convex_edge_weight >= 0):
             raise InputError("complete config: convex_edge_weight must be >= 0")
+        if not (math.isfinite(self.level_min_extra_s) and self.level_min_extra_s >= 0):
+            raise InputError(f"level_min_extra_s must be >= 0, got {self.level_min_extra_s!r}")
         if not (math.isfinite(self.level_time_slack) and self.level_time_slack >= 0):
             raise InputError(f"level time slack must be >= 0, got {self.level_time_slack!r}")
 
@@ -462,6 +470,7 @@ def _level(cand, u, areas, targets, keepout, cfg, progress, allowance_s=0.0):
         cfg.ref_speed_mm_s, cfg.level_time_slack, cfg.level_iterations,
         keepout if keepout is not None and keepout.any() else None, LP_MARGIN,
         links=local[li], ratio=cfg.speed_ratio, time_allowance_s=allowance_s,
+        time_extra_s=cfg.level_min_extra_s,
     )  # fmt: skip
     u = u.copy()
     u[keep] = u_kept

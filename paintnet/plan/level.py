@@ -161,6 +161,7 @@ def level_speeds(
     links: np.ndarray | None = None,
     ratio: float = 1.0,
     time_allowance_s: float = 0.0,
+    time_extra_s: float = 0.0,
 ) -> tuple[np.ndarray, LevelStats]:
     """Levelled film multipliers for the strokes (columns of ``A``) the LP kept at ``u`` > 0.
 
@@ -170,7 +171,8 @@ def level_speeds(
     ``links`` ``(M, 2)``: column pairs (neighbouring pieces of a stroke) whose speeds stay
     within ``ratio`` of each other, as the LP holds them. ``time_allowance_s``: levelling may
     also spend up to this much spray time in all (the plan passes its sketch's own time at the
-    reference speed: a given program's film is levelled within the time it took itself).
+    reference speed: a given program's film is levelled within the time it took itself);
+    ``time_extra_s``: and at least this much more than the LP's time, whatever the slack.
     Returns the LP's ``u`` unchanged when levelling does not help or cannot keep the floor.
     """
 
@@ -198,7 +200,7 @@ def level_speeds(
     ko_max = float(ko_w @ f0) if ko_w is not None else 0.0
     obj = LevelObjective(
         A, c, w, fw, FLOOR_AIM * floor, target_um,
-        max((1.0 + time_slack) * t0, time_allowance_s), ko_w, ko_max,
+        max((1.0 + time_slack) * t0, t0 + time_extra_s, time_allowance_s), ko_w, ko_max,
         links, 0.999 * math.log(ratio) if ratio > 1 else 0.0,
     )  # fmt: skip
     lo, hi = math.log(u_min), math.log(u_max)

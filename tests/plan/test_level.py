@@ -72,6 +72,21 @@ def test_levelling_lowers_cv_keeps_floor_bounds_and_time(rng):
     assert st.spray_time_ratio == pytest.approx((lengths @ x) / (lengths @ u))
 
 
+def test_levelling_spends_at_least_the_extra_seconds_whatever_the_slack(rng):
+    """``time_extra_s``: a small part's 1 % slack is a few milliseconds; the extra time is the
+    budget then, and it levels further (the slack's budget stays the bound without it)."""
+    A, lengths, u, areas, targets = _line_problem(rng)
+    t0 = float(lengths @ u) / 400.0
+    _, tight = level_speeds(A, lengths, u, areas, targets, 1.0, (0.4, 4.0), 400.0, 0.01)
+    x, st = level_speeds(
+        A, lengths, u, areas, targets, 1.0, (0.4, 4.0), 400.0, 0.01, time_extra_s=0.1 * t0
+    )
+    assert tight.spray_time_ratio <= 1.01 * 1.01
+    assert st.applied and st.film_cv_after < tight.film_cv_after
+    assert 1.01 * 1.01 < st.spray_time_ratio <= 1.1 * 1.01
+    assert ((A @ x)[targets & (A @ u >= 1.0)] >= 1.0).all()
+
+
 def test_levelling_off_or_without_room_returns_the_lp_speeds(rng):
     A, lengths, u, areas, targets = _line_problem(rng)
     x, st = level_speeds(A, lengths, u, areas, targets, 1.0, (0.4, 4.0), 400.0, 0.0)
@@ -112,7 +127,10 @@ def test_completion_levels_the_box_film_without_losing_coverage():
         assert np.maximum(r, 1 / r).max() <= cfg.speed_ratio * (1 + 2e-3)
     time = [c.timing().spray_time_s(Program.from_strokes(c.strokes)) for c in (off, on)]
     assert time[1] == pytest.approx(on.level.spray_time_ratio * time[0], rel=1e-6)
-    assert on.level.spray_time_ratio <= 1.0 + cfg.level_time_slack + 0.01
+    # the budget: the slack, or at least level_min_extra_s more (this box's LP takes ~13 s)
+    budget = max(1.0 + cfg.level_time_slack, 1.0 + cfg.level_min_extra_s / time[0])
+    assert budget > 1.0 + cfg.level_time_slack
+    assert on.level.spray_time_ratio <= budget + 0.01
 
 
 def test_repair_holds_the_lp_film_where_the_floor_is_out_of_reach(rng):
@@ -149,7 +167,7 @@ def test_retime_levels_within_the_allowance_and_keeps_every_stroke():
     targets = paintable_mask(surface, params.standoff_mm)
     op = FilmOperator(surface, params)
     strokes = plan_raster(box, RasterConfig(link_passes=False)).strokes()
-    cfg = CompleteConfig()
+    cfg = CompleteConfig(level_min_extra_s=0.0)  # the slack alone, then the allowance
     speeds, film, level = retime(op, strokes, targets, cfg)
     assert len(speeds) == len(strokes)
     assert all(len(v) == len(s) for v, s in zip(speeds, strokes, strict=True))

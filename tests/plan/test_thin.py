@@ -53,6 +53,20 @@ def test_thin_part_is_at_target_and_more_level_than_the_raster(name):
     assert final["paintable_film_cv"] <= raster["paintable_film_cv"], name
 
 
+def test_a_pocket_smaller_than_the_footprint_is_more_level_than_the_raster():
+    """100 x 70 x 25 mm, 5 mm walls, 15 mm deep: the LP's 3.6 s plan laid the floor at 1.5 x the
+    mean film (film CV 0.303, raster 0.255); levelling's extra second (``level_min_extra_s``)
+    evens it, and stays within that second."""
+    res = _plan(pocket(100, 70, 25, 5, 15))
+    final, raster = res.metrics["final"], res.metrics["raster"]
+    assert final["paintable_above_target_percent"] >= 99.0
+    assert final["film_cv"] <= raster["film_cv"]
+    level = res.info["complete"]["level"]
+    assert level["applied"] and level["film_cv_after"] < level["film_cv_before"]
+    t = res.timing.spray_time_s(res.program)
+    assert t * (1.0 - 1.0 / level["spray_time_ratio"]) <= 1.1  # 1 s, and the repair LP's bit
+
+
 def test_uneven_lists_the_unpaintable_inner_walls_of_a_small_pocket():
     """A 100 x 70 x 25 mm block with a 15 mm deep pocket and 5 mm walls: the inner walls face
     each other 60 and 90 mm apart (under the 120 mm standoff), so no gun faces them; the plan's
