@@ -73,7 +73,6 @@ class CellConfig(JsonConfig):
     switch_s: float = setting(
         1.5, "a move between cell states, priced as this many seconds of air move", low=0
     )
-    """Slow the intervals the joints cannot follow at their speed limits (:func:`follow_joints`)."""
     gun_length_mm: float = 300.0
     gun_radius_mm: float = 40.0
     loop_max_poses: int = setting(
