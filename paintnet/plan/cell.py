@@ -120,6 +120,19 @@ def robot_model(cfg: CellConfig) -> Any:
     return load_robot(cfg.robot, gun=Gun(cfg.gun_length_mm, cfg.gun_radius_mm, 0.0))
 
 
+def check_fits(mesh, model, name: str = "the part") -> None:
+    """Refuse, in one line, a part the cell cannot hold: wider than twice the robot's reach
+    (gun included), so the middle of its largest face is out of reach from any side."""
+    ext = np.ptp(np.asarray(mesh.vertices, dtype=np.float64), axis=0)
+    reach = float(model.reach_mm())
+    if float(ext.max()) > 2.0 * reach:
+        raise InputError(
+            f"{name} is {ext.max():.0f} mm across but the {model.name} reaches {reach:.0f} mm "
+            "with its gun: the middle of the part is out of reach from any side (the cell "
+            "cannot hold it; a larger robot or a track, or split the part)"
+        )
+
+
 def check_cell(program: Program, timing: Timing, mesh, cfg: CellConfig, model=None):
     """``(report, positioner, stations)``: ``program`` checked in the cell ``cfg`` names."""
     from paintnet.robot import ReachConfig, check_program

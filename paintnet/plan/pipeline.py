@@ -304,9 +304,10 @@ def plan_part(
     cell = cfg.cell
     model = None
     if cell.active:
-        from paintnet.plan.cell import robot_model
+        from paintnet.plan.cell import check_fits, robot_model
 
         model = robot_model(cell)  # fails in one line before any work without the robot extra
+        check_fits(mesh, model, name)
     rounds: list[dict[str, Any]] = []
     best: tuple[float, _Edited, Any] | None = None
     for rnd in range(1 + (cell.rounds if cell.active else 0)):

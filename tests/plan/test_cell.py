@@ -190,3 +190,18 @@ def test_tours_priced_for_cell_state_changes_run_each_state_s_strokes_together(r
         flip[order.index(k)] for k in range(6)
     )
     assert int(np.sum(fixed_groups[order][1:] != fixed_groups[order][:-1])) == 2
+
+
+def test_cli_plan_cell_refuses_a_part_the_cell_cannot_hold_before_any_work(tmp_path, capfd):
+    pytest.importorskip("pinocchio")
+    from paintnet.cli import main
+
+    mesh = tmp_path / "wall.obj"
+    trimesh.creation.box((6000.0, 40.0, 1000.0)).export(mesh)  # kr16: 2.45 m reach with its gun
+    out = tmp_path / "plan"
+    argv = ["plan", "--mesh", str(mesh), "--out", str(out), "--no-sketch", "--no-report",
+            "--no-baseline", "--no-progress", "--cell", "robot", "--robot", "kr16"]  # fmt: skip
+    assert main(argv) == 2
+    err = [x for x in capfd.readouterr().err.splitlines() if not x.startswith("INFO")]
+    assert len(err) == 1 and "6000 mm across" in err[0] and "kr16" in err[0], err
+    assert not out.exists()
