@@ -370,7 +370,6 @@ def plan_part(
             lap("cell")
         if cell.regroup and program.num_strokes > 2:
             from paintnet.plan.cell import regroup, station_groups
-            from paintnet.plan.pieces import reverse_pose_speeds
 
             sketchy = ~added
             order, flip = regroup(
@@ -378,21 +377,22 @@ def plan_part(
                 cell.switch_s * cfg.air_speed_mm_s, params.standoff_mm,
             )  # fmt: skip
             if not (np.array_equal(order, np.arange(program.num_strokes)) and not flip.any()):
-                strokes, speeds_, from_sk = program.strokes(), [], []
                 v_all = np.asarray(timing.pose_speeds_mm_s)
-                starts = program.stroke_starts
-                new_strokes = []
-                for k, f in zip(order, flip, strict=True):
-                    a, b = starts[k], starts[k] + program.stroke_lengths[k]
-                    st, v, fs = strokes[k], v_all[a:b], pose_from_sketch[a:b]
-                    if f:
-                        st, v, fs = st[::-1], reverse_pose_speeds(v), fs[::-1]
-                    new_strokes.append(st)
-                    speeds_.append(v)
-                    from_sk.append(fs)
-                program2 = _round_trip(Program.from_strokes(new_strokes))
+                cuts = program.stroke_starts[1:]
+                chains = [
+                    Chain(st, v, fs, k)
+                    for k, (st, v, fs) in enumerate(
+                        zip(program.strokes(), np.split(v_all, cuts),
+                            np.split(pose_from_sketch, cuts), strict=True)
+                    )
+                ]  # fmt: skip
+                chains = [
+                    chains[k].reversed() if f else chains[k]
+                    for k, f in zip(order, flip, strict=True)
+                ]
+                program2 = _round_trip(Program.from_strokes([c.poses for c in chains]))
                 timing2 = Timing.per_pose_speed(
-                    np.concatenate(speeds_).tolist(), cfg.air_speed_mm_s
+                    np.concatenate([c.speeds for c in chains]).tolist(), cfg.air_speed_mm_s
                 )
                 rep2, pos2, st2 = check_cell(program2, timing2, mesh, cell, model)
                 lap("cell")
@@ -407,7 +407,7 @@ def plan_part(
                         program2, timing2, rep2, pos2, st2
                     )  # fmt: skip
                     added, src = added[order], src[order]
-                    pose_from_sketch = np.concatenate(from_sk)
+                    pose_from_sketch = np.concatenate([c.from_sketch for c in chains])
         if cell.follow_joints:
             speeds, slowed = follow_joints(
                 program, np.asarray(timing.pose_speeds_mm_s), rep.joints, model.max_speed,
