@@ -77,6 +77,15 @@ class Backend:
         return "this process" if self.processes == 1 else f"{self.processes} local processes"
 
 
+def _restore_env(saved: dict[str, str | None]) -> None:
+    """Put back the environment variables ``saved`` holds (None: it was unset)."""
+    for k, v in saved.items():
+        if v is None:
+            os.environ.pop(k, None)
+        else:
+            os.environ[k] = v
+
+
 def one_line(e: BaseException) -> str:
     """An exception as one line: paintnet's own errors as they are (``path: problem``), any other
     with its type."""
@@ -106,11 +115,7 @@ def single_threaded() -> Iterator[None]:
     try:
         yield
     finally:
-        for k, v in saved_env.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
+        _restore_env(saved_env)
         if torch is not None and torch_threads is not None:
             torch.set_num_threads(torch_threads)
         numba.set_num_threads(numba_threads)
@@ -175,11 +180,7 @@ def _run_processes(
         )
         futures = {pool.submit(_call, fn, job): i for i, job in enumerate(jobs)}
     finally:
-        for k, v in saved_env.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
+        _restore_env(saved_env)
     try:
         pending = set(futures)
         while pending:
