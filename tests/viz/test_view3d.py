@@ -21,6 +21,7 @@ from paintnet.program import Program, Timing
 from paintnet.sim import SprayParams, prepare_surface, simulate_thickness
 from paintnet.viz.html import display_clusters
 from paintnet.viz.view3d import Layer, build_view, film_frames, view_page, write_view
+from tests.viz.test_html import _program
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 needs_chromium = pytest.mark.skipif(
@@ -30,15 +31,6 @@ needs_chromium = pytest.mark.skipif(
 DATA = Path(__file__).parent / "data"
 REFERENCE = DATA / "view3d_box.png"
 WINDOW = (800, 600)
-
-
-def _program() -> Program:
-    x = np.linspace(-400, 400, 30)
-    strokes = [
-        np.column_stack([x, np.full(30, y), np.full(30, 300.0), np.tile([0, 0, -1.0], (30, 1))])
-        for y in (-200.0, 0.0, 200.0)
-    ]
-    return Program.from_strokes(strokes + [np.array([[500.0, 0, 0, -1, 0, 0]])])
 
 
 def _timing(prog: Program) -> Timing:
