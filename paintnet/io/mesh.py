@@ -15,8 +15,13 @@ winding) are used with one warning saying what was found and what :func:`repair_
 
 from __future__ import annotations
 
+import contextlib
 import io
 import logging
+import os
+import sys
+import tempfile
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -125,6 +130,8 @@ def load_mesh(
             raise InputError(f"cannot read mesh ({type(e).__name__}: {e})", path) from None
     if not isinstance(mesh, trimesh.Trimesh):
         raise InputError("file holds no triangle mesh", path)
+    if len(mesh.faces) == 0 and suffix not in STEP_SUFFIXES:
+        raise InputError(_why_no_faces(path), path)
     validate_mesh(mesh, path)
     file_vertices = len(mesh.vertices)
     if suffix == ".stl" or is_soup(mesh.faces):
@@ -191,20 +198,25 @@ def _load_step(path: Path):  # -> trimesh.Trimesh
         raise InputError(
             "reading STEP needs the cad extra: pip install 'paintnet[cad]' (cascadio)", path
         ) from None
+    data = path.read_bytes()
     try:
-        glb = cascadio.load(
-            path.read_bytes(),
-            file_type="step",
-            tol_linear=STEP_TOLERANCE_MM,
-            tol_angular=STEP_ANGULAR_TOLERANCE_RAD,
-            tol_relative=False,
-            merge_primitives=True,
-        )
+        with _native_output() as said:
+            glb = cascadio.load(
+                data,
+                file_type="step",
+                tol_linear=STEP_TOLERANCE_MM,
+                tol_angular=STEP_ANGULAR_TOLERANCE_RAD,
+                tol_relative=False,
+                merge_primitives=True,
+            )
         if not glb:
             raise ValueError("OpenCASCADE read no shape")
         scene = trimesh.load(io.BytesIO(glb), file_type="glb", force="mesh", process=False)
     except Exception as e:
-        raise InputError(f"cannot read STEP file ({type(e).__name__}: {e})", path) from None
+        why = f"OpenCASCADE: {said[0]}" if said else f"{type(e).__name__}: {e}"
+        raise InputError(f"cannot read STEP file ({why})", path) from None
+    if said:
+        log.info("%s: OpenCASCADE: %s", path, said[0])
     if not isinstance(scene, trimesh.Trimesh) or not len(scene.faces):
         raise InputError("STEP file holds no solid or surface to tessellate", path)
     # glTF (what OpenCASCADE hands over) is in metres whatever unit the STEP file declares;
@@ -221,10 +233,73 @@ def _load_step(path: Path):  # -> trimesh.Trimesh
     return mesh
 
 
+def _why_no_faces(path: Path) -> str:
+    """Why a mesh file read as no triangles: empty, a truncated binary STL, a point cloud."""
+    import trimesh
+
+    data = path.read_bytes()
+    if not data.strip():
+        return f"empty file ({len(data)} bytes): no vertices or faces"
+    if path.suffix.lower() == ".stl" and len(data) >= 84:
+        count = int.from_bytes(data[80:84], "little")
+        binary = b"\0" in data or not data.lstrip()[:5].lower().startswith(b"solid")
+        if binary and 84 + 50 * count != len(data):
+            return (
+                f"binary STL is truncated or corrupt: its header promises {count} triangles "
+                f"({84 + 50 * count} bytes), the file has {len(data)} bytes"
+            )
+    try:
+        loaded: Any = trimesh.load(path, process=False)  # a PointCloud when there are no faces
+        points = len(np.asarray(getattr(loaded, "vertices", ())))
+    except Exception:
+        points = 0
+    if points:
+        return (
+            f"file holds {points} points and no faces: a point cloud, not a surface "
+            "(paintnet plans on triangle meshes)"
+        )
+    return "empty mesh: the file holds no vertices or faces paintnet can read"
+
+
+@contextlib.contextmanager
+def _native_output() -> Iterator[list[str]]:
+    """Catch what native code (OpenCASCADE) prints on the process's stdout and stderr, so that a
+    refused file stays one line and ``inspect --json`` stays JSON; yields a list that holds the
+    text, joined into one line, once the block ends (empty when nothing was printed)."""
+    said: list[str] = []
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    saved = [os.dup(1), os.dup(2)]
+    try:
+        with tempfile.TemporaryFile() as sink:
+            os.dup2(sink.fileno(), 1)
+            os.dup2(sink.fileno(), 2)
+            try:
+                yield said
+            finally:
+                os.dup2(saved[0], 1)
+                os.dup2(saved[1], 2)
+                sink.seek(0)
+                text = sink.read().decode("utf-8", "replace")
+                lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
+                if lines:
+                    said.append(" / ".join(lines)[:500])
+    finally:
+        for fd in saved:
+            os.close(fd)
+
+
 def validate_mesh(mesh, path: str | Path) -> None:  # mesh: trimesh.Trimesh
-    """Reject empty meshes, non-finite vertices, bad face indices and degenerate-only meshes."""
+    """Reject empty meshes, vertices that are not x y z, non-finite vertices, bad face indices
+    and degenerate-only meshes."""
     v = np.asarray(mesh.vertices)
     f = np.asarray(mesh.faces)
+    if v.ndim != 2 or v.shape[1] != 3:
+        width = v.shape[1] if v.ndim == 2 else 1
+        raise InputError(
+            f"vertices have {width} coordinate(s) each; a mesh needs 3 coordinates (x y z)", path
+        )
     if len(v) == 0 or len(f) == 0:
         raise InputError(f"empty mesh ({len(v)} vertices, {len(f)} faces)", path)
     if not np.isfinite(v).all():

@@ -79,3 +79,29 @@ def test_point_clouds(tmp_path):
     np.save(tmp_path / "flat.npy", np.zeros(5))
     with pytest.raises(InputError, match="shape"):
         load_point_cloud(tmp_path / "flat.npy")
+
+
+def test_a_file_without_triangles_says_why(tmp_path):
+    """Empty, a truncated binary STL and a point cloud are refused with what is wrong, not as
+    'empty mesh (0 vertices, 0 faces)' (issue 25's corpus, tests/io/test_mesh_corpus.py)."""
+    (tmp_path / "empty.stl").write_bytes(b"")
+    with pytest.raises(InputError, match=r"empty file \(0 bytes\)"):
+        load_mesh(tmp_path / "empty.stl")
+    raw = trimesh.exchange.stl.export_stl(trimesh.creation.box(extents=[300.0, 200.0, 100.0]))
+    (tmp_path / "cut.stl").write_bytes(raw[:300])
+    with pytest.raises(InputError, match=r"truncated.*promises 12 triangles.*has 300 bytes"):
+        load_mesh(tmp_path / "cut.stl")
+    pts = np.random.default_rng(0).uniform(0, 300, (40, 3))
+    (tmp_path / "cloud.ply").write_bytes(trimesh.exchange.ply.export_ply(trimesh.PointCloud(pts)))
+    (tmp_path / "cloud.obj").write_text("".join(f"v {x} {y} {z}\n" for x, y, z in pts))
+    for name in ("cloud.ply", "cloud.obj"):
+        with pytest.raises(InputError, match="40 points and no faces: a point cloud"):
+            load_mesh(tmp_path / name)
+
+
+def test_vertices_without_z_are_refused_not_a_traceback(tmp_path):
+    """An OBJ of a flat sheet written with 'v x y' lines used to crash the repair (AxisError)."""
+    path = tmp_path / "sheet2d.obj"
+    path.write_text("v 0 0\nv 500 0\nv 500 300\nv 0 300\nf 1 2 3\nf 1 3 4\n")
+    with pytest.raises(InputError, match=r"2 coordinate\(s\) each.*x y z"):
+        load_mesh(path, units="auto")

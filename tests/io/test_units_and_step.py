@@ -128,3 +128,23 @@ def test_broken_step_is_an_input_error(tmp_path):
     )
     with pytest.raises(InputError, match="STEP"):
         load_mesh(path)
+
+
+def test_what_opencascade_prints_goes_into_the_one_line(tmp_path, capfd):
+    """OpenCASCADE prints 'Error: Failed to transfer STEP data' on the process's stderr; it
+    is caught and becomes part of the refusal, so the command's stderr stays one line."""
+    pytest.importorskip("cascadio")
+    path = tmp_path / "broken.step"
+    path.write_text(
+        "ISO-10303-21;\nHEADER;\nENDSEC;\nDATA;\n#1=FOO();\nENDSEC;\nEND-ISO-10303-21;\n"
+    )
+    with pytest.raises(InputError, match=r"OpenCASCADE: .*Failed to transfer") as e:
+        load_mesh(path)
+    assert "\n" not in str(e.value)
+    out, err = capfd.readouterr()
+    assert out == "" and err == ""
+    good = tmp_path / "box.step"
+    good.write_text(box_step((800.0, 400.0, 300.0)))
+    assert len(load_mesh(good).faces) == 12  # stdout and stderr are given back afterwards
+    print("still here")
+    assert capfd.readouterr().out == "still here\n"
