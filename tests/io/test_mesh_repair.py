@@ -15,29 +15,13 @@ from paintnet.cli import main
 from paintnet.errors import InputError
 from paintnet.io.mesh import load_mesh, repair_mesh
 from paintnet.io.trajectory import write_trajectory
+from tests.helpers.mesh_corpus import MESSY_BOX_EXTENTS_MM as EXT
+from tests.helpers.mesh_corpus import messy_box as _messy
 from tests.helpers.tiny_dataset import box_program
-
-EXT = np.array([600.0, 400.0, 300.0])
 
 
 def _box() -> trimesh.Trimesh:
     return trimesh.creation.box(extents=EXT)
-
-
-def _messy(seed: int = 0) -> trimesh.Trimesh:
-    """The box with every kind of damage a scan or a CAD export brings, vertices untouched."""
-    box = _box()
-    v, f = np.asarray(box.vertices), np.asarray(box.faces).copy()
-    rng = np.random.default_rng(seed)
-    flipped = rng.choice(len(f), 5, replace=False)
-    f[flipped] = f[flipped][:, ::-1]  # inconsistent winding
-    dup = f[[0, 3]][:, [1, 2, 0]]  # duplicate faces (rotated indices)
-    degenerate = np.array([[0, 0, 1], [2, 3, 3]])  # zero-area triangles
-    # a second body: a small box standing apart, wound inside out
-    small = trimesh.creation.box(extents=[100.0, 100.0, 100.0])
-    sv = np.asarray(small.vertices) + [800.0, 0.0, 0.0]
-    sf = np.asarray(small.faces)[:, ::-1] + len(v)
-    return trimesh.Trimesh(np.vstack([v, sv]), np.vstack([f, dup, degenerate, sf]), process=False)
 
 
 def _is_consistent_outward(mesh: trimesh.Trimesh) -> bool:

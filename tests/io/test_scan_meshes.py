@@ -14,56 +14,7 @@ import trimesh
 
 from paintnet.errors import InputError
 from paintnet.io.mesh import load_mesh, repair_mesh
-
-
-def _blob(subdivisions: int, radius_mm: float, seed: int) -> trimesh.Trimesh:
-    """A bumpy, noisy sphere (a bunny-sized scan body), wound outward."""
-    ico = trimesh.creation.icosphere(subdivisions)
-    v = np.asarray(ico.vertices)
-    rng = np.random.default_rng(seed)
-    bumps = 0.15 * np.sin(3 * v[:, 0]) * np.cos(2 * v[:, 1]) + 0.1 * v[:, 2] ** 2
-    r = radius_mm * (1 + bumps + 0.003 * rng.standard_normal(len(v)))
-    return trimesh.Trimesh(v * r[:, None], ico.faces, process=False)
-
-
-def _scan(subdivisions: int = 5, seed: int = 0) -> tuple[trimesh.Trimesh, dict]:
-    """The blob damaged like a scan; returns the mesh and what was done to it."""
-    blob = _blob(subdivisions, 80.0, seed)
-    v, f = np.asarray(blob.vertices), np.asarray(blob.faces).copy()
-    rng = np.random.default_rng(seed)
-    centres = v[f].mean(axis=1)
-    # holes: drop the faces near three surface points (the base a scanner never sees, ...)
-    holes = np.zeros(len(f), dtype=bool)
-    for p in v[rng.choice(len(v), 3, replace=False)]:
-        holes |= np.linalg.norm(centres - p, axis=1) < 15.0
-    # patches wound the wrong way: every face within 20 mm of four other surface points
-    flipped = np.zeros(len(f), dtype=bool)
-    for p in v[rng.choice(len(v), 4, replace=False)]:
-        flipped |= np.linalg.norm(centres - p, axis=1) < 20.0
-    flipped &= ~holes
-    f[flipped] = f[flipped][:, ::-1]
-    f = f[~holes]
-    # a fin on one edge: three faces share it (non-manifold)
-    a, b = f[0, 0], f[0, 1]
-    fin_tip = 0.5 * (v[a] + v[b]) * 1.3
-    # loose scan fragments: two lone triangles (one-face bodies) and a small strip
-    lone = np.array([[200.0, 0, 0], [205.0, 0, 0], [200.0, 5, 0], [0, 200.0, 0], [0, 205.0, 3],
-                     [5, 200.0, 0]])  # fmt: skip
-    strip = np.array([[0, 0, 200.0], [10, 0, 200], [0, 10, 200], [10, 10, 201]])
-    # a second, closed body wound inside out
-    body = trimesh.creation.icosphere(3, radius=30.0)
-    bv = np.asarray(body.vertices) + [250.0, 250.0, 0.0]
-    n = len(v)
-    faces = np.vstack([
-        f,
-        [[a, b, n]],
-        [[n + 1, n + 2, n + 3], [n + 4, n + 5, n + 6]],
-        [[n + 7, n + 8, n + 9], [n + 9, n + 8, n + 10]],
-        np.asarray(body.faces)[:, ::-1] + n + 11,
-    ])  # fmt: skip
-    verts = np.vstack([v, fin_tip, lone, strip, bv])
-    info = {"blob_faces": len(f), "flipped": int(flipped.sum()), "body_faces": len(body.faces)}
-    return trimesh.Trimesh(verts, faces, process=False), info
+from tests.helpers.mesh_corpus import damaged_scan as _scan
 
 
 def _winding_consistent(faces: np.ndarray) -> bool:
