@@ -33,6 +33,7 @@ COMMANDS: dict[str, str] = {
     "train": "train",
     "evaluate": "evaluate",
     "predict": "predict",
+    "models": "models",
     "experiment": "experiment",
 }
 

@@ -13,7 +13,11 @@ HELP = (
 def add_arguments(p: argparse.ArgumentParser) -> None:
     from paintnet.cli.options import add_model_device_arguments, non_negative_float, positive_int
 
-    p.add_argument("--checkpoint", required=True, help="run folder (best.pt) or checkpoint file")
+    p.add_argument(
+        "--checkpoint",
+        required=True,
+        help="run folder (best.pt), checkpoint file or shipped model name (`paintnet models`)",
+    )
     p.add_argument("--data", help="dataset root (default $PAINTNET_ROOT)")
     p.add_argument("--category", help="category folder(s), comma separated (default: the run's)")
     p.add_argument("--split", default="test", choices=("train", "test"))

@@ -26,7 +26,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     from paintnet.plan.refine import RefineConfig
 
     c, r, k, cc = CompleteConfig(), RefineConfig(), ClearanceConfig(), CellConfig()
-    p.add_argument("--checkpoint", help="trained run folder or checkpoint file (the sketch)")
+    p.add_argument(
+        "--checkpoint",
+        help="the sketch's model: a run folder, a checkpoint file or a shipped model's name "
+        "(`paintnet models`); with none of --checkpoint, --sketch, --no-sketch: the shipped "
+        "`default`",
+    )
     p.add_argument(
         "--sketch",
         metavar="TRAJECTORY.txt",
@@ -167,7 +172,7 @@ def run(args: argparse.Namespace) -> int:
     if args.sketch and args.no_sketch:
         raise InputError("--sketch and --no-sketch contradict each other; give one")
     if not args.checkpoint and not args.sketch and not args.no_sketch:
-        raise InputError("give --checkpoint RUN, --sketch TRAJECTORY.txt, or --no-sketch")
+        _use_default_model(args)
     formats = tuple(f.strip() for f in args.format.split(",") if f.strip())
     bad = sorted(set(formats) - set(EXPORTERS))
     if bad:
@@ -182,6 +187,30 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _use_default_model(args: argparse.Namespace) -> None:
+    """No sketch source given: the shipped default model sketches, said in one line."""
+    import sys
+
+    from paintnet.errors import InputError
+    from paintnet.model.shipped import DEFAULT, read_registry
+
+    models, default = read_registry()
+    if default is None:
+        raise InputError(
+            "no shipped model is installed: give --checkpoint RUN, --sketch TRAJECTORY.txt, "
+            "or --no-sketch"
+        )
+    args.checkpoint = DEFAULT
+    if not args.no_progress:
+        print(
+            f"plan: sketching with the shipped model {default!r} ({models[default].summary}; "
+            f"`paintnet models`, docs/MODELS.md); --checkpoint, --sketch or --no-sketch "
+            "choose otherwise",
+            file=sys.stderr,
+            flush=True,
+        )
+
+
 def _plan_one(
     args: argparse.Namespace, formats: tuple[str, ...], catalogue: bool = False
 ) -> tuple[dict, dict]:
@@ -193,7 +222,6 @@ def _plan_one(
     from pathlib import Path
 
     from paintnet.cli.options import mesh_options
-    from paintnet.errors import InputError
     from paintnet.io.atomic import ensure_outside
     from paintnet.io.mesh import load_mesh
     from paintnet.io.trajectory import read_trajectory
@@ -252,8 +280,6 @@ def _plan_one(
     if args.checkpoint and not args.no_sketch:
         from paintnet.predict import load_run
 
-        if not Path(args.checkpoint).exists():
-            raise InputError("checkpoint not found", args.checkpoint)
         run_ = load_run(args.checkpoint, device=args.device)
     params = replace(SprayParams(), target_film_um=args.target_film_um)
     result = plan_part(
@@ -271,13 +297,15 @@ def _plan_one(
         k: str(Path(v).resolve())
         for k, v in {
             "mesh": args.mesh,
-            "checkpoint": args.checkpoint,
+            "checkpoint": run_.checkpoint if run_ is not None else None,
             "sketch": args.sketch,
             "reference": args.reference,
             "keep_out": args.keep_out,
         }.items()
         if v
     }
+    if run_ is not None and run_.source is not None and run_.source.kind == "shipped":
+        inputs["shipped_model"] = run_.source.given
     if not args.no_report:
         say("report: drawing pictures")
     payload = write_plan(
@@ -332,7 +360,7 @@ def _run_catalogue(args: argparse.Namespace, meshes: list[str]) -> int:
     backend = Backend(workers=args.workers, ray=args.ray)
     parts = expand_meshes(meshes)
     out = Path(args.out)
-    inputs = [*parts, *(f for f in (args.keep_out, args.checkpoint) if f)]
+    inputs = [*parts, *(f for f in (args.keep_out, args.checkpoint) if f and Path(f).exists())]
     ensure_outside(out, inputs, writes=SUMMARY_FILES)
     for name in part_names(parts):
         ensure_outside(out / name, inputs, writes=("trajectory.txt", "plan.json", "report.html"))

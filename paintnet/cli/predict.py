@@ -14,7 +14,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         non_negative_float,
     )
 
-    p.add_argument("--checkpoint", required=True, help="run folder (best.pt) or checkpoint file")
+    p.add_argument(
+        "--checkpoint",
+        required=True,
+        help="run folder (best.pt), checkpoint file or shipped model name (`paintnet models`)",
+    )
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--mesh", help="part mesh: OBJ, PLY, STL, STEP")
     src.add_argument("--points", help="scanned point cloud (PLY, XYZ, NPY); centred on its mean")

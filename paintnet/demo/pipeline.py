@@ -184,6 +184,7 @@ def stage_plan_and_score(
         say("plan + simulate: already done")
         return [PartRow(**r) for r in done["parts"]]
     run = load_run(run_dir)
+    shipped = _shipped_run(say)
     samples = list_samples(data, cfg.category, "test")[: cfg.resolved().test_parts]
     ds = PaintNetDataset(
         data,
@@ -244,7 +245,24 @@ def stage_plan_and_score(
             k2: film_metrics(f, surface.vertex_areas, 0.0, params.target_film_um)
             for k2, f in films.items()
         }
+        vs_shipped: dict[str, Any] = {}
+        if shipped is not None:  # the shipped model on the same part, scored the same way
+            pred_s = predict_loaded_mesh(shipped, mesh, sp.name)
+            joined_s = joined_program(pred_s, shipped, cfg.tau, pace=pace)
+            film_s = simulate_thickness(
+                surface, joined_s, params, prediction_timing(pred_s, shipped).timing
+            )
+            in_demo_space = pred.normalization.poses_to_model(pred_s.segments_mm().reshape(-1, 6))
+            vs_shipped = {
+                "pcd_shipped": _part_pcd(in_demo_space, ds[k]),
+                "pc_joined_shipped": _pc(film_s, ref, areas),
+                "target_joined_shipped": film_metrics(film_s, areas, 0.0, params.target_film_um)[
+                    "area_above_target_percent"
+                ],
+                "joined_strokes_shipped": joined_s.num_strokes,
+            }
         res = PartRow(
+            **vs_shipped,
             name=sp.name,
             pcd=_part_pcd(pred.segments, ds[k]),
             pc_segments=pcs["segments"],
@@ -273,6 +291,33 @@ def stage_plan_and_score(
         )
     _mark_done(folder, {"parts": [asdict(r) for r in results]})
     return results
+
+
+def _shipped_run(say: Progress) -> Any:
+    """paintnet's default shipped model, to score beside the demo's own; None (said) without."""
+    from paintnet.errors import InputError
+    from paintnet.model.runs import load_run
+    from paintnet.model.shipped import DEFAULT
+
+    try:
+        return load_run(DEFAULT)
+    except InputError as e:
+        say(f"plan + simulate: no shipped model to compare with ({e})")
+        return None
+
+
+def _shipped_summary(parts: list[PartRow]) -> list[str]:
+    """One line comparing the demo's model with the shipped one on the same parts (or none)."""
+    if not parts or any(r.pcd_shipped is None for r in parts):
+        return []
+    mean = lambda attr: float(np.mean([getattr(r, attr) for r in parts]))  # noqa: E731
+    return [
+        f"the shipped model (`paintnet models`, docs/MODELS.md) on the same {len(parts)} parts: "
+        f"PCD ×10⁴ {mean('pcd_shipped'):.1f} against the demo model's {mean('pcd'):.1f} (the "
+        f"demo run's normalisation); its joined, paced strokes PC {mean('pc_joined_shipped'):.1f} "
+        f"% against {mean('pc_joined'):.1f} %, {mean('target_joined_shipped'):.0f} % of the area "
+        f"at target against {mean('target_joined'):.0f} %"
+    ]
 
 
 def _save_films(part_dir: Path, surface: Any, films: dict[str, np.ndarray]) -> None:
@@ -451,6 +496,7 @@ def stage_report(
             "its film that the plan paints as thickly. The synthetic experts lay a very even film, so "
             "that threshold is ~85 % of their mean film and PC is strict; all films come from "
             "paintnet's open spray model, not the paper's proprietary simulator",
+            *_shipped_summary(parts),
             *[
                 f"paintnet plan on {p['name']}: the sketch's "
                 f"{p['sketch_at_target'] or 0:.0f} % of the paintable area at target becomes "

@@ -40,6 +40,12 @@ class PartRow:
     pc_raster_constant_speed: float = float("nan")
     seconds_per_pose: float | None = None
     """The run's per-pose timing (None: the run predates it, all PC at constant speed)."""
+    pcd_shipped: float | None = None
+    """The shipped default model on the same part, scored as the demo's (None: none installed):
+    PCD in the demo run's normalisation, PC and area at target of its joined, paced strokes."""
+    pc_joined_shipped: float | None = None
+    target_joined_shipped: float | None = None
+    joined_strokes_shipped: int | None = None
 
 
 @dataclass
@@ -71,11 +77,24 @@ _COLUMNS = (
     ("pred. segments", "predicted_segments", "{}"),
     ("joined strokes", "joined_strokes", "{}"),
 )
+_SHIPPED_COLUMNS = (
+    ("shipped model: PCD ×10⁴ ↓", "pcd_shipped", "{:.1f}"),
+    ("shipped: PC joined % per-pose", "pc_joined_shipped", "{:.1f}"),
+    ("shipped: ≥ target % (joined)", "target_joined_shipped", "{:.1f}"),
+    ("shipped: joined strokes", "joined_strokes_shipped", "{}"),
+)
+"""Shown when the shipped model was scored on the same parts (every row has it)."""
+
+
+def _columns(rows: list[PartRow]) -> tuple[tuple[str, str, str], ...]:
+    if rows and all(r.pcd_shipped is not None for r in rows):
+        return _COLUMNS + _SHIPPED_COLUMNS
+    return _COLUMNS
 
 
 def _mean_row(rows: list[PartRow]) -> list[str]:
     out = ["**mean**"]
-    for _, attr, fmt in _COLUMNS[1:]:
+    for _, attr, fmt in _columns(rows)[1:]:
         vals = [float(getattr(r, attr)) for r in rows]
         out.append(
             fmt.format(sum(vals) / len(vals)) if "{}" not in fmt else f"{sum(vals) / len(vals):.1f}"
@@ -84,8 +103,9 @@ def _mean_row(rows: list[PartRow]) -> list[str]:
 
 
 def _table_cells(rows: list[PartRow]) -> tuple[list[str], list[list[str]]]:
-    header = [c[0] for c in _COLUMNS]
-    body = [[fmt.format(getattr(r, attr)) for _, attr, fmt in _COLUMNS] for r in rows]
+    columns = _columns(rows)
+    header = [c[0] for c in columns]
+    body = [[fmt.format(getattr(r, attr)) for _, attr, fmt in columns] for r in rows]
     if rows:
         body.append(_mean_row(rows))
     return header, body

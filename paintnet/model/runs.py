@@ -6,8 +6,9 @@ refuse a bad one with the same one-line :class:`~paintnet.errors.InputError` nam
 
 - a run folder: its ``best.pt``, else its ``last.pt``;
 - a checkpoint file (:mod:`paintnet.model.checkpoint`);
-- a name in a *shipped* registry (name -> checkpoint file; :data:`SHIPPED_MODELS`, empty while
-  paintnet ships no trained model). A path that exists always wins over a name.
+- a shipped model's name (:mod:`paintnet.model.shipped`: the registry ``models.json``, its files'
+  SHA-256 checked before they are read; ``default`` is the default model). A path that exists
+  always wins over a name.
 
 It sits below both ``train`` and ``predict``: the trainer uses predict's batched inference, and
 predict reads runs through this module, so neither imports the other's stage for it.
@@ -29,10 +30,11 @@ from paintnet.geometry.normalize import Normalization, make_normalization
 from paintnet.model.build import build_model
 from paintnet.model.checkpoint import checkpoint_file, load_checkpoint
 from paintnet.model.run_config import TrainConfig
+from paintnet.model.shipped import ShippedModel, resolve_shipped, shipped_models
 from paintnet.runtime import resolve_device, resolve_precision
 
-SHIPPED_MODELS: dict[str, Path] = {}
-"""Trained models that come with paintnet, by name (none yet): a name here is a model source."""
+ShippedEntries = Mapping[str, ShippedModel | str | Path]
+"""A registry by name: :class:`ShippedModel` entries (checked) or plain checkpoint paths."""
 
 
 @dataclass(frozen=True)
@@ -47,21 +49,17 @@ class ModelSource:
     """The checkpoint file read."""
 
 
-def resolve_source(
-    source: str | Path, shipped: Mapping[str, str | Path] | None = None
-) -> ModelSource:
+def resolve_source(source: str | Path, shipped: ShippedEntries | None = None) -> ModelSource:
     """The checkpoint file behind ``source`` (see the module doc); an :class:`InputError` when
-    there is none. ``shipped`` defaults to :data:`SHIPPED_MODELS`."""
-    shipped = SHIPPED_MODELS if shipped is None else shipped
+    there is none. ``shipped`` defaults to paintnet's registry (:func:`shipped_models`)."""
     path = Path(source)
     if path.is_dir():
         return ModelSource("run", str(source), checkpoint_file(path))
     if path.exists():
         return ModelSource("checkpoint", str(source), path)
+    shipped = shipped_models() if shipped is None else shipped
     if str(source) in shipped:
-        file = Path(shipped[str(source)])
-        if not file.is_file():
-            raise InputError(f"shipped model {str(source)!r} is not installed", file)
+        file = resolve_shipped(shipped[str(source)], str(source))
         return ModelSource("shipped", str(source), file)
     what = "run folder, checkpoint file or shipped model" if shipped else "run folder or file"
     raise InputError(f"checkpoint not found (no {what} of that name)", path)
@@ -81,9 +79,7 @@ class RunCheckpoint:
         return int(self.state["epoch"])
 
 
-def open_checkpoint(
-    source: str | Path, shipped: Mapping[str, str | Path] | None = None
-) -> RunCheckpoint:
+def open_checkpoint(source: str | Path, shipped: ShippedEntries | None = None) -> RunCheckpoint:
     """Resolve ``source``, read its checkpoint and parse the run's config (an :class:`InputError`
     naming the file when the config does not build in this paintnet)."""
     src = resolve_source(source, shipped)
@@ -157,7 +153,7 @@ def load_run(
     source: str | Path,
     device: str = "cpu",
     precision: str = "auto",
-    shipped: Mapping[str, str | Path] | None = None,
+    shipped: ShippedEntries | None = None,
 ) -> LoadedRun:
     """The model behind ``source`` (a run folder, a checkpoint file, a shipped name), in eval
     mode on ``device``; every failure is an :class:`InputError` naming the file."""
