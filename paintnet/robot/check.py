@@ -40,7 +40,7 @@ from paintnet.robot.solve import evaluate, joint_seconds, robot_reach_mm, sub_ti
 
 __all__ = [
     "STATUSES", "BasePose", "ReachConfig", "ReachReport", "check_program", "check_scale",
-    "cycle_times", "joints_for_file",
+    "cycle_times", "joints_for_file", "joints_from_file", "read_reach",
 ]  # fmt: skip
 
 log = logging.getLogger(__name__)
@@ -84,6 +84,9 @@ class ReachReport:
     pose_station: np.ndarray | None = None
     piece_index: np.ndarray | None = None
     positioner: Hanger | None = None
+    robot_source: str | None = None
+    """What the robot model was built from (:attr:`RobotModel.source`): a built-in name or the
+    DH table's / URDF's absolute path; None when unknown."""
 
     def station_of_pose(self) -> np.ndarray:
         """``(N,)`` the station each pose runs from."""
@@ -136,6 +139,7 @@ class ReachReport:
             "format": "paintnet-reach",
             "version": 1,
             "robot": self.robot,
+            "robot_source": self.robot_source,
             "joint_names": list(self.joint_names),
             "units": {"joints": "deg (track: mm)", "time": "s", "position": "mm"},
             "base": asdict(self.base),
@@ -188,6 +192,30 @@ class ReachReport:
             ]
         return d
 
+    @classmethod
+    def from_dict(cls, d: Any, source: str | Path | None = None) -> ReachReport:
+        """Inverse of :meth:`to_dict` (``per_pose=True``) for what the file holds: statuses,
+        joints (back to radians; the track in mm), each pose's station, the pieces, the
+        stations or bases, the positioner, the config, the timing and the totals. The IK
+        residuals and the singularity margins are not in the file: NaN. Anything else is an
+        :class:`~paintnet.errors.InputError` naming ``source`` (the file)."""
+        if not isinstance(d, dict) or d.get("format") != "paintnet-reach":
+            got = d.get("format") if isinstance(d, dict) else type(d).__name__
+            raise InputError(f"not a paintnet reach.json (format {got!r})", source)
+        if d.get("poses") is None:
+            raise InputError(
+                "written without per-pose data (a summary, e.g. plan.json's reach): give the "
+                "reach.json of paintnet reach --out DIR",
+                source,
+            )
+        try:
+            return _report_from_dict(d)
+        except InputError as e:
+            raise InputError(e.message, source) from None
+        except (KeyError, TypeError, ValueError, IndexError) as e:
+            what = f"missing key {e}" if isinstance(e, KeyError) else str(e)
+            raise InputError(f"malformed reach.json: {what}", source) from None
+
     def num_strokes_in(self) -> int:
         """Strokes of the checked program (before any cut at a station change)."""
         return 0 if self.stroke_station is None else len(self.stroke_station)
@@ -209,6 +237,125 @@ def joints_for_file(joints: np.ndarray, has_track: bool) -> np.ndarray:
     if has_track and out.size:
         out[:, 0] = joints[:, 0]
     return out
+
+
+def joints_from_file(values: np.ndarray, has_track: bool) -> np.ndarray:
+    """Inverse of :func:`joints_for_file`: radians, the track (first) in mm."""
+    out = np.deg2rad(np.asarray(values, float))
+    if has_track and out.size:
+        out[:, 0] = np.asarray(values, float)[:, 0]
+    return out
+
+
+def _station_from_dict(s: dict[str, Any]) -> Station:
+    keys = ("x_mm", "y_mm", "z_mm", "yaw_deg")
+    base = BasePose(*[float(s[k]) for k in keys])
+    rb = s.get("robot_base")
+    robot_base = None if rb is None else BasePose(*[float(rb[k]) for k in keys])
+    angle, lift = s.get("positioner_deg"), s.get("lift_mm")
+    if angle is None and robot_base == base:  # to_dict writes the base for robot_base None
+        robot_base = None
+    return Station(
+        base,
+        int(s["robot"]),
+        robot_base,
+        None if angle is None else float(angle),
+        None if lift is None else float(lift),
+    )
+
+
+def _report_from_dict(d: dict[str, Any]) -> ReachReport:
+    """:meth:`ReachReport.from_dict` of a document with per-pose data (errors: plain)."""
+    n = int(d["num_poses"])
+    poses = d["poses"]
+    if not isinstance(poses, list) or len(poses) != n:
+        raise InputError(f"num_poses is {n} but {len(poses)} per-pose entries follow")
+    names = tuple(str(v) for v in d["joint_names"])
+    track = d.get("track_mm")
+    status = np.array([str(p["status"]) for p in poses], dtype="<U16")
+    bad = sorted(set(status.tolist()) - set(STATUSES))
+    if bad:
+        raise InputError(f"unknown pose status {bad[0]!r}")
+    raw = np.full((n, len(names)), np.nan)
+    for i, p in enumerate(poses):
+        if p["joints"] is not None:
+            if len(p["joints"]) != len(names):
+                raise InputError(f"pose {i}: {len(p['joints'])} joints, {len(names)} named")
+            raw[i] = [float(v) for v in p["joints"]]
+    joints = joints_from_file(raw, track is not None)
+    station = np.array([int(p["station"]) for p in poses], dtype=np.int64)
+    entries = d["stations"]
+    if entries and all("robot" in s for s in entries):
+        stations = tuple(_station_from_dict(s) for s in entries)
+        bases = tuple(st.base for st in stations)
+    else:
+        stations = ()
+        bases = tuple(BasePose(**{k: float(v) for k, v in b.items()}) for b in entries)
+    if n and not (station.min() >= 0 and station.max() < max(len(bases), 1)):
+        raise InputError(f"a pose's station is outside the {len(bases)} station(s)")
+    piece = np.zeros(n, dtype=np.int64)
+    end = -1
+    for k, (first, last, _) in enumerate(d["pieces"]):
+        if int(first) != end + 1 or int(last) < int(first):
+            raise InputError(f"piece {k} [{first}, {last}] does not follow the one before")
+        piece[int(first) : int(last) + 1] = k
+        end = int(last)
+    if d["pieces"] and end != n - 1:
+        raise InputError(f"the pieces end at pose {end}, not at the last pose {n - 1}")
+    pos = d.get("positioner")
+    hanger = None
+    if pos is not None:
+        pos = dict(pos)
+        if pos.pop("kind", None) != "hanger":
+            raise InputError("positioner: only kind 'hanger' is known")
+        hanger = Hanger(**{k: float(v) for k, v in pos.items()})
+    stroke_station = d.get("stroke_station")
+    nan = np.full(n, np.nan)
+    return ReachReport(
+        robot=str(d["robot"]),
+        joint_names=names,
+        base=BasePose(**{k: float(v) for k, v in d["base"].items()}),
+        track_mm=None if track is None else float(track),
+        status=status,
+        joints=joints,
+        tcp_error_mm=nan,
+        axis_error_deg=nan.copy(),
+        margin=nan.copy(),
+        cycle_time_s=float(d["cycle_time_s"]),
+        program_cycle_time_s=float(d["program_cycle_time_s"]),
+        spray_time_s=float(d["spray_time_s"]),
+        air_time_s=float(d["air_time_s"]),
+        timing=Timing.from_dict(d["timing"]),
+        config=ReachConfig.from_dict(d["config"]),
+        placement_score=d.get("placement_score"),
+        notes=tuple(str(v) for v in d.get("notes", ())),
+        bases=bases,
+        stroke_station=None if stroke_station is None else np.array(stroke_station, dtype=np.int64),
+        stations=stations,
+        pose_station=station,
+        piece_index=piece if d["pieces"] else None,
+        positioner=hanger,
+        robot_source=d.get("robot_source"),
+    )
+
+
+def read_reach(path: str | Path) -> ReachReport:
+    """``reach.json`` (as ``paintnet reach`` writes it) back as a :class:`ReachReport`
+    (:meth:`ReachReport.from_dict`); a missing, unreadable or foreign file, or one without
+    per-pose data, is a one-line :class:`~paintnet.errors.InputError` naming it."""
+    import json
+
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError("no such reach.json", path) from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise InputError(f"cannot read it ({type(e).__name__})", path) from None
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise InputError(f"not JSON ({e.msg} at line {e.lineno})", path) from None
+    return ReachReport.from_dict(doc, path)
 
 
 # --- checks ---------------------------------------------------------------------------------
@@ -416,6 +563,7 @@ def check_program(
         pose_station=pose_station,
         piece_index=piece,
         positioner=hanger,
+        robot_source=model.source,
     )
     log.info("%s", report.summary())
     return report

@@ -148,6 +148,9 @@ class RobotModel:
         """``flange``: placement (Pinocchio SE3) of the flange in the last joint's frame."""
         pin = _pin()
         self.name = name
+        self.source: str | None = None
+        """What :func:`load_robot` built it from: the built-in name or the file's absolute path
+        (None: built otherwise). ``reach.json`` records it to rebuild the arm."""
         self.gun = gun
         self.track_mm = track_mm
         self.model = model
@@ -390,17 +393,25 @@ def load_urdf(path: str | Path, gun: Gun = Gun(), track_mm: float | None = None)
 def load_robot(
     spec: str | Path = DEFAULT_ROBOT, gun: Gun = Gun(), track_mm: float | None = None
 ) -> RobotModel:
-    """A built-in robot by name, a DH table ``.json`` file or a ``.urdf`` file."""
+    """A built-in robot by name, a DH table ``.json`` file or a ``.urdf`` file (its
+    :attr:`RobotModel.source`: the name or the file's absolute path)."""
     if track_mm is not None and not (math.isfinite(track_mm) and track_mm > 0):
         raise InputError(f"--track-mm must be a positive length in mm, got {track_mm}")
     text = str(spec)
     if text in builtin_robots():
-        return robot_from_dh(builtin_table(text), gun, track_mm, text)
+        model = robot_from_dh(builtin_table(text), gun, track_mm, text)
+        model.source = text
+        return model
     path = Path(text)
-    if path.suffix.lower() == ".urdf":
-        return load_urdf(path, gun, track_mm)
-    if path.suffix.lower() == ".json" and path.is_file():
-        return load_dh_file(path, gun, track_mm)
+    suffix = path.suffix.lower()
+    if suffix == ".urdf" or (suffix == ".json" and path.is_file()):
+        model = (
+            load_urdf(path, gun, track_mm)
+            if suffix == ".urdf"
+            else load_dh_file(path, gun, track_mm)
+        )
+        model.source = str(path.resolve())
+        return model
     raise InputError(
         f"unknown robot {text!r}: give one of {', '.join(builtin_robots())}, "
         "a DH table .json or a .urdf file"
