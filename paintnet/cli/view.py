@@ -24,6 +24,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="HTML: simulate the film and lay it along the program as the time slider plays",
     )
     p.add_argument("--timing-from", help="sidecar JSON with the program's timing (with --simulate)")
+    p.add_argument(
+        "--reach",
+        help="reach.json of 'paintnet reach' of this trajectory: the robot arm follows its "
+        "joint solution as the time slider plays (HTML only; needs the robot extra)",
+    )
     p.add_argument("--title", help="picture title")
     p.add_argument("--out", required=True, help="FILE.png or FILE.html")
 
@@ -32,6 +37,12 @@ def run(args: argparse.Namespace) -> int:
     from paintnet.cli.options import mesh_options
     from paintnet.viz.view import render_view
 
+    robot = None
+    if args.reach:
+        from paintnet.io.trajectory import read_trajectory
+        from paintnet.robot.view import reach_view_arm
+
+        robot = reach_view_arm(args.reach, read_trajectory(args.trajectory), args.out)
     out = render_view(
         args.out,
         args.trajectory,
@@ -42,6 +53,7 @@ def run(args: argparse.Namespace) -> int:
         mesh_options=mesh_options(args),
         simulate=args.simulate,
         timing_path=args.timing_from,
+        robot=robot,
     )
     print(out)
     return 0

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -51,10 +52,13 @@ def compare_html(
     thickness: np.ndarray | None = None,
     labels: Sequence[str] = ("before", "after"),
     title: str = "paintnet: before / after concatenation",
+    robot: dict[str, Any] | None = None,
 ) -> Path:
-    """Self-contained interactive view with both programs as layers (``after`` shown first)."""
+    """Self-contained interactive view with both programs as layers (``after`` shown first);
+    ``robot``: the arm block of ``after``'s reach check (:func:`paintnet.robot.view.arm_block`)."""
     from paintnet.viz.view3d import Layer, write_view
 
     a, b = _captions(before, after, labels)
     layers = [Layer(b, after, film_um=thickness), Layer(a, before, visible=False)]
-    return write_view(path, layers, vertices=vertices, faces=faces, title=title)
+    arm = None if robot is None else dict(robot, layer=b)
+    return write_view(path, layers, vertices=vertices, faces=faces, title=title, robot=arm)

@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -101,13 +102,16 @@ def write_html(
     thickness: np.ndarray | None = None,
     title: str | None = None,
     max_faces: int = DEFAULT_MAX_FACES,
+    robot: dict[str, Any] | None = None,
 ) -> Path:
     """The interactive page of one program (optionally on its part, coloured by film thickness
-    per mesh vertex): :func:`paintnet.viz.view3d.write_view` with one layer."""
+    per mesh vertex): :func:`paintnet.viz.view3d.write_view` with one layer, ``program``;
+    ``robot``: the arm block of its reach check (:func:`paintnet.robot.view.arm_block`)."""
     from paintnet.viz.view3d import Layer, write_view
 
     title = title or f"paintnet: {program.num_strokes} strokes, {program.num_poses} poses"
     layer = Layer("program", program, film_um=thickness)
+    arm = None if robot is None else dict(robot, layer=layer.name)
     return write_view(
-        path, [layer], vertices=vertices, faces=faces, title=title, max_faces=max_faces
+        path, [layer], vertices=vertices, faces=faces, title=title, max_faces=max_faces, robot=arm
     )

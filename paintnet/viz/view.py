@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -39,6 +40,7 @@ def render_view(
     mesh_options: dict | None = None,
     simulate: bool = False,
     timing_path: str | Path | None = None,
+    robot: dict[str, Any] | None = None,
 ) -> Path:
     """Write a PNG or HTML (by ``out``'s suffix) of a trajectory on its part.
 
@@ -47,7 +49,9 @@ def render_view(
     :func:`paintnet.io.mesh.load_mesh` (``units``, ``strict``). ``simulate`` (HTML, with a
     mesh): the page lays the simulator's film along the program as its time slider plays
     (timing from the sidecar ``timing_path``, else constant speed); the part is then drawn at
-    the simulator's evaluation resolution.
+    the simulator's evaluation resolution. ``robot`` (HTML): the robot arm block of the
+    trajectory's reach check (:func:`paintnet.robot.view.reach_view_arm`), played with the
+    program's time slider.
     """
     out = Path(out)
     if out.suffix.lower() not in SUFFIXES:
@@ -59,6 +63,8 @@ def render_view(
         raise InputError("--simulate needs --mesh and an .html output", out)
     if simulate and thickness_path is not None:
         raise InputError("give --simulate or --thickness, not both", thickness_path)
+    if robot is not None and out.suffix.lower() != ".html":
+        raise InputError("--reach draws the robot arm in the 3-D view: give --out FILE.html", out)
     ensure_outside(out, inputs)
     if out.suffix.lower() == ".png":
         from paintnet.optional import require
@@ -77,7 +83,7 @@ def render_view(
         thickness = load_thickness(thickness_path, len(vertices))
     html = out.suffix.lower() == ".html"
     if simulate:
-        return _simulated_view(out, program, mesh, before_path, timing_path, title)
+        return _simulated_view(out, program, mesh, before_path, timing_path, title, robot)
     if before_path is not None:
         from paintnet.viz.compare import compare_html, compare_png
 
@@ -91,12 +97,13 @@ def render_view(
                 faces,
                 thickness,
                 title=title or "paintnet: before / after concatenation",
+                robot=robot,
             )
         return compare_png(out, before, program, vertices, faces, thickness, title=title)
     if html:
         from paintnet.viz.html import write_html
 
-        return write_html(out, program, vertices, faces, thickness, title=title)
+        return write_html(out, program, vertices, faces, thickness, title=title, robot=robot)
     from paintnet.viz.png import render_png
 
     return render_png(out, program, vertices, faces, thickness, title=title)
@@ -109,6 +116,7 @@ def _simulated_view(
     before_path: str | Path | None,
     timing_path: str | Path | None,
     title: str | None,
+    robot: dict[str, Any] | None = None,
 ) -> Path:
     """The HTML view with the film laid along the program by the simulator."""
     from paintnet.program import read_timing
@@ -122,4 +130,5 @@ def _simulated_view(
     if before_path is not None:
         layers.append(Layer("before", read_trajectory(before_path), visible=False))
     title = title or f"paintnet: {program.num_strokes} strokes, {program.num_poses} poses"
-    return write_view(out, layers, surface=surface, params=params, title=title)
+    arm = None if robot is None else dict(robot, layer="program")
+    return write_view(out, layers, surface=surface, params=params, title=title, robot=arm)
