@@ -168,12 +168,16 @@ def _bad_files(d: Path, tmp: Path) -> dict[str, tuple[Path, str]]:
     (tmp / "edited_arm.json").write_text(json.dumps(table))
     edited = dict(doc, robot_source=str(tmp / "edited_arm.json"))
     put("edited.json", json.dumps(edited), "robot file changed")
+    legacy = {k: v for k, v in doc.items() if k != "robot_source"}  # before it was recorded
+    put("legacy.json", json.dumps(dict(legacy, robot="my-arm")), "does not say which robot")
     return cases
 
 
 @pytest.mark.parametrize(
-    "case", ["missing", "garbage.json", "other.json", "summary.json", "gone.json", "edited.json"]
-)
+    "case",
+    ["missing", "garbage.json", "other.json", "summary.json", "gone.json", "edited.json",
+     "legacy.json"],
+)  # fmt: skip
 def test_bad_reach_json_is_one_line(reached, tmp_path, capsys, case):
     d, _ = reached
     path, needle = _bad_files(d, tmp_path)[case]
@@ -182,6 +186,15 @@ def test_bad_reach_json_is_one_line(reached, tmp_path, capsys, case):
     err = capsys.readouterr().err.strip()
     assert rc == 2 and needle in err and "\n" not in err, err
     assert str(path) in err and not out.exists() and not out.parent.exists()
+
+
+def test_a_reach_json_without_robot_source_of_a_built_in_robot_still_draws(reached, tmp_path):
+    d, rep = reached
+    doc = json.loads((d / "R" / "reach.json").read_text())
+    del doc["robot_source"]  # the DH file is the built-in irb6640's table, named so
+    (tmp_path / "old.json").write_text(json.dumps(doc))
+    assert _view(d, tmp_path / "old.json", tmp_path / "v.html") == 0
+    assert _page_robot(tmp_path / "v.html")["samples"] == rep.num_poses
 
 
 def test_reach_of_another_program_or_a_png_is_refused(reached, tmp_path, capsys):
