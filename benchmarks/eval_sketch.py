@@ -6,8 +6,9 @@
         --out learned.json
 
 ``--sketch expert``: each part's own expert program is the sketch (``paintnet plan --sketch
-trajectory.txt``). Otherwise ``RUNS/<category>`` is a trained run and its joined, paced
-prediction is the sketch (``paintnet plan --checkpoint``). Parts: the test split of
+trajectory.txt``). Otherwise ``RUNS/<category>`` (or ``--model``: one model for every
+category, e.g. the shipped ``default``) is a trained run and its joined, paced prediction is
+the sketch (``paintnet plan --checkpoint``). Parts: the test split of
 ``DATA/<category>`` (then train, for small sets with ``--sketch expert``, where no model is
 involved). Per part: PCD to the expert of the plan, the sketch and the raster baseline
 (:func:`paintnet.plan.style.program_pcd`: L = 1000 by index, the part's own normalisation), the
@@ -30,6 +31,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--data", required=True)
     ap.add_argument("--runs", help="RUNS/<category> is the model of each category")
+    ap.add_argument("--model", help="one model for every category (a shipped name, run or file)")
     ap.add_argument("--sketch", choices=("expert", "model"), default="model")
     ap.add_argument("--categories", default="cuboids,windows,shelves,containers")
     ap.add_argument("--parts", type=int, default=3)
@@ -51,9 +53,9 @@ def main() -> None:
     for cat in args.categories.split(","):
         run = None
         if args.sketch == "model":
-            if not args.runs:
-                raise SystemExit("--runs is needed unless --sketch expert")
-            run = load_run(Path(args.runs) / cat)
+            if not (args.runs or args.model):
+                raise SystemExit("--runs or --model is needed unless --sketch expert")
+            run = load_run(args.model if args.model else Path(args.runs) / cat)
         samples = list_samples(args.data, cat, "test")
         if args.sketch == "expert":
             samples = samples + list_samples(args.data, cat, "train")

@@ -151,6 +151,50 @@ def write_half_checkpoint(src: str | Path, dst: str | Path) -> dict[str, Any]:
     }
 
 
+def register_model(
+    src: str | Path,
+    name: str,
+    registry: str | Path | None = None,
+    *,
+    summary: str,
+    categories: tuple[str, ...] | list[str],
+    trained: Mapping[str, Any],
+    figures: Mapping[str, Any],
+    default: bool = True,
+) -> ShippedModel:
+    """Write checkpoint ``src`` as the half-precision file ``<name>.pt`` beside ``registry``
+    and enter it (replacing an entry of that name; the default when ``default``). Maintainers
+    run it (``benchmarks/ship_model.py``); the registry is written atomically."""
+    from paintnet.io.atomic import atomic_write_text
+
+    path = Path(REGISTRY if registry is None else registry)
+    models, current = read_registry(path)
+    fields = write_half_checkpoint(src, path.parent / f"{name}.pt")
+    entries = {
+        n: {
+            "file": m.file.name,
+            "sha256": m.sha256,
+            "size_bytes": m.size_bytes,
+            "summary": m.summary,
+            "categories": list(m.categories),
+            "trained": m.trained,
+            "figures": m.figures,
+        }
+        for n, m in models.items()
+        if n != name
+    }
+    entries[name] = {
+        **fields,
+        "summary": summary,
+        "categories": list(categories),
+        "trained": dict(trained),
+        "figures": dict(figures),
+    }
+    doc = {"format": 1, "default": name if default else current, "models": entries}
+    atomic_write_text(path, json.dumps(doc, indent=1, sort_keys=False) + "\n")
+    return shipped_models(path)[name]
+
+
 def describe(models: Mapping[str, ShippedModel], default: str | None) -> list[str]:
     """Lines for ``paintnet models``: each model, its file and its held-out figures."""
     if not models:

@@ -43,11 +43,29 @@ def registry(tmp_path_factory) -> Path:
     model = build_model(cfg.model, seed=0)
     full = root / "run" / "best.pt"
     save_checkpoint(full, model=model.state_dict(), config=cfg.to_dict(), epoch=7, step=70)
-    weights = root / "weights"
-    entry = shipped.write_half_checkpoint(full, weights / "tiny-v1.pt")
-    entry |= {"summary": "a tiny test network", "categories": ["cuboids"], "figures": {}}
-    reg = weights / "models.json"
-    reg.write_text(json.dumps({"default": "tiny-v1", "models": {"tiny-v1": entry}}))
+    reg = root / "weights" / "models.json"
+    reg.parent.mkdir()
+    for name in ("tiny-v0", "tiny-v1"):  # the second replaces the first as the default
+        model = shipped.register_model(
+            full, name, reg, summary="a tiny test network", categories=["cuboids"],
+            trained={"budget": "none"}, figures={},
+        )  # fmt: skip
+        assert model.file == reg.parent / f"{name}.pt"
+    models, default = shipped.read_registry(reg)
+    assert default == "tiny-v1" and set(models) == {"tiny-v0", "tiny-v1"}
+    shipped.register_model(
+        full,
+        "tiny-v1",
+        reg,
+        summary="a tiny test network",
+        categories=["cuboids"],
+        trained={"budget": "none"},
+        figures={},
+    )  # fmt: skip: a name registered again is one entry, its file rewritten
+    data = json.loads(reg.read_text())
+    (reg.parent / "tiny-v0.pt").unlink()
+    del data["models"]["tiny-v0"]
+    reg.write_text(json.dumps(data))
     return reg
 
 
