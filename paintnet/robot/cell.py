@@ -47,6 +47,10 @@ class ReachConfig:
     assign_poses: int = 1000
     corner_deg: float = 50.0
     positioner_speed_deg_s: float = 60.0
+    switch_s: float = 1.5
+    """What cutting a stroke between two stations costs beyond the hanger's move, in seconds
+    (the air move out and back in), as the run assignment prices it
+    (:func:`paintnet.robot.placement.assign_runs`; the plan prices a state switch the same)."""
 
     @property
     def gun_axial_mm(self) -> float:

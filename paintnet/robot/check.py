@@ -34,7 +34,14 @@ from paintnet.program import Program, Timing
 from paintnet.robot.cell import POSITIONERS, STATUSES, BasePose, Hanger, ReachConfig, Station
 from paintnet.robot.collide import PartCollider
 from paintnet.robot.model import DEFAULT_ROBOT, Gun, RobotModel, load_robot
-from paintnet.robot.placement import assign_runs, auto_hanger, auto_stations, repair_states
+from paintnet.robot.placement import (
+    FILL_ROUNDS,
+    assign_runs,
+    auto_hanger,
+    auto_stations,
+    change_seconds,
+    repair_states,
+)
 from paintnet.robot.runs import face_runs, pieces, run_program, run_stroke
 from paintnet.robot.solve import evaluate, joint_seconds, robot_reach_mm, sub_timing
 
@@ -487,12 +494,14 @@ def check_program(
         centre = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
         hanger = Hanger(float(centre[0]), float(centre[1]), cfg.positioner_speed_deg_s)
         robot_base, states, share, score = auto_hanger(
-            model, runs, mesh, sub_timing(timing, r_stroke), collider, cfg, int(stations), hanger
-        )
+            model, runs, mesh, sub_timing(timing, r_stroke), collider, cfg, int(stations), hanger,
+            r_stroke,
+        )  # fmt: skip
         cell = tuple(
             Station(hanger.station_base(robot_base, a, h), 0, robot_base, a, h) for a, h in states
         )
-        run_station = assign_runs(share, runs.stroke_lengths, r_stroke)
+        change = change_seconds(states, hanger.speed_deg_s, hanger.lift_speed_mm_s)
+        run_station = assign_runs(share, runs.stroke_lengths, r_stroke, change, cfg.switch_s)
     elif auto:
         bases, run_station, score = auto_stations(
             model, runs, mesh, sub_timing(timing, r_stroke), collider, cfg, int(stations)
@@ -520,6 +529,8 @@ def check_program(
     if auto and (len(cell) > 1 or hanger is not None):
         run_station, cut = ev.repair(run_station, res)
         res = ev.run(run_station, cut)
+        if hanger is not None:
+            run_station, res = ev.rejoin(run_station, res, cut)
         if len(ev.cell) > len(cell):
             notes.append(
                 f"the repair added {len(ev.cell) - len(cell)} hanger state(s) for runs the "
@@ -616,11 +627,12 @@ class _Evaluation:
             margin[mask] = ex["margin"]
         return status.astype(str), q, pe, ae, margin, piece
 
-    def _candidates(self, k0: int) -> list[int | Station]:
-        """Where a run failing from station ``k0`` is retried, the likeliest first: with a
+    def _candidates(self, k0: int, near: tuple[int, ...] = ()) -> list[int | Station]:
+        """Where a run failing from station ``k0`` is retried, the likeliest first: the stations
+        of the runs before and after it (``near``: kept, the run adds no hand-over), with a
         hanger the states :func:`~paintnet.robot.placement.repair_states` proposes (a moved
         hoist, a small turn; existing stations where they match), then every other station."""
-        out: list[int | Station] = []
+        out: list[int | Station] = [k for k in dict.fromkeys(near) if k != k0]
         st0 = self.cell[k0]
         if self.hanger is not None and st0.positioner_deg is not None:
             index = {(st.positioner_deg, st.lift_mm): k for k, st in enumerate(self.cell)}
@@ -629,6 +641,7 @@ class _Evaluation:
                 base = self.hanger.station_base(self.robot_base, a, h)
                 out.append(Station(base, 0, self.robot_base, a, h) if k is None else k)
         seen = {k for k in out if isinstance(k, int)} | {k0}
+        out = list(dict.fromkeys(out))
         return out + [k for k in range(len(self.cell)) if k not in seen]
 
     def repair(self, run_station: np.ndarray, res) -> tuple[np.ndarray, set[int]]:
@@ -644,7 +657,8 @@ class _Evaluation:
         for r in np.unique(self.run_of[~good]):
             mask = self.run_of == r
             here, n, pick = int(good[mask].sum()), int(mask.sum()), None
-            for k in self._candidates(int(run_station[r])):
+            near = tuple(int(out[j]) for j in (r - 1, r + 1) if 0 <= j < len(out))
+            for k in self._candidates(int(run_station[r]), near):
                 st, _, _ = self.solve(k, mask, one)
                 there = int(np.isin(st, GOOD_FINAL).sum())
                 if there > here:
@@ -660,3 +674,59 @@ class _Evaluation:
         inner = first[(first > 0) & (piece[first] == piece[np.maximum(first - 1, 0)])]
         cut = {int(self.run_of[i]) for i in inner if status[i] == "wrist_flip"}
         return out, cut
+
+    def _change_s(self) -> np.ndarray:
+        """``(K, K)`` the hanger's move time between the cell's states."""
+        assert self.hanger is not None
+        states = [(st.positioner_deg or 0.0, st.lift_mm or 0.0) for st in self.cell]
+        return change_seconds(states, self.hanger.speed_deg_s, self.hanger.lift_speed_mm_s)
+
+    def rejoin(self, run_station: np.ndarray, res, cut: set[int]):
+        """``(run_station, res)`` after hand-overs the repair left are taken back where a
+        neighbour's state runs a run as far as its own: the repair moves each failing run
+        alone, so its neighbours stay on the state it left and the stroke is cut twice.
+
+        Each round solves the runs beside a hand-over from the state across it (every run
+        alone, at full resolution; :data:`~paintnet.robot.placement.FILL_ROUNDS` rounds)
+        and re-assigns every run by :func:`~paintnet.robot.placement.assign_runs` over the
+        poses each state was seen to run (the current check's for its own state). The new
+        assignment is checked whole; it is kept only when it runs at least as many poses,
+        after a repair of what it lost."""
+        status = res[0]
+        n_run = len(run_station)
+        cols = np.arange(n_run)
+        length = np.bincount(self.run_of, minlength=n_run).astype(float)
+        good0 = np.isin(status, GOOD_FINAL)
+        share = np.zeros((len(self.cell), n_run))
+        share[run_station, cols] = np.bincount(self.run_of, good0, n_run) / length
+        seen = np.zeros(share.shape, dtype=bool)
+        seen[run_station, cols] = True
+        change = self._change_s()
+        assign = run_station
+        for _ in range(FILL_ROUNDS):
+            assign = assign_runs(share, length, self.r_stroke, change, self.cfg.switch_s)
+            want = np.zeros_like(seen)
+            r = cols[1:]
+            want[assign[r - 1], r] = True
+            want[assign[r], r - 1] = True
+            want &= ~seen
+            if not want.any():
+                break
+            for k in np.flatnonzero(want.any(axis=1)):
+                mask = np.isin(self.run_of, np.flatnonzero(want[k]))
+                st, _, _ = self.solve(int(k), mask, self.run_of)
+                ok = np.bincount(self.run_of[mask], np.isin(st, GOOD_FINAL), n_run)
+                share[k, want[k]] = ok[want[k]] / length[want[k]]
+            seen |= want
+        if np.array_equal(assign, run_station):
+            return run_station, res
+        new = self.run(assign, cut)
+        lost = np.isin(new[0], GOOD_FINAL).sum() < good0.sum()
+        if lost:
+            assign, cut2 = self.repair(assign, new)
+            new = self.run(assign, cut | cut2)
+        if np.isin(new[0], GOOD_FINAL).sum() < good0.sum():
+            log.debug("rejoin: %d poses fewer run, kept the repair's assignment", good0.sum())
+            return run_station, res
+        log.debug("rejoin: %d -> %d pieces", int(res[-1][-1]) + 1, int(new[-1][-1]) + 1)
+        return assign, new

@@ -328,17 +328,67 @@ def run_shares(
     return out
 
 
-def assign_runs(share: np.ndarray, lengths: np.ndarray, stroke: np.ndarray) -> np.ndarray:
-    """``(R,)`` station of every run: the one running most of it; within a stroke the previous
-    run's station keeps the run unless another runs clearly more of it (fewer hand-overs)."""
-    best = np.argmax(share, axis=0)
-    out = best.copy()
-    for r in range(1, share.shape[1]):
-        if stroke[r] != stroke[r - 1]:
-            continue
-        prev = out[r - 1]
-        if (share[best[r], r] - share[prev, r]) * lengths[r] < 1.0:
-            out[r] = prev
+LOST_POSE_S = 60.0
+"""What :func:`assign_runs` prices one pose of the assignment copy a station does not run at,
+in seconds of cycle: far above any hanger move (at most 3 s for a half turn, 3.6 s for the
+largest hoist step), so the assignment never gives up a pose some state runs to save a move."""
+FILL_ROUNDS = 6
+"""Rounds of :func:`auto_hanger` solving a run from its neighbours' states where the reach-shell
+test had not offered them (each round can extend a state's chain by one run either way)."""
+
+
+def change_seconds(
+    states: list[tuple[float, float]], speed_deg_s: float = 60.0, lift_speed_mm_s: float = 250.0
+) -> np.ndarray:
+    """``(K, K)`` seconds the hanger takes between states ``(angle_deg, lift_mm)``: the longer
+    of the turn (the short way round) and the hoist, as :func:`~paintnet.robot.check.cycle_times`
+    times them."""
+    a = np.array([s[0] for s in states], float)
+    h = np.array([s[1] for s in states], float)
+    turn = np.abs((a[None, :] - a[:, None] + 180.0) % 360.0 - 180.0) / speed_deg_s
+    return np.maximum(turn, np.abs(h[None, :] - h[:, None]) / lift_speed_mm_s)
+
+
+def assign_runs(
+    share: np.ndarray,
+    lengths: np.ndarray,
+    stroke: np.ndarray,
+    change_s: np.ndarray | None = None,
+    switch_s: float = 1.5,
+    lost_pose_s: float = LOST_POSE_S,
+) -> np.ndarray:
+    """``(R,)`` station of every run (runs in program order): the assignment of least cost, by
+    dynamic programming over the runs (Viterbi).
+
+    A run ``r`` on station ``k`` costs ``lost_pose_s`` for each of its ``lengths[r]`` poses that
+    station does not run (``(1 - share[k, r]) * lengths[r]``); moving from one run's station
+    ``a`` to the next run's ``b != a`` costs ``change_s[a, b]`` (the hanger's move; default 1 s
+    for every change), plus ``switch_s`` when the two runs are of one stroke (``stroke``: each
+    run's stroke), where the change cuts the stroke and adds an air move out and back in.
+    So a run stays on the previous run's station, across a stroke's end too, whenever that
+    station runs as much of it as any; of two equally good chains of states the one with the
+    shorter moves wins. Ties: the lower station index."""
+    share = np.asarray(share, float)
+    k_n, r_n = share.shape
+    if r_n == 0:
+        return np.zeros(0, dtype=np.int64)
+    lengths = np.asarray(lengths, float)
+    stroke = np.asarray(stroke)
+    off = 1.0 - np.eye(k_n)
+    move = off if change_s is None else np.asarray(change_s, float) * off
+    unary = lost_pose_s * (1.0 - share) * lengths[None, :]
+    cost = unary[:, 0].copy()
+    back = np.zeros((r_n, k_n), dtype=np.int64)
+    cols = np.arange(k_n)
+    for r in range(1, r_n):
+        trans = move + (switch_s * off if stroke[r] == stroke[r - 1] else 0.0)
+        total = cost[:, None] + trans  # (previous station, this run's station)
+        back[r] = np.argmin(total, axis=0)
+        cost = total[back[r], cols] + unary[:, r]
+    out = np.zeros(r_n, dtype=np.int64)
+    out[-1] = int(np.argmin(cost))
+    for r in range(r_n - 1, 0, -1):
+        out[r - 1] = back[r, out[r]]
     return out
 
 
@@ -399,6 +449,7 @@ def auto_hanger(
     cfg: Any,
     angles: int,
     hanger: Any,
+    run_stroke: np.ndarray | None = None,
 ) -> tuple[BasePose, list[tuple[float, float]], np.ndarray, float]:
     """One robot base (cell frame) and ``angles`` hanger angles (equally spaced) for a program
     whose strokes are face-runs (:mod:`paintnet.robot.runs`).
@@ -408,6 +459,10 @@ def auto_hanger(
     angle. When the program sprays up (a bottom face) or down (a top face) and the base stands
     too high or too low for that, every angle is offered again with the part hoisted or
     lowered (:func:`nozzle_height_mm`).
+    Each run is then also solved from the states :func:`assign_runs` gives its neighbours
+    where the reach-shell test had not offered them (``run_stroke``: each run's stroke, as
+    :func:`assign_runs` takes it; default every run its own), so a chain of runs can stay on
+    one state (:data:`FILL_ROUNDS`).
     Returns the base, the hanger states ``(angle_deg, lift_mm)``, the share of each run every
     state runs ``(A, R)`` (for :func:`assign_runs`) and the share of thinned poses run."""
     timing = timing.per_stroke_view(program)  # placement thins strokes; it times them whole
@@ -480,6 +535,20 @@ def auto_hanger(
         rank = np.argsort(np.argsort(-prox, axis=0, kind="stable"), axis=0)
         allowed = (rank < 3) | (prox >= 0.8 * prox.max(axis=0, keepdims=True))
         share = run_shares(robot, fine, bases, timing, collider, cfg, allowed)
+        stroke = np.arange(fine.num_strokes) if run_stroke is None else run_stroke
+        change = change_seconds(states, hanger.speed_deg_s, hanger.lift_speed_mm_s)
+        for _ in range(FILL_ROUNDS):
+            assign = assign_runs(share, fine.stroke_lengths, stroke, change, cfg.switch_s)
+            want = np.zeros_like(allowed)
+            r = np.arange(1, fine.num_strokes)
+            want[assign[r - 1], r] = True  # the previous run's state for each run
+            want[assign[r], r - 1] = True  # and the next run's
+            want &= ~allowed
+            if not want.any():
+                break
+            share = np.maximum(share, run_shares(robot, fine, bases, timing, collider, cfg, want))
+            allowed |= want
+            log.debug("hanger: %d runs also solved from a neighbour's state", int(want.sum()))
         score = float(np.sum(share.max(axis=0) * fine.stroke_lengths) / fine.num_poses)
     log.info(
         "hanger: base %s, %d states, %.1f %% of the thinned poses run", cands[ci], len(states),
