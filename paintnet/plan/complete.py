@@ -217,7 +217,7 @@ def solve_speeds(
 
     link = link_rows(links, n_s, cfg.speed_ratio)
 
-    def lp(lo: np.ndarray, hi: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    def lp(lo: np.ndarray, hi: np.ndarray, rows: np.ndarray, method: str = "highs") -> np.ndarray:
         n_r = len(rows)
         w_r = areas_t[rows] * row_w[rows] / (total_area * target_um)
         eye = sparse.identity(n_r, format="csr")
@@ -235,8 +235,10 @@ def solve_speeds(
         a = sparse.bmat(blocks, format="csr")
         slack = np.tile([0.0, np.inf], (n_r * (len(c) - 1), 1))
         bounds = np.concatenate([np.stack([lo, hi], 1), slack])
-        res = linprog(np.concatenate(c), A_ub=a, b_ub=np.concatenate(b), bounds=bounds,
-                      method="highs")  # fmt: skip
+        cost = np.concatenate(c)
+        res = linprog(cost, A_ub=a, b_ub=np.concatenate(b), bounds=bounds, method=method)
+        if (res.status != 0 or res.x is None) and method != "highs":
+            res = linprog(cost, A_ub=a, b_ub=np.concatenate(b), bounds=bounds, method="highs")
         if res.status != 0 or res.x is None:
             log.warning("speed LP did not solve (%s); keeping reference speeds", res.message)
             return np.where(hi > 0, np.clip(1.0, lo, hi), 0.0)
@@ -245,7 +247,12 @@ def solve_speeds(
     if len(rows) == 0:
         return np.zeros(n_s)
     hi = np.where(off, 0.0, u_max)
-    u = lp(np.zeros(n_s), hi, rows) if drop else np.full(n_s, u_max)
+    # the relaxation (every piece free to go to 0) is highly degenerate: HiGHS's dual simplex
+    # took 29-51 s and 13-17 k iterations on a 10 k-face container's first round (16.8 k rows,
+    # 2.8 k pieces), its interior-point method (with crossover, so the answer is a vertex of
+    # the same optimal value) 6-7 s; the bounded re-solves stay with the dual simplex, which
+    # was as fast or faster on them (docs/BENCHMARKS.md, issue 25)
+    u = lp(np.zeros(n_s), hi, rows, "highs-ipm") if drop else np.full(n_s, u_max)
     if drop and groups is None:
         off |= u < 0.5 * u_min
     elif drop:  # a stroke stays when any of its pieces is used

@@ -126,3 +126,44 @@ def test_last_link_read_without_pinocchio_is_the_robot_models():
     k = int(np.flatnonzero(lengths > 1e-6)[-1])
     assert gun.forearm_mm == pytest.approx(lengths[k])
     assert gun.forearm_radius_mm == robot.link_radius_mm[k]
+
+
+def grid_definition_hits(mesh, poses: np.ndarray, margin_mm: float) -> np.ndarray:
+    """The fast test as defined: some point of the 10 mm surface grid lies within a sphere's
+    radius + margin + the grid's slack, every sphere of every pose asked of one plain KD tree
+    over the whole grid (no distance field, no early exit, default tree)."""
+    from scipy.spatial import cKDTree
+
+    from paintnet.robot.tool import SUBDIVIDE_MM, surface_grid
+
+    grid = surface_grid(np.asarray(mesh.vertices), np.asarray(mesh.faces), SUBDIVIDE_MM)
+    centres, rad = tool_spheres(poses, StraightGun.default())
+    bound = np.broadcast_to(rad + margin_mm + SUBDIVIDE_MM / np.sqrt(3.0), centres.shape[:3])
+    d, _ = cKDTree(grid).query(centres.reshape(-1, 3))
+    return (d < bound.reshape(-1)).reshape(centres.shape[:3]).any(axis=(1, 2))
+
+
+@pytest.mark.parametrize("scale", [1.0, 8.0])
+def test_fast_check_equals_its_grid_definition(scale):
+    """The distance field, the early exit per sphere group and the KD tree give the grid
+    test's own answer: on the cell (poses in it: both outcomes), on slivers (a coarse mesh's
+    long thin triangles, thousands of grid points each) and on a part 8x larger, whose field
+    is coarser than ``VOXEL_MM``."""
+    from paintnet.robot.tool import MAX_VOXELS, VOXEL_MM
+
+    rng = np.random.default_rng(2)
+    mesh, poses = random_poses_in_a_cell(rng, 120)
+    v = np.asarray(mesh.vertices) * scale
+    # a fan of slivers (1 mm wide, 300 mm long) across the cell's opening
+    fan = np.array([[x, -5.0, z] for x in (-150.0, 150.0) for z in (-130.0, -129.0)]) * scale
+    faces = np.vstack([mesh.faces, [[0, 1, 3], [0, 3, 2]] + np.array(len(v))])
+    part = trimesh.Trimesh(np.vstack([v, fan]), faces, process=False)
+    poses = poses.copy()
+    poses[:, :3] *= scale
+    clearance = ToolClearance(part)
+    _, cell, field = clearance._field
+    assert (cell > VOXEL_MM) == (scale > 1.0) and field.size <= MAX_VOXELS
+    for margin in (-clearance.slack_mm, 1.0, 25.0):
+        fast = clearance.hits(poses, margin, exact=False)
+        np.testing.assert_array_equal(fast, grid_definition_hits(part, poses, margin))
+        assert 0.05 < fast.mean() < 0.95  # both outcomes
