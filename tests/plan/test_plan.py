@@ -270,11 +270,10 @@ def test_cli_bad_inputs_one_line(tmp_path, box):
     ko = tmp_path / "ko.json"
     ko.write_text("{}")
     cases = [
-        ["--mesh", str(mesh), "--out", str(tmp_path / "o")],  # no checkpoint
         ["--mesh", str(mesh), "--out", str(tmp_path / "o"), "--checkpoint", str(tmp_path / "nope")],
         ["--mesh", str(mesh), "--out", str(tmp_path / "o"), "--no-sketch", "--keep-out", str(ko)],
     ]
-    for argv in cases:
+    for argv in cases:  # (no model at all: tests/model/test_shipped.py)
         assert main(["plan", *argv]) == 2
     assert not (tmp_path / "o" / "plan.json").exists()
 

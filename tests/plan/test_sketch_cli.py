@@ -110,9 +110,12 @@ def test_bad_sketch_inputs_one_line_naming_the_file_nothing_written(tmp_path, pa
     assert not (good.parent / "plan.json").exists()
 
 
-def test_no_model_and_no_sketch_names_all_three_choices(tmp_path, part, capsys):
+def test_no_model_and_no_sketch_names_all_three_choices(tmp_path, part, capsys, monkeypatch):
+    """Without a shipped model installed (the default sketch source), one line names them."""
     from paintnet.cli import main
+    from paintnet.model import shipped
 
+    monkeypatch.setattr(shipped, "REGISTRY", tmp_path / "no-registry" / "models.json")
     mesh, _, _ = part
     assert main(["plan", "--mesh", str(mesh), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err

@@ -31,11 +31,12 @@ ARRAYS = {
 
 
 def _box_program(n: int = 10) -> Program:
-    """Two strokes on opposite faces (x = -200 and x = +200) of a 400 mm box: the hanger
-    turns the part between them."""
+    """Two strokes on opposite faces (x = -500 and x = +500) of a 1000 mm long box: the hanger
+    turns the part between them (one station of a 400 mm cube reaches as many of its poses as
+    two, so the run assignment keeps one there)."""
     y = np.linspace(-150.0, 150.0, n)
-    a = np.stack([np.full(n, -200.0), y, np.zeros(n), *np.tile([[1.0], [0], [0]], n)], axis=1)
-    b = np.stack([np.full(n, 200.0), y, np.zeros(n), *np.tile([[-1.0], [0], [0]], n)], axis=1)
+    a = np.stack([np.full(n, -500.0), y, np.zeros(n), *np.tile([[1.0], [0], [0]], n)], axis=1)
+    b = np.stack([np.full(n, 500.0), y, np.zeros(n), *np.tile([[-1.0], [0], [0]], n)], axis=1)
     return Program.from_strokes([a, b])
 
 
@@ -46,7 +47,7 @@ def reached(tmp_path_factory):
     import trimesh
 
     d = tmp_path_factory.mktemp("reach")
-    trimesh.creation.box((400.0, 400.0, 400.0)).export(d / "part.obj")
+    trimesh.creation.box((1000.0, 400.0, 400.0)).export(d / "part.obj")
     write_trajectory(d / "trajectory.txt", _box_program())
     (d / "arm.json").write_text(json.dumps(builtin_table("irb6640")))
     seen: list[ReachReport] = []
