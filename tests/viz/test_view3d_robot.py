@@ -205,7 +205,9 @@ def test_the_page_hides_an_unsolved_pose_s_arm_and_catches_a_broken_block(tmp_pa
     data = json.loads(_data_block((out / "report.html").read_text()))
     robot = data["robot"]
     drawn = np.frombuffer(base64.b64decode(robot["drawn"]), dtype="<u1").copy()
-    drawn[-1] = 0  # the last pose without a joint solution: no arm there
+    # the last two poses without a joint solution: no arm there (the gun's position at the
+    # end may fall just short of the last pose, between the two)
+    drawn[-2:] = 0
     hidden = dict(data, robot=dict(robot, drawn=base64.b64encode(drawn.tobytes()).decode()))
     page = tmp_path / "hidden.html"
     page.write_text(view_page(hidden))
