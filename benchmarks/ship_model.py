@@ -22,6 +22,12 @@ def main() -> None:
     ap.add_argument("--summary", required=True, help="one line: what it is")
     ap.add_argument("--data", required=True, help="one line: the training data")
     ap.add_argument("--machine", required=True, help="one line: where it was trained")
+    ap.add_argument("--heldout", required=True, help="one line: the held-out parts of the card")
+    ap.add_argument(
+        "--budget",
+        help="one line: the training budget (default: from the run's summary.json and log.csv; "
+        "give it for a run of several stages or one stopped by hand, which wrote no summary)",
+    )
     args = ap.parse_args()
 
     from paintnet.model.checkpoint import checkpoint_file, load_checkpoint
@@ -41,13 +47,14 @@ def main() -> None:
         "recipe": f"preset {cfg.get('preset')!r}, kind {cfg['model']['kind']}, "
         f"{cfg['data']['pc_points']} points, L = {cfg['data']['traj_points']}, "
         f"λ = {cfg['data']['lambda_points']}, batch {cfg['batch_size']}, lr {cfg['lr']}",
-        "budget": f"{run_summary.get('budget_used_s', float('nan')) / 60:.0f} min wall clock, "
+        "budget": args.budget
+        or f"{run_summary.get('budget_used_s', float('nan')) / 60:.0f} min wall clock, "
         f"{run_summary.get('epochs_run', ck['epoch'])} epochs, {run_summary.get('steps', ck['step'])} "
         f"steps, best epoch {run_summary.get('best_epoch', ck['epoch'])}",
         "machine": args.machine,
     }
     rule = (
-        f"held-out parts of {card['data']} (seeds the training never saw); PCD ×10⁴ at L = "
+        f"{args.heldout}; PCD ×10⁴ at L = "
         f"{card['traj_points']} in the category's scale; PC and area at target of the joined, "
         "paced program alone (per-pose timing)"
     )

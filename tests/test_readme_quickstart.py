@@ -55,6 +55,13 @@ def test_the_quick_start_is_the_commands_a_new_user_needs():
     assert all(ln.startswith("paintnet ") for ln in lines), "quick start lines run `paintnet`"
 
 
+def test_the_quick_start_opens_with_a_plan_by_the_shipped_model():
+    """Issue 24: a new user's first line plans the part with nothing but the part."""
+    first = quick_start_lines(README.read_text(encoding="utf-8"))[0]
+    assert shlex.split(first, comments=True) == ["paintnet", "plan", "--mesh", "part.obj",
+                                                 "--out", "plan"]  # fmt: skip
+
+
 def test_other_readme_commands_parse():
     parser = build_parser()
     cmds = other_commands(README.read_text(encoding="utf-8"))

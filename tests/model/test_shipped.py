@@ -192,3 +192,29 @@ def test_plan_with_damaged_default_weights_writes_nothing(registry, part, tmp_pa
     monkeypatch.setattr(shipped, "REGISTRY", tmp_path / "no-registry.json")
     assert main(["plan", "--mesh", str(part), "--out", str(out), "--no-report"]) == 2
     assert not out.exists()
+
+
+def test_paintnet_ships_an_intact_small_default_model_of_the_four_categories():
+    """Issue 24: the registry paintnet itself ships names a default whose file is installed,
+    matches its SHA-256, stays small (fp16, ≤ 15 MB), covers the four PaintNet categories
+    with held-out figures for each, and loads into a network that predicts finite poses."""
+    models, default = shipped.read_registry()
+    assert default is not None, "paintnet ships no default model"
+    model = models[default]
+    assert shipped.verified_file(model) == model.file
+    assert model.size_bytes <= 15_000_000
+    four = {"cuboids", "windows", "shelves", "containers"}
+    assert four <= set(model.categories)
+    per_category = model.figures["per_category"]
+    assert set(model.categories) <= set(per_category)
+    for name in model.categories:
+        assert per_category[name]["parts"] >= 5 and np.isfinite(per_category[name]["PCD"])
+    assert str(model.trained.get("data", "")) not in ("", "rehearsal")
+    run = load_run(shipped.DEFAULT)
+    assert run.source is not None and run.source.kind == "shipped"
+    n = run.config.data.pc_points
+    pts = np.random.default_rng(0).uniform(-0.5, 0.5, (1, n, 3)).astype("f4")
+    groups = compute_groups(pts, run.config.model).to_torch(torch.device("cpu"))
+    with torch.no_grad():
+        out = run.model(torch.from_numpy(pts), groups=groups)
+    assert torch.isfinite(out).all()
