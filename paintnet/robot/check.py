@@ -417,11 +417,9 @@ def cycle_times(
     air_cart = timing.air_moves_mm(program, standoff_mm) / timing.air_speed_mm_s
     a, b = station[:-1][~same], station[1:][~same]
     robot_of = np.array([st.robot for st in stations] or [0])
-    angle = np.array([st.positioner_deg or 0.0 for st in stations] or [0.0])
-    lift = np.array([st.lift_mm or 0.0 for st in stations] or [0.0])
+    states = [(st.positioner_deg or 0.0, st.lift_mm or 0.0) for st in stations] or [(0.0, 0.0)]
     other_robot = robot_of[a] != robot_of[b]
-    turn = np.abs((angle[b] - angle[a] + 180.0) % 360.0 - 180.0) / positioner_speed_deg_s
-    turn = np.maximum(turn, np.abs(lift[b] - lift[a]) / lift_speed_mm_s)
+    turn = change_seconds(states, positioner_speed_deg_s, lift_speed_mm_s)[a, b]
     same_robot = np.maximum(np.maximum(air_cart, need[~same]), turn)
     air = float(np.sum(np.where(other_robot, air_cart, same_robot)))
     return spray, air

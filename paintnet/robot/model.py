@@ -404,15 +404,14 @@ def load_robot(
         return model
     path = Path(text)
     suffix = path.suffix.lower()
-    if suffix == ".urdf" or (suffix == ".json" and path.is_file()):
-        model = (
-            load_urdf(path, gun, track_mm)
-            if suffix == ".urdf"
-            else load_dh_file(path, gun, track_mm)
+    if suffix == ".urdf":
+        model = load_urdf(path, gun, track_mm)
+    elif suffix == ".json" and path.is_file():
+        model = load_dh_file(path, gun, track_mm)
+    else:
+        raise InputError(
+            f"unknown robot {text!r}: give one of {', '.join(builtin_robots())}, "
+            "a DH table .json or a .urdf file"
         )
-        model.source = str(path.resolve())
-        return model
-    raise InputError(
-        f"unknown robot {text!r}: give one of {', '.join(builtin_robots())}, "
-        "a DH table .json or a .urdf file"
-    )
+    model.source = str(path.resolve())
+    return model

@@ -341,8 +341,8 @@ def change_seconds(
     states: list[tuple[float, float]], speed_deg_s: float = 60.0, lift_speed_mm_s: float = 250.0
 ) -> np.ndarray:
     """``(K, K)`` seconds the hanger takes between states ``(angle_deg, lift_mm)``: the longer
-    of the turn (the short way round) and the hoist, as :func:`~paintnet.robot.check.cycle_times`
-    times them."""
+    of the turn (the short way round) and the hoist; :func:`~paintnet.robot.check.cycle_times`
+    times the cycle's moves with it."""
     a = np.array([s[0] for s in states], float)
     h = np.array([s[1] for s in states], float)
     turn = np.abs((a[None, :] - a[:, None] + 180.0) % 360.0 - 180.0) / speed_deg_s
