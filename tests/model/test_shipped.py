@@ -212,9 +212,4 @@ def test_paintnet_ships_an_intact_small_default_model_of_the_four_categories():
     assert str(model.trained.get("data", "")) not in ("", "rehearsal")
     run = load_run(shipped.DEFAULT)
     assert run.source is not None and run.source.kind == "shipped"
-    n = run.config.data.pc_points
-    pts = np.random.default_rng(0).uniform(-0.5, 0.5, (1, n, 3)).astype("f4")
-    groups = compute_groups(pts, run.config.model).to_torch(torch.device("cpu"))
-    with torch.no_grad():
-        out = run.model(torch.from_numpy(pts), groups=groups)
-    assert torch.isfinite(out).all()
+    assert torch.isfinite(_outputs(run.model, run.config)).all()
