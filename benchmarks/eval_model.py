@@ -113,14 +113,12 @@ def main() -> None:
                 flush=True,
             )
         rows += cat_rows
-        keys = ("pcd_run", "pcd_category", "pc_joined_percent", "area_at_target_percent")
+        keys = ("pcd_run", "pcd_category", "pc_joined_percent", "area_at_target_percent",
+                "paintable_at_target_percent")  # fmt: skip
         summary[cat] = {
             "parts": len(cat_rows),
             "category_scale_mm": scale,
             **{k: float(np.mean([r[k] for r in cat_rows])) for k in keys},
-            "paintable_at_target_percent": float(
-                np.mean([r["paintable_at_target_percent"] for r in cat_rows])
-            ),
         }
     result = {
         "model": args.model,
