@@ -216,7 +216,8 @@ def _style_table(style: dict[str, Any] | None) -> str:
         ("spray time on sketch strokes (%)", _fmt(None if share is None else 100 * share)),
         (f"PCD to the sketch (×10⁴, L = {style.get('pcd_num_poses')})",
          _fmt(style.get("pcd_to_sketch"), "{:.2f}")),
-        ("strokes from the sketch", _fmt(st.get("from_sketch"), "{:d}")),
+        ("strokes of the sketch alone", _fmt(st.get("sketch"), "{:d}")),
+        ("sketch strokes joined with added passes", _fmt(st.get("sketch_and_added"), "{:d}")),
         ("strokes added", _fmt(st.get("added"), "{:d}")),
         ("strokes in all", _fmt(st.get("total"), "{:d}")),
     )  # fmt: skip

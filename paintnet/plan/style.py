@@ -78,14 +78,17 @@ def style_figures(
     """The ``plan.json`` ``style`` block of a final ``program`` planned from ``sketch``.
 
     ``pose_from_sketch``: ``(N,)`` bool per final pose, True where the pose comes from the
-    (edited) sketch. A stroke counts as from the sketch when most of its poses are; the others
-    are ``added``.
+    (edited) sketch. Strokes by origin: ``sketch`` (every pose from the sketch), ``added`` (none:
+    the pipeline's added passes, ``strokes.added_passes``) and ``sketch_and_added`` (a sketch
+    stroke joined with added passes).
     """
     fs = np.asarray(pose_from_sketch, dtype=bool).reshape(-1)
     if len(fs) != program.num_poses:
         raise ValueError(f"{len(fs)} pose origins for {program.num_poses} poses")
     n = program.stroke_lengths
-    from_sketch = int((np.bincount(program.stroke_index, fs, program.num_strokes) * 2 > n).sum())
+    on = np.bincount(program.stroke_index, fs, program.num_strokes)
+    only_sketch = int(((on == n) & (n > 0)).sum())
+    only_added = int((on == 0).sum())
     return {
         "sketch_time_share": sketch_time_share(program, timing, fs),
         "pcd_to_sketch": (
@@ -95,7 +98,8 @@ def style_figures(
         "pcd_rule": PCD_RULE,
         "strokes": {
             "total": program.num_strokes,
-            "from_sketch": from_sketch,
-            "added": program.num_strokes - from_sketch,
+            "sketch": only_sketch,
+            "sketch_and_added": program.num_strokes - only_sketch - only_added,
+            "added": only_added,
         },
     }

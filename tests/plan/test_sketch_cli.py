@@ -41,7 +41,7 @@ def test_plan_from_an_expert_trajectory(tmp_path, part, capsys):
     style = plan["style"]  # the expert is given back: its poses, strokes and time
     assert 0.9 <= style["sketch_time_share"] <= 1.0 and 0.0 <= style["pcd_to_sketch"] < 5.0
     assert style["strokes"]["total"] == len(plan["strokes"])
-    assert style["strokes"]["from_sketch"] == expert.num_strokes
+    assert style["strokes"]["sketch"] == expert.num_strokes
     assert (out / "trajectory.txt").is_file() and "plan:" in capsys.readouterr().out
     if available("matplotlib"):
         page = (out / "report.html").read_text()

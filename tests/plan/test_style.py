@@ -90,8 +90,10 @@ def test_time_share_and_strokes_by_origin_by_hand():
     fig = style_figures(prog, timing, prog, origin, xyz, num_poses=10)
     assert fig["sketch_time_share"] == pytest.approx(0.8)
     assert fig["pcd_to_sketch"] == 0.0 and fig["pcd_num_poses"] == 10
-    # stroke 0: 2 of 3 poses from the sketch (mostly); stroke 1: 1 of 2 (not mostly)
-    assert fig["strokes"] == {"total": 2, "from_sketch": 1, "added": 1}
+    # both strokes mix sketch and added poses
+    assert fig["strokes"] == {"total": 2, "sketch": 0, "sketch_and_added": 2, "added": 0}
+    pure = style_figures(prog, timing, prog, np.array([True] * 3 + [False] * 2), xyz, 10)
+    assert pure["strokes"] == {"total": 2, "sketch": 1, "sketch_and_added": 0, "added": 1}
     assert "by index" in fig["pcd_rule"]
     assert style_figures(prog, timing, Program.empty(), origin, xyz)["pcd_to_sketch"] is None
     with pytest.raises(ValueError, match="pose origins"):
@@ -119,8 +121,10 @@ def test_plan_json_style_of_a_plan_made_from_its_own_sketch(tmp_path):
     assert 0.9 <= style["sketch_time_share"] <= 1.0
     assert 0.0 <= style["pcd_to_sketch"] < 15.0
     assert style["strokes"]["total"] == res.program.num_strokes
-    assert style["strokes"]["from_sketch"] + style["strokes"]["added"] == res.program.num_strokes
-    assert style["strokes"]["added"] == 0 and style["pcd_num_poses"] == 1000
+    assert sum(style["strokes"][k] for k in ("sketch", "sketch_and_added", "added")) == (
+        res.program.num_strokes
+    )
+    assert style["strokes"]["added"] == 0 == res.info["strokes"]["added_passes"] and style["pcd_num_poses"] == 1000
     if available("matplotlib"):
         page = (out / "report.html").read_text()
         assert "spray time on sketch strokes (%)" in page and "PCD to the sketch" in page
