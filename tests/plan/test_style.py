@@ -124,7 +124,10 @@ def test_plan_json_style_of_a_plan_made_from_its_own_sketch(tmp_path):
     assert sum(style["strokes"][k] for k in ("sketch", "sketch_and_added", "added")) == (
         res.program.num_strokes
     )
-    assert style["strokes"]["added"] == 0 == res.info["strokes"]["added_passes"] and style["pcd_num_poses"] == 1000
+    assert (
+        style["strokes"]["added"] == 0 == res.info["strokes"]["added_passes"]
+        and style["pcd_num_poses"] == 1000
+    )
     if available("matplotlib"):
         page = (out / "report.html").read_text()
         assert "spray time on sketch strokes (%)" in page and "PCD to the sketch" in page
