@@ -303,6 +303,10 @@ HANGER_CLEARANCE_MM = 300.0
 """Gap between the circle the turning part sweeps and the robot's first axis (its column)."""
 HANGER_GAP_FRACTIONS = (0.0, 0.12, 0.25)
 """Further base distances from that circle, as fractions of the arm's reach."""
+HANGER_COMFORT_FRACTIONS = (0.45, 0.3)
+"""Nozzle-to-column distances, as fractions of the reach, of the bases tried when none of the
+default ones runs :data:`HANGER_RETRY_SCORE` of the thinned poses (:data:`GAP_FRACTIONS`'s)."""
+HANGER_RETRY_SCORE = 0.99
 
 
 def run_shares(
@@ -419,10 +423,16 @@ def repair_states(angle_deg: float, lift_mm: float) -> list[tuple[float, float]]
 
 
 def hanger_bases(
-    robot: RobotModel, part_lo: np.ndarray, part_hi: np.ndarray, swept_mm: float, axis: Any
+    robot: RobotModel,
+    part_lo: np.ndarray,
+    part_hi: np.ndarray,
+    swept_mm: float,
+    axis: Any,
+    distances_mm: list[float] | None = None,
 ) -> list[BasePose]:
     """Robot bases (cell frame) for a hanger: on the −x side of the axis, facing it, outside the
-    swept circle, at several distances and shoulder heights (a track runs along base y,
+    swept circle, at several distances (default: :data:`HANGER_GAP_FRACTIONS` of the reach
+    beyond the circle and its clearance) and shoulder heights (a track runs along base y,
     centred on the axis)."""
     centre_z = 0.5 * (part_lo[2] + part_hi[2])
     shoulder_z = float(
@@ -431,13 +441,27 @@ def hanger_bases(
         ]
     )
     reach = robot.reach_mm()
+    if distances_mm is None:
+        distances_mm = [swept_mm + HANGER_CLEARANCE_MM + f * reach for f in HANGER_GAP_FRACTIONS]
     out = []
-    for f in HANGER_GAP_FRACTIONS:
-        r = swept_mm + HANGER_CLEARANCE_MM + f * reach
+    for r in distances_mm:
         for dz in HEIGHTS_MM:
             y0 = axis.axis_y_mm - (0.5 * robot.track_mm if robot.track_mm is not None else 0.0)
             out.append(BasePose(axis.axis_x_mm - r, y0, centre_z - shoulder_z + dz, 0.0))
     return out
+
+
+def comfort_distances_mm(
+    robot: RobotModel, swept_mm: float, nozzle_radius_mm: float
+) -> list[float]:
+    """Base distances from the hanger's axis that put nozzles at ``nozzle_radius_mm`` from the
+    axis :data:`HANGER_COMFORT_FRACTIONS` of the reach from the robot's column, those outside
+    the swept circle's clearance only. A part small against the arm needs them: just outside its
+    circle the nozzles sit too near the column for the joints (a 400 mm cube on the irb6640:
+    every pose at a joint limit from each of the default bases)."""
+    near = swept_mm + HANGER_CLEARANCE_MM
+    out = [nozzle_radius_mm + f * robot.reach_mm() for f in HANGER_COMFORT_FRACTIONS]
+    return [r for r in out if r > near]
 
 
 def auto_hanger(
@@ -476,30 +500,48 @@ def auto_hanger(
     shell = _shell(robot)
     flanges = thin.poses[:, :3] - (cfg.standoff_mm + cfg.gun_axial_mm) * thin.poses[:, 3:6]
     cands = hanger_bases(robot, lo, hi, swept, hanger)
-    proxy = []
-    for c in cands:
-        per = [
-            _proxy(robot, hanger.station_base(c, a), flanges, thin.poses[:, 3:6], shell)
-            for a in degs
-        ]
-        ok = np.array(per).astype(float)  # (A, M)
-        by_run = np.array([np.bincount(thin.stroke_index, o, thin.num_strokes) for o in ok])
-        proxy.append(float(by_run.max(axis=0).sum()))
-    order = np.argsort(-np.array(proxy), kind="stable")[:HANGER_FULL_CHECKS]
+
+    def ranked(first: int) -> np.ndarray:
+        """Indices ``first:`` of ``cands``, best reach-shell proxy first (at most the full
+        checks' number)."""
+        proxy = []
+        for c in cands[first:]:
+            per = [
+                _proxy(robot, hanger.station_base(c, a), flanges, thin.poses[:, 3:6], shell)
+                for a in degs
+            ]
+            ok = np.array(per).astype(float)  # (A, M)
+            by_run = np.array([np.bincount(thin.stroke_index, o, thin.num_strokes) for o in ok])
+            proxy.append(float(by_run.max(axis=0).sum()))
+        return first + np.argsort(-np.array(proxy), kind="stable")[:HANGER_FULL_CHECKS]
+
+    order = ranked(0)
     best: tuple[float, int, np.ndarray] = (
         -1.0,
         int(order[0]),
         np.zeros((angles, thin.num_strokes)),
     )
-    for ci in order:
-        share = run_shares(
-            robot, thin, [hanger.station_base(cands[ci], a) for a in degs], timing,
-            collider, cfg,
-        )  # fmt: skip
-        score = float(np.sum(share.max(axis=0) * thin.stroke_lengths) / thin.num_poses)
-        log.debug("hanger base %s: %.1f %%", cands[ci], 100 * score)
-        if score > best[0] + 1e-9:
-            best = (score, int(ci), share)
+
+    def check(order: np.ndarray) -> None:
+        nonlocal best
+        for ci in order:
+            share = run_shares(
+                robot, thin, [hanger.station_base(cands[ci], a) for a in degs], timing,
+                collider, cfg,
+            )  # fmt: skip
+            score = float(np.sum(share.max(axis=0) * thin.stroke_lengths) / thin.num_poses)
+            log.debug("hanger base %s: %.1f %%", cands[ci], 100 * score)
+            if score > best[0] + 1e-9:
+                best = (score, int(ci), share)
+
+    check(order)
+    radius = float(np.median(np.linalg.norm(nozzles[:, :2] - hanger.axis()[:2], axis=1)))
+    comfort = comfort_distances_mm(robot, swept, radius)
+    if best[0] < HANGER_RETRY_SCORE and comfort:
+        n = len(cands)
+        cands = cands + hanger_bases(robot, lo, hi, swept, hanger, comfort)
+        log.debug("hanger: %.1f %% run; trying bases further out", 100 * best[0])
+        check(ranked(n))
     score, ci, share = best
     states = [(a, 0.0) for a in degs]
     # A gun pointing up needs its nozzle well above the robot's base, one pointing down well

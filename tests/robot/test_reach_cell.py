@@ -117,15 +117,16 @@ def test_a_box_painted_all_round_runs_on_a_hanger_and_fk_gives_back_each_pose() 
         positioner="hanger",
     )  # fmt: skip
     assert fixed.reachable_without_collision_percent < 80.0, fixed.summary()
-    # Measured 92.2 %: five poses of the top stroke near the robot stop at a joint limit.
-    assert rep.reachable_without_collision_percent >= 90.0, rep.summary()
+    # Measured 100 %: the default bases just outside the swept circle reach 92.2 % (five poses
+    # of the top stroke near the robot stop at a joint limit), so a base further out is tried.
+    assert rep.reachable_without_collision_percent >= 99.0, rep.summary()
     assert (
         rep.reachable_without_collision_percent >= fixed.reachable_without_collision_percent + 15.0
     )
     assert rep.positioner is not None and len(rep.stations) > 4  # angles, and hoisted ones
     assert len({rep.stations[k].lift_mm for k in rep.pose_station}) >= 2  # the bottom hoisted
     wrap = program.stroke_index == 6
-    assert len(set(rep.pose_station[wrap].tolist())) == 2  # its two faces from two angles
+    assert rep.reachable[wrap].all()  # round the corner, from one angle or two
     for i in np.flatnonzero(rep.reachable):
         nozzle, axis = _compose_fk(robot, rep, i)
         want = program.poses[i, :3] - 120.0 * program.poses[i, 3:6]
@@ -142,3 +143,30 @@ def test_a_box_painted_all_round_runs_on_a_hanger_and_fk_gives_back_each_pose() 
     solved = int(np.all(np.isfinite(rep.joints), axis=1).sum())
     assert rapid.count("MoveAbsJ") == solved
     assert krl.count("E2 ") == solved
+
+
+def test_a_small_part_on_the_hanger_gets_a_base_its_joints_reach_from() -> None:
+    """A 400 mm cube's two opposite faces: just outside the hanger's swept circle the nozzles sit
+    ~0.1 reach from the irb6640's column and every pose stops at a joint limit from each of the
+    default bases (measured before the retry: 65 % after the repair's hoists and turns); the
+    bases further out run them all."""
+    import trimesh
+
+    from paintnet.robot.placement import HANGER_COMFORT_FRACTIONS, comfort_distances_mm
+
+    n = 10
+    y = np.linspace(-150.0, 150.0, n)
+    a = np.stack([np.full(n, -200.0), y, np.zeros(n), *np.tile([[1.0], [0], [0]], n)], axis=1)
+    b = np.stack([np.full(n, 200.0), y, np.zeros(n), *np.tile([[-1.0], [0], [0]], n)], axis=1)
+    program = Program.from_strokes([a, b])
+    robot = load_robot("irb6640")
+    rep = check_program(
+        program, mesh=trimesh.creation.box((400.0, 400.0, 400.0)), timing=Timing.per_pose(0.1),
+        robot=robot, stations=4, positioner="hanger",
+    )  # fmt: skip
+    assert rep.reachable_without_collision_percent >= 99.0, rep.summary()
+    # the retry's distances: the nozzles at each fraction of the reach from the column, and
+    # only beyond the swept circle's clearance
+    got = comfort_distances_mm(robot, 400.0, 320.0)
+    assert got == pytest.approx([320.0 + f * robot.reach_mm() for f in HANGER_COMFORT_FRACTIONS])
+    assert comfort_distances_mm(robot, 5000.0, 320.0) == []
