@@ -60,6 +60,10 @@ class TrainConfig(JsonConfig):
     ema_decay: float = setting(0.0, low=0, high=1, high_open=True)
     """Validate, select and save ``best.pt`` with an exponential moving average of the weights
     at this decay per step (0: off, the live weights; :mod:`paintnet.train.ema`)."""
+    freeze_batchnorm: bool = False
+    """Fine-tuning: BatchNorm's running statistics are recomputed on the train split when the
+    run starts, then every training step uses them instead of its batch's statistics, so the
+    steps optimise the network that validation and inference run (:mod:`paintnet.train.bn`)."""
     val_fraction: float = setting(0.1, low=0, high=1, low_open=True, high_open=True)
     """Share of the *train* split held out for validation (at least one sample)."""
     train_fraction: float = setting(1.0, low=0, high=1, low_open=True)

@@ -53,6 +53,7 @@ from paintnet.runtime import (
     set_rng_state,
 )
 from paintnet.train.augment import augment_batch
+from paintnet.train.bn import freeze_batchnorm, recompute_batchnorm
 from paintnet.train.budget import Budget
 from paintnet.train.config import TrainConfig, config_summary
 from paintnet.train.data import RunSplits, build_sample_sets, make_splits
@@ -222,6 +223,8 @@ def _run(
             info.world_size,
         )
         model = _build_model(cfg, train_set, state is None, device)
+        if cfg.freeze_batchnorm and state is None:  # a resumed run keeps the frozen ones
+            recompute_batchnorm(model, train_set, device, precision)
         if resolve_compile(cfg.compile, device, precision):
             log.info("torch.compile: the training steps run compiled (the first one compiles)")
             compile_model(model)  # type: ignore[arg-type]
@@ -402,6 +405,8 @@ def _train_epoch(t: _Trainer, order: list[int]) -> dict[str, Any]:
     """One pass over this process's share of ``order``; the epoch's log row (mean terms, lr)."""
     cfg, n_batches = t.cfg, len(order) // t.per_rank
     t.net.train()
+    if cfg.freeze_batchnorm:
+        freeze_batchnorm(t.net)
     sums: dict[str, float] = {}
     for b in range(n_batches):
         batch = t.train_set.batch(order[b * t.per_rank : (b + 1) * t.per_rank], t.device)
