@@ -305,8 +305,10 @@ HANGER_GAP_FRACTIONS = (0.0, 0.12, 0.25)
 """Further base distances from that circle, as fractions of the arm's reach."""
 HANGER_COMFORT_FRACTIONS = (0.45, 0.3)
 """Nozzle-to-column distances, as fractions of the reach, of the bases tried when none of the
-default ones runs :data:`HANGER_RETRY_SCORE` of the thinned poses (:data:`GAP_FRACTIONS`'s)."""
+default ones runs :data:`HANGER_RETRY_SCORE` of the thinned poses (two of the one-robot ring's
+:data:`GAP_FRACTIONS`)."""
 HANGER_RETRY_SCORE = 0.99
+"""Share of the thinned poses below which :func:`auto_hanger` also tries those bases."""
 
 
 def run_shares(
@@ -479,8 +481,9 @@ def auto_hanger(
     whose strokes are face-runs (:mod:`paintnet.robot.runs`).
 
     Candidate bases (:func:`hanger_bases`) are ranked by the cheap reach-shell test over all
-    angles; the best :data:`FULL_CHECKS` are solved in full on the thinned program from every
-    angle. When the program sprays up (a bottom face) or down (a top face) and the base stands
+    angles; the best :data:`HANGER_FULL_CHECKS` are solved in full on the thinned program from every
+    angle. When none runs :data:`HANGER_RETRY_SCORE` of it, the bases of
+    :func:`comfort_distances_mm` are ranked and solved the same way and the best of all is kept. When the program sprays up (a bottom face) or down (a top face) and the base stands
     too high or too low for that, every angle is offered again with the part hoisted or
     lowered (:func:`nozzle_height_mm`).
     Each run is then also solved from the states :func:`assign_runs` gives its neighbours
