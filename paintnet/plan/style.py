@@ -80,7 +80,7 @@ def style_figures(
     ``pose_from_sketch``: ``(N,)`` bool per final pose, True where the pose comes from the
     (edited) sketch. Strokes by origin: ``sketch`` (every pose from the sketch), ``added`` (none:
     the pipeline's added passes, ``strokes.added_passes``) and ``sketch_and_added`` (a sketch
-    stroke joined with added passes).
+    stroke with poses of other origin: joined with added passes, or bridged between pieces).
     """
     fs = np.asarray(pose_from_sketch, dtype=bool).reshape(-1)
     if len(fs) != program.num_poses:
