@@ -481,9 +481,10 @@ def auto_hanger(
     whose strokes are face-runs (:mod:`paintnet.robot.runs`).
 
     Candidate bases (:func:`hanger_bases`) are ranked by the cheap reach-shell test over all
-    angles; the best :data:`HANGER_FULL_CHECKS` are solved in full on the thinned program from every
-    angle. When none runs :data:`HANGER_RETRY_SCORE` of it, the bases of
-    :func:`comfort_distances_mm` are ranked and solved the same way and the best of all is kept. When the program sprays up (a bottom face) or down (a top face) and the base stands
+    angles; the best :data:`HANGER_FULL_CHECKS` are solved in full on the thinned program from
+    every angle. When none runs :data:`HANGER_RETRY_SCORE` of it, the bases of
+    :func:`comfort_distances_mm` are ranked and solved the same way and the best of all is
+    kept. When the program sprays up (a bottom face) or down (a top face) and the base stands
     too high or too low for that, every angle is offered again with the part hoisted or
     lowered (:func:`nozzle_height_mm`).
     Each run is then also solved from the states :func:`assign_runs` gives its neighbours
@@ -538,13 +539,14 @@ def auto_hanger(
                 best = (score, int(ci), share)
 
     check(order)
-    radius = float(np.median(np.linalg.norm(nozzles[:, :2] - hanger.axis()[:2], axis=1)))
-    comfort = comfort_distances_mm(robot, swept, radius)
-    if best[0] < HANGER_RETRY_SCORE and comfort:
-        n = len(cands)
-        cands = cands + hanger_bases(robot, lo, hi, swept, hanger, comfort)
-        log.debug("hanger: %.1f %% run; trying bases further out", 100 * best[0])
-        check(ranked(n))
+    if best[0] < HANGER_RETRY_SCORE:
+        radius = float(np.median(np.linalg.norm(nozzles[:, :2] - hanger.axis()[:2], axis=1)))
+        comfort = comfort_distances_mm(robot, swept, radius)
+        if comfort:
+            n = len(cands)
+            cands = cands + hanger_bases(robot, lo, hi, swept, hanger, comfort)
+            log.debug("hanger: %.1f %% run; trying bases further out", 100 * best[0])
+            check(ranked(n))
     score, ci, share = best
     states = [(a, 0.0) for a in degs]
     # A gun pointing up needs its nozzle well above the robot's base, one pointing down well
